@@ -1,0 +1,14 @@
+# hehpa_embed_file(<output.cpp> <input file> <C++ function name>)
+# Generates a translation unit defining `std::string_view <name>()` that returns the file's bytes, so the
+# binaries carry their data (reference parameters, plot script) and need no source tree at run time.
+# configure_file() makes CMake re-run, and the file regenerate, whenever the input changes.
+function(hehpa_embed_file output input function_name)
+  file(READ "${input}" HEHPA_EMBED_CONTENT HEX)
+  string(LENGTH "${HEHPA_EMBED_CONTENT}" _hex_length)
+  math(EXPR _byte_count "${_hex_length} / 2")
+  string(REGEX REPLACE "([0-9a-f][0-9a-f])" "'\\\\x\\1'," HEHPA_EMBED_BYTES "${HEHPA_EMBED_CONTENT}")
+  set(HEHPA_EMBED_FUNCTION "${function_name}")
+  set(HEHPA_EMBED_SIZE "${_byte_count}")
+  configure_file("${PROJECT_SOURCE_DIR}/cmake/embedded_file.cpp.in" "${output}" @ONLY)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${input}")
+endfunction()

@@ -1,0 +1,18 @@
+# hehpa_emulator: the pure plant model, its parameters, the CVODE integrator and the fixed-step runtime.
+hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
+                 "${PROJECT_SOURCE_DIR}/profiles/params/hehpa_reference.json" ReferenceParametersJson)
+
+add_library(hehpa_emulator
+  src/parameters.cpp
+  src/plant_model.cpp
+  src/plant_integrator.cpp
+  src/plant_runtime.cpp
+  src/eigen_dense_solver.cpp
+  src/fast_serial_vector.cpp
+  "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")
+add_library(hehpa::emulator ALIAS hehpa_emulator)
+target_include_directories(hehpa_emulator PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
+                                          PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+target_link_libraries(hehpa_emulator
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json hehpa::build_options
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)

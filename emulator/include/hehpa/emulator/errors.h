@@ -1,0 +1,30 @@
+#pragma once
+// Exception family for setup errors (configuration, files, solver construction). The hot path
+// (integrator steps, controller steps) reports status codes instead of throwing.
+
+#include <stdexcept>
+#include <string>
+
+namespace hehpa {
+
+/// Base of every error raised while setting a run up. The CLI maps it to exit code 2.
+class SetupError : public std::runtime_error {
+ public:
+  explicit SetupError(const std::string& message) : std::runtime_error(message) {}
+};
+
+/// A parameter, profile, CLI value or data file is invalid. The message names the field (or file)
+/// and the offending value.
+class ConfigError : public SetupError {
+ public:
+  explicit ConfigError(const std::string& message) : SetupError(message) {}
+};
+
+/// SUNDIALS could not be set up (memory, linear solver). Failures during integration are reported
+/// as status codes by PlantIntegrator::AdvanceTo instead.
+class SolverSetupError : public SetupError {
+ public:
+  explicit SolverSetupError(const std::string& message) : SetupError(message) {}
+};
+
+}  // namespace hehpa

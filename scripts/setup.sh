@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs the Debian packages HEHPA-HIL needs to build, test and plot. Idempotent: it checks each
+# package first and prints nothing when everything is already installed.
+set -euo pipefail
+
+packages=(
+  cmake ninja-build g++ pkg-config          # build
+  libeigen3-dev libsundials-dev             # plant model and CVODE
+  nlohmann-json3-dev libcli11-dev           # parameter files, command line
+  libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
+  python3 python3-matplotlib                # --plots
+)
+
+missing=()
+for package in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$package")
+  fi
+done
+[ "${#missing[@]}" -eq 0 ] && exit 0
+
+sudo=()
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "setup: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+  sudo=(sudo)
+fi
+echo "setup: installing ${missing[*]}"
+log=$(mktemp /tmp/hehpa-setup.XXXXXX.log)
+export DEBIAN_FRONTEND=noninteractive
+if ! { "${sudo[@]}" apt-get update -qq && "${sudo[@]}" apt-get install -y -qq "${missing[@]}"; } >"$log" 2>&1; then
+  tail -n 30 "$log" >&2
+  echo "setup: apt-get failed; full log in $log" >&2
+  exit 1
+fi
+rm -f "$log"
+echo "setup: done"
