@@ -21,5 +21,11 @@ include(cmake/HehpaEmbedFile.cmake)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixdense sunlinsoldense)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
 
+# Dependencies point inward: apps -> {controller_ref, profiles} -> emulator.
 add_subdirectory(emulator)
+add_subdirectory(profiles)
+add_subdirectory(controller_ref)
+add_subdirectory(apps)
+

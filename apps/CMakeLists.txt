@@ -1,0 +1,16 @@
+# hehpa_apps: runs, traces, summaries, plots and the command line; hehpa-emu is a thin main over it.
+hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/plot_trace_script.cpp"
+                 "${CMAKE_CURRENT_SOURCE_DIR}/plot/plot_trace.py" PlotTraceScript)
+
+add_library(hehpa_apps
+  src/session.cpp
+  src/trace.cpp
+  src/plots.cpp
+  src/cli.cpp
+  "${CMAKE_CURRENT_BINARY_DIR}/plot_trace_script.cpp")
+add_library(hehpa::apps ALIAS hehpa_apps)
+target_include_directories(hehpa_apps PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_link_libraries(hehpa_apps PUBLIC hehpa::controller_ref hehpa::profiles PRIVATE CLI11::CLI11)
+
+add_executable(hehpa-emu hehpa_emu/main.cpp)
+target_link_libraries(hehpa-emu PRIVATE hehpa::apps)

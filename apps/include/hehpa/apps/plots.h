@@ -1,0 +1,20 @@
+#pragma once
+// PNG plots of one or more traces, drawn by the plot script compiled into the binary and run by
+// Debian's python3 with matplotlib (HEHPA_PYTHON overrides the interpreter).
+
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace hehpa {
+
+class PlotError : public std::runtime_error {
+ public:
+  explicit PlotError(const std::string& message) : std::runtime_error(message) {}
+};
+
+/// Draws `traces` (label, trace.csv path) into out_dir/*.png. Throws PlotError.
+void RenderPlots(const std::string& out_dir, const std::vector<std::pair<std::string, std::string>>& traces);
+
+}  // namespace hehpa

@@ -1,0 +1,95 @@
+#include "hehpa/apps/session.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
+
+namespace hehpa {
+namespace {
+
+// n such that n * step == value to within rounding, or -1.
+std::int64_t WholeMultiple(double value_s, std::int64_t step_ns) {
+  const double ratio = value_s * 1e9 / static_cast<double>(step_ns);
+  const double n = std::round(ratio);
+  return std::abs(ratio - n) <= 1e-9 * std::max(1.0, n) ? static_cast<std::int64_t>(n) : -1;
+}
+
+}  // namespace
+
+ControllerTargets NoTargets() {
+  ControllerTargets t;
+  t.p_BT = t.dp_BT = t.chi_SVT = t.chi_SVT_cmd = t.chi_PCT = t.chi_PCT_cmd = kNoValue;
+  return t;
+}
+
+std::int64_t StepCount(double duration_s, std::int64_t step_ns) {
+  const std::int64_t n = WholeMultiple(duration_s, step_ns);
+  if (n < 1) {
+    throw ConfigError("duration " + FormatNumber(duration_s) + " s (--duration, scenario.t_end) is not a whole number of " +
+                      FormatNumber(static_cast<double>(step_ns) / 1e3) + " us I/O steps (--step-us)");
+  }
+  return n;
+}
+
+InProcessControllerDriver::InProcessControllerDriver(ControllerKind kind, const ParameterSet& parameters,
+                                                     std::int64_t step_ns)
+    : controller_(kind, parameters.controller, parameters.plant),
+      steps_per_sample_(WholeMultiple(parameters.controller.T_s, step_ns)) {
+  if (steps_per_sample_ < 1) {
+    throw ConfigError("'controller.T_s' = " + FormatNumber(parameters.controller.T_s) +
+                      " s is not a whole multiple of the I/O step " +
+                      FormatNumber(static_cast<double>(step_ns) / 1e3) + " us");
+  }
+}
+
+ValveInputs InProcessControllerDriver::Drive(std::int64_t k, double /*t*/, const PlantMeasurement& measurement,
+                                             const ReferenceSample& reference, ControllerTargets& targets) {
+  if (k % steps_per_sample_ == 0) held_ = controller_.Step(measurement, reference);
+  targets = held_.targets;
+  return held_.command;
+}
+
+ValveInputs ScheduleDriver::Drive(std::int64_t /*k*/, double t, const PlantMeasurement& /*measurement*/,
+                                  const ReferenceSample& /*reference*/, ControllerTargets& targets) {
+  targets = NoTargets();
+  return schedule_ && schedule_->size() > 0 ? schedule_->At(t) : ValveInputs{};
+}
+
+SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& config,
+                         const AccelerationProfile& profile, ValveDriver& driver,
+                         const std::vector<TraceSink*>& sinks) {
+  const auto started = std::chrono::steady_clock::now();
+  const std::int64_t steps = StepCount(config.duration_s, config.step_ns);
+  PlantRuntime runtime(parameters.plant, parameters.solver, config.step_ns,
+                       InitialState(parameters.plant, parameters.scenario));
+  if (config.disturbance) runtime.AddForce(std::make_shared<TrapezoidDisturbance>(parameters.scenario));
+
+  SessionResult result;
+  TraceRow row;
+  for (std::int64_t k = 0;; ++k) {
+    row.k = k;
+    row.t = runtime.time();
+    row.x = runtime.state();
+    row.outputs = runtime.Outputs();  // a_P, flows: none of them depends on the valve voltages
+    row.Phi_D = runtime.DisturbanceForceAt(row.t);
+    row.reference = profile.At(row.t);
+    row.valves = driver.Drive(k, row.t, IdealMeasurement(row.x, row.outputs), row.reference, row.targets);
+    runtime.SetValveInputs(row.valves);
+    for (TraceSink* sink : sinks) sink->Append(row);
+    ++result.rows;
+    if (k == steps) break;
+    const AdvanceStatus status = runtime.Step();
+    if (!status.ok()) {
+      result.solver_failed = true;
+      result.failure = status;
+      break;
+    }
+  }
+  result.solver = runtime.solver_statistics();
+  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return result;
+}
+
+}  // namespace hehpa

@@ -1,0 +1,99 @@
+#pragma once
+// The paper's multiphase controller (section III) as hehpa-model-spec.md section 2 reads it, and the
+// conventional SMC baseline it is compared with. Sampled at T_s with zero-order hold on the valves:
+//
+//   Phase 3  piston FTSMC          (x_P, v_P; x_T, v_T, a_T)  -> p_BT
+//   Phase 2  switched brake ISMC   (p_B; p_BT, dp_BT/dt)      -> chi_SVT  (case A fill / case B vent)
+//   Phase 1  servo spool FTSMC     (x_SV, dx_SV; chi_SVT)      -> u_s
+//   Supply   ISMC on p_S -> chi_PCT, then PC spool FTSMC     -> u_PC
+//
+// The controller uses its own copy of the nominal plant parameters (its model); it knows the plant
+// only through the measurement, so a plant whose parameters drift is a real model mismatch.
+//
+// StepReferenceController is pure: (state, measurement, reference) -> (next state, output).
+
+#include <string_view>
+
+#include "hehpa/controller_ref/sliding_mode.h"
+#include "hehpa/emulator/parameters.h"
+#include "hehpa/emulator/plant_model.h"
+#include "hehpa/emulator/signals.h"
+
+namespace hehpa {
+
+enum class ControllerKind {
+  kFtsmc,  ///< the paper's FTSMC/ISMC structure
+  kSmc,    ///< conventional SMC baseline: no terminal or power-rate terms, plain SMC brake loop
+};
+std::string_view ToString(ControllerKind kind);
+
+/// Everything the controller carries from one sample to the next.
+struct ReferenceControllerState {
+  bool started = false;                 ///< false until the first sample
+  sliding_mode::CommandFilter brake;    ///< on p_BT (wf_B)
+  sliding_mode::CommandFilter spool;    ///< on chi_SVT (wf_SV)
+  sliding_mode::CommandFilter pc_spool; ///< on chi_PCT (wf_PC)
+  double brake_integral = 0;            ///< ISMC integral of p_B - p_BT [Pa s]
+  double supply_integral = 0;           ///< ISMC integral of p_S - p_ST [Pa s]
+};
+
+/// The internal targets of one sample, for traces and plots.
+struct ControllerTargets {
+  double p_BT = 0;         ///< reference the brake loop tracks [Pa]
+  double dp_BT = 0;        ///< its rate, from the command filter [Pa/s]
+  double chi_SVT = 0;      ///< reference the servo spool loop tracks (filtered) [m]
+  double chi_SVT_cmd = 0;  ///< the brake loop's output before the filter [m]
+  double chi_PCT = 0;      ///< reference the PC spool loop tracks (filtered) [m]
+  double chi_PCT_cmd = 0;  ///< the supply loop's output before the filter [m]
+};
+
+struct ControllerOutput {
+  ValveInputs command;
+  ControllerTargets targets;
+};
+
+struct ControllerStepResult {
+  ReferenceControllerState next_state;
+  ControllerOutput output;
+};
+
+/// The controller as designed from a parameter set: the gains of each loop, derived once.
+struct ReferenceControllerDesign {
+  ReferenceControllerDesign(ControllerKind k, const ControllerParameters& c, const PlantParameters& nominal)
+      : kind(k), parameters(c), model(nominal) {}
+  ControllerKind kind;
+  ControllerParameters parameters;
+  PlantModel model;  ///< the controller's nominal plant model (also p_ST and the valve ranges)
+  sliding_mode::FtsmcGains piston, spool, pc_spool;
+  sliding_mode::IsmcGains brake, supply;
+};
+
+ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const ControllerParameters& parameters,
+                                                    const PlantParameters& model);
+
+/// One controller sample.
+ControllerStepResult StepReferenceController(const ReferenceControllerDesign& design,
+                                             const ReferenceControllerState& state,
+                                             const PlantMeasurement& measurement, const ReferenceSample& reference);
+
+/// Holds the state between samples, for callers that want an object.
+class ReferenceController {
+ public:
+  ReferenceController(ControllerKind kind, const ControllerParameters& parameters, const PlantParameters& model)
+      : design_(DesignReferenceController(kind, parameters, model)) {}
+  ControllerOutput Step(const PlantMeasurement& measurement, const ReferenceSample& reference) {
+    ControllerStepResult result = StepReferenceController(design_, state_, measurement, reference);
+    state_ = result.next_state;
+    return result.output;
+  }
+  void Reset() { state_ = ReferenceControllerState{}; }
+  const ReferenceControllerState& state() const { return state_; }
+  const ReferenceControllerDesign& design() const { return design_; }
+  double period_s() const { return design_.parameters.T_s; }
+
+ private:
+  ReferenceControllerDesign design_;
+  ReferenceControllerState state_;
+};
+
+}  // namespace hehpa

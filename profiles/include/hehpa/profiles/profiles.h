@@ -1,0 +1,90 @@
+#pragma once
+// Acceleration reference profiles, the composite disturbance, and recorded valve inputs (spec
+// section 3). Each reference profile gives a_T and its exact integrals v_T, x_T from (v0, x0).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hehpa/emulator/parameters.h"
+#include "hehpa/emulator/plant_integrator.h"
+#include "hehpa/emulator/signals.h"
+
+namespace hehpa {
+
+/// Raised-cosine step of the given duration: 0 before 0, 0.5 (1 - cos(pi tau / duration)) on it, 1 after.
+double RaisedCosineStep(double tau, double duration);
+
+class AccelerationProfile {
+ public:
+  virtual ~AccelerationProfile() = default;
+  virtual ReferenceSample At(double t) const = 0;
+};
+
+/// a_T = sin_A0 + sin_A1 sin(2 pi sin_f t).
+class SinusoidProfile final : public AccelerationProfile {
+ public:
+  explicit SinusoidProfile(const ScenarioParameters& s) : s_(s) {}
+  ReferenceSample At(double t) const override;
+
+ private:
+  ScenarioParameters s_;
+};
+
+/// a_T = pulse_base + (pulse_peak - pulse_base) [S(t - pulse_t_on) - S(t - pulse_t_off)].
+class PulseProfile final : public AccelerationProfile {
+ public:
+  explicit PulseProfile(const ScenarioParameters& s) : s_(s) {}
+  ReferenceSample At(double t) const override;
+
+ private:
+  ScenarioParameters s_;
+};
+
+/// a_T from a table (t[s], a_T[m/s^2]), linear between rows and held after the last; v_T and x_T are
+/// its exact integrals.
+class TabulatedAccelerationProfile final : public AccelerationProfile {
+ public:
+  TabulatedAccelerationProfile(std::vector<double> t, std::vector<double> a_T, double v0, double x0);
+  /// Reads a CSV with columns t[s] and a_T[m/s^2] (others ignored). Throws ConfigError naming the
+  /// file, line, column and value.
+  static TabulatedAccelerationProfile FromCsv(const std::string& path, double v0, double x0);
+  ReferenceSample At(double t) const override;
+
+ private:
+  std::vector<double> t_, a_, v_, x_;  // knots and the integrals at each knot
+};
+
+/// "sine", "pulse", or the path of a CSV profile.
+std::unique_ptr<AccelerationProfile> MakeAccelerationProfile(const std::string& name,
+                                                             const ScenarioParameters& s);
+
+/// The composite disturbance Phi_D: a trapezoid of height dist_amp with raised-cosine edges of
+/// dist_t_rise, starting at dist_t0 and holding dist_hold.
+class TrapezoidDisturbance final : public ExternalForce {
+ public:
+  explicit TrapezoidDisturbance(const ScenarioParameters& s) : s_(s) {}
+  double ForceAt(double t) const override;
+  double onset() const { return s_.dist_t0; }
+  double fall_start() const { return s_.dist_t0 + s_.dist_t_rise + s_.dist_hold; }
+  double end() const { return fall_start() + s_.dist_t_rise; }
+
+ private:
+  ScenarioParameters s_;
+};
+
+/// Recorded valve inputs: rows (t, u_s, u_PC), each held until the next row's time.
+class ValveInputSchedule {
+ public:
+  /// Reads a CSV with columns t[s], u_s[V], u_PC[V] (others ignored, so a trace.csv replays as is).
+  /// The first row must be at t = 0, times strictly increasing, voltages within the plant's ranges.
+  static ValveInputSchedule FromCsv(const std::string& path, const PlantParameters& plant);
+  ValveInputs At(double t) const;
+  std::size_t size() const { return t_.size(); }
+
+ private:
+  std::vector<double> t_;
+  std::vector<ValveInputs> inputs_;
+};
+
+}  // namespace hehpa

@@ -1,0 +1,19 @@
+#pragma once
+// A minimal CSV reader for numeric tables with a `name[unit]` header: selects columns by header cell,
+// parses every selected cell as a finite number, and names file, line, column and value on error.
+
+#include <string>
+#include <vector>
+
+namespace hehpa {
+
+struct CsvColumns {
+  std::vector<std::vector<double>> columns;  // one vector per requested header cell
+  std::vector<int> line_numbers;             // source line of each row, for later error messages
+};
+
+/// Reads `path` and returns the requested columns. Lines that are empty or start with '#' are
+/// skipped. Throws ConfigError.
+CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string>& header_cells);
+
+}  // namespace hehpa
