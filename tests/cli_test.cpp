@@ -1,0 +1,173 @@
+// hehpa-emu as a user runs it: outputs, exit codes, determinism, replay.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace hehpa {
+namespace {
+
+using testing::ProcessResult;
+using testing::ReadFile;
+using testing::ReadTrace;
+using testing::RunHehpaEmu;
+using testing::TempDir;
+using testing::WriteFile;
+
+bool Contains(const std::string& text, const std::string& fragment) { return text.find(fragment) != std::string::npos; }
+
+TEST(CliTest, SimWritesTraceAndSummaryOnTheDefaults) {
+  TempDir dir;
+  const ProcessResult r = RunHehpaEmu({"sim", "--out", dir / "run"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(Contains(r.out, "acceleration error RMS"));
+  const auto trace = ReadTrace(dir / "run/trace.csv");
+  EXPECT_EQ(trace.rows(), 1001u);  // t = 0 .. 0.1 s at 100 us
+  for (const char* cell : {"t[s]", "x_P[m]", "v_P[m/s]", "x_SV[m]", "dx_SV[m/s]", "p_B[Pa]", "p_S[Pa]", "x_PC[m]",
+                           "dx_PC[m/s]", "a_P[m/s^2]", "u_s[V]", "u_PC[V]", "Phi_D[N]", "a_T[m/s^2]", "v_T[m/s]",
+                           "x_T[m]", "p_BT[Pa]", "chi_SVT[m]", "chi_PCT[m]"}) {
+    EXPECT_NE(std::find(trace.header.begin(), trace.header.end(), cell), trace.header.end()) << cell;
+  }
+  EXPECT_EQ(trace["t"].front(), 0.0);
+  EXPECT_EQ(trace["t"].back(), 0.1);
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "run/summary.json"));
+  EXPECT_EQ(summary["status"], "ok");
+  EXPECT_EQ(summary["run"]["rows"], 1001);
+  for (const char* loop : {"acceleration", "velocity", "position", "brake_pressure"}) {
+    EXPECT_TRUE(summary["tracking"][loop]["rms"].is_number()) << loop;
+  }
+  EXPECT_TRUE(summary["tracking"]["acceleration"]["settling_time_s"].is_number());
+  EXPECT_TRUE(summary["disturbance"]["recovery_s"].is_number());
+  EXPECT_GT(summary["solver"]["steps"].get<long>(), 1000);
+  EXPECT_TRUE(summary["solver"].contains("error_test_failures"));
+  EXPECT_TRUE(summary["wall_time_s"].is_number());
+}
+
+TEST(CliTest, SameCommandTwiceGivesAByteIdenticalTrace) {
+  TempDir dir;
+  ASSERT_EQ(RunHehpaEmu({"sim", "--profile", "pulse", "--controller", "smc", "--out", dir / "a"}).exit_code, 0);
+  ASSERT_EQ(RunHehpaEmu({"sim", "--profile", "pulse", "--controller", "smc", "--out", dir / "b"}).exit_code, 0);
+  const std::string a = ReadFile(dir / "a/trace.csv");
+  EXPECT_GT(a.size(), 100'000u);
+  EXPECT_EQ(a, ReadFile(dir / "b/trace.csv"));
+}
+
+TEST(CliTest, ReplayingARecordedSessionOpenLoopReproducesItsStates) {
+  TempDir dir;
+  ASSERT_EQ(RunHehpaEmu({"sim", "--out", dir / "closed"}).exit_code, 0);
+  // A trace.csv carries t[s], u_s[V] and u_PC[V]: it replays as a valve input file as it is.
+  const ProcessResult r =
+      RunHehpaEmu({"sim", "--controller", "none", "--valve-input", dir / "closed/trace.csv", "--out", dir / "open"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto closed = ReadTrace(dir / "closed/trace.csv"), open = ReadTrace(dir / "open/trace.csv");
+  for (const char* state : {"x_P", "v_P", "x_SV", "dx_SV", "p_B", "p_S", "x_PC", "dx_PC", "u_s", "u_PC"}) {
+    EXPECT_EQ(closed[state], open[state]) << state;
+  }
+  EXPECT_TRUE(std::isnan(open["p_BT"][5]));  // no controller, no targets
+}
+
+TEST(CliTest, CompareRunsBothControllersAndPlots) {
+  TempDir dir;
+  const ProcessResult r = RunHehpaEmu({"sim", "--compare", "--plots", "--duration", "0.06", "--out", dir / "cmp"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "cmp/ftsmc/trace.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "cmp/smc/summary.json"));
+  const auto compare = nlohmann::json::parse(ReadFile(dir / "cmp/compare.json"));
+  EXPECT_TRUE(compare.contains("ftsmc") && compare.contains("smc"));
+  for (const char* png : {"acceleration", "velocity", "position", "brake_pressure", "spool_position", "overview"}) {
+    const std::string path = dir / ("cmp/plots/" + std::string(png) + ".png");
+    ASSERT_TRUE(std::filesystem::exists(path)) << path;
+    EXPECT_EQ(ReadFile(path).substr(1, 3), "PNG");
+  }
+}
+
+TEST(CliTest, UsageAndConfigurationErrorsExitWith2AndNameTheCulprit) {
+  TempDir dir;
+  WriteFile(dir / "bad.json", "{\"plant\": {\"m_P\": -1}}");
+  WriteFile(dir / "broken.json", "{\"plant\": ");
+  const std::string out = dir / "out";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"sim", "--out", out, "--bogus"}, "--bogus"},
+      {{"sim"}, "--out"},
+      {{"sim", "--out", out, "--controller", "pid"}, "pid"},
+      {{"sim", "--out", out, "--disturbance", "maybe"}, "maybe"},
+      {{"sim", "--out", out, "--set", "m_X=1"}, "m_X"},
+      {{"sim", "--out", out, "--set", "m_P=nan"}, "plant.m_P"},
+      {{"sim", "--out", out, "--set", "m_P=1e9"}, "out of range"},
+      {{"sim", "--out", out, "--params", dir / "missing.json"}, "missing.json"},
+      {{"sim", "--out", out, "--params", dir / "bad.json"}, "plant.m_P"},
+      {{"sim", "--out", out, "--params", dir / "broken.json"}, "not valid JSON"},
+      {{"sim", "--out", out, "--duration", "nan"}, "--duration nan"},
+      {{"sim", "--out", out, "--duration", "-1"}, "--duration -1"},
+      {{"sim", "--out", out, "--step-us", "0"}, "--step-us"},
+      {{"sim", "--out", out, "--step-us", "40"}, "controller.T_s"},
+      {{"sim", "--out", out, "--duration", "0.00015"}, "whole number"},
+      {{"sim", "--out", out, "--step-us", "70"}, "--step-us"},
+      {{"sim", "--out", out, "--profile", "triangle"}, "triangle"},
+      {{"sim", "--out", out, "--profile", dir / "missing.csv"}, "missing.csv"},
+      {{"sim", "--out", out, "--valve-input", dir / "bad.json"}, "--controller none"},
+      {{"sim", "--out", out, "--controller", "none", "--valve-input", dir / "none.csv"}, "none.csv"},
+      {{"sim", "--out", out, "--compare", "--controller", "none"}, "--compare"},
+      {{"params", "--set", "gamma_P=11"}, "alpha < gamma < 2 alpha"},
+  };
+  for (const auto& [args, fragment] : cases) {
+    const ProcessResult r = RunHehpaEmu(args);
+    std::string command;
+    for (const auto& a : args) command += a + " ";
+    EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.err;
+    EXPECT_TRUE(Contains(r.err, fragment)) << command << "\nstderr: " << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "out/trace.csv"));  // rejected before anything ran
+}
+
+TEST(CliTest, SolverFailureExitsWith3NamesFlagTimeAndStepAndKeepsTheTrace) {
+  TempDir dir;
+  const ProcessResult r = RunHehpaEmu({"sim", "--set", "solver.max_internal_steps=1", "--out", dir / "fail"});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_TRUE(Contains(r.err, "CV_TOO_MUCH_WORK")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "at t = ")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "step size")) << r.err;
+  const auto trace = ReadTrace(dir / "fail/trace.csv");
+  EXPECT_GE(trace.rows(), 1u);  // every row up to the failure
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "fail/summary.json"));
+  EXPECT_EQ(summary["status"], "solver_failure");
+  EXPECT_EQ(summary["failure"]["flag"], "CV_TOO_MUCH_WORK");
+  EXPECT_GT(summary["failure"]["step_size_s"].get<double>(), 0);
+}
+
+TEST(CliTest, ParamsJsonPrintsTheEffectiveSet) {
+  const ProcessResult r = RunHehpaEmu({"params", "--json", "--set", "mu_d0=0.471", "--duration", "0.2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto params = nlohmann::json::parse(r.out);
+  EXPECT_EQ(params["plant"]["mu_d0"], 0.471);
+  EXPECT_EQ(params["plant"]["m_P"], 75.0);
+  EXPECT_EQ(params["scenario"]["t_end"], 0.2);
+  EXPECT_EQ(params["controller"]["alpha_P"], 5);
+  EXPECT_EQ(params["plant"]["eta_mode"], "constant");
+  EXPECT_TRUE(params.contains("solver"));
+}
+
+TEST(CliTest, BenchJsonReportsStepPercentiles) {
+  const ProcessResult r = RunHehpaEmu({"bench", "--json", "--repeats", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto bench = nlohmann::json::parse(r.out);
+  for (const char* key : {"step_us_p50", "step_us_p99", "step_us_p999", "step_us_max", "scenario_ms"}) {
+    ASSERT_TRUE(bench[key].is_number()) << key;
+    EXPECT_GT(bench[key].get<double>(), 0) << key;
+  }
+  EXPECT_LE(bench["step_us_p50"].get<double>(), bench["step_us_p99"].get<double>());
+  EXPECT_LE(bench["step_us_p99"].get<double>(), bench["step_us_max"].get<double>());
+  EXPECT_EQ(bench["steps"], 2000);
+}
+
+TEST(CliTest, HelpExitsWith0) {
+  const ProcessResult r = RunHehpaEmu({"sim", "--help"});
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_TRUE(Contains(r.out, "--valve-input"));
+}
+
+}  // namespace
+}  // namespace hehpa

@@ -1,0 +1,50 @@
+#pragma once
+// Helpers shared by the tests: temporary directories, running hehpa-emu as a process, reading traces.
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace hehpa::testing {
+
+/// A fresh directory under the system temp dir, removed with the object.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct ProcessResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+/// Runs the built hehpa-emu with `args` (no shell) and captures its output.
+ProcessResult RunHehpaEmu(const std::vector<std::string>& args);
+
+/// The whole file as a string ("" if it cannot be read).
+std::string ReadFile(const std::string& path);
+void WriteFile(const std::string& path, const std::string& text);
+
+/// A trace.csv as columns keyed by name without the unit ("x_P"), in row order.
+struct Trace {
+  std::vector<std::string> header;  ///< the cells as written, "x_P[m]"
+  std::map<std::string, std::vector<double>> columns;
+  std::size_t rows() const { return columns.empty() ? 0 : columns.begin()->second.size(); }
+  const std::vector<double>& operator[](const std::string& name) const { return columns.at(name); }
+};
+Trace ReadTrace(const std::string& path);
+
+/// profiles/params/hehpa_reference.json in the source tree.
+std::string SourcePath(const std::string& relative);
+
+}  // namespace hehpa::testing
