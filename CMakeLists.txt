@@ -14,6 +14,7 @@ option(HEHPA_TSAN "Build everything with ThreadSanitizer" OFF)
 option(HEHPA_WERROR "Treat compiler warnings as errors" OFF)
 option(HEHPA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HEHPA_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(HEHPA_STATIC_CLI "Link hehpa-emu statically (faster start; ignored under sanitizers)" ON)
 
 include(cmake/HehpaBuildOptions.cmake)
 include(cmake/HehpaEmbedFile.cmake)

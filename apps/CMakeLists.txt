@@ -14,3 +14,8 @@ target_link_libraries(hehpa_apps PUBLIC hehpa::controller_ref hehpa::profiles PR
 
 add_executable(hehpa-emu hehpa_emu/main.cpp)
 target_link_libraries(hehpa-emu PRIVATE hehpa::apps)
+# A static executable starts in about half the time (no shared objects to map and relocate), which
+# counts when campaigns start thousands of runs. Sanitizers need the dynamic runtime.
+if(HEHPA_STATIC_CLI AND NOT HEHPA_SANITIZE AND NOT HEHPA_TSAN)
+  target_link_options(hehpa-emu PRIVATE -static)
+endif()

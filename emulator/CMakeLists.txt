@@ -13,6 +13,10 @@ add_library(hehpa_emulator
 add_library(hehpa::emulator ALIAS hehpa_emulator)
 target_include_directories(hehpa_emulator PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                           PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+# SUNDIALS' static archives, so hehpa-emu can be one static executable. Debian's
+# SUNDIALS::sunlinsoldense_static names the *shared* sunmatrixdense as its dependency, which a static
+# link cannot take: that archive is linked by path, ahead of the matrix module it needs.
 target_link_libraries(hehpa_emulator
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json hehpa::build_options
-  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
+  PRIVATE SUNDIALS::cvode_static SUNDIALS::nvecserial_static
+          "$<TARGET_FILE:SUNDIALS::sunlinsoldense_static>" SUNDIALS::sunmatrixdense_static)

@@ -16,7 +16,7 @@ endfunction()
 
 hehpa_add_test(parameters_test hehpa::emulator)
 hehpa_add_test(plant_model_test hehpa::emulator)
-hehpa_add_test(integrator_test hehpa::apps SUNDIALS::arkode SUNDIALS::nvecserial)
+hehpa_add_test(integrator_test hehpa::apps SUNDIALS::arkode_static SUNDIALS::nvecserial_static)
 hehpa_add_test(controller_test hehpa::apps)
 hehpa_add_test(profiles_test hehpa::profiles)
 hehpa_add_test(cli_test nlohmann_json::nlohmann_json)

@@ -246,72 +246,69 @@ struct EnumNames<LinearSolverKind> {
 struct SchemaEntry {
   ParameterInfo info;
   Interval interval;
-  json default_value;
+  nlohmann::json default_value;
 };
 
 class Schema {
  public:
   Schema() {
-    json document;
+    // std::map-backed JSON: lookups are cheap, and the order of the entries comes from the binding,
+    // which lists the keys in the file's order.
+    nlohmann::json document;
     try {
-      document = json::parse(embedded::ReferenceParametersJson());
-    } catch (const json::exception& e) {
+      document = nlohmann::json::parse(embedded::ReferenceParametersJson());
+    } catch (const nlohmann::json::exception& e) {
       throw std::logic_error(std::string("reference parameter file is not valid JSON: ") + e.what());
     }
+    std::size_t schema_keys = 0;
     for (const auto& [section, keys] : document.items()) {
-      if (section.rfind('_', 0) == 0) continue;  // "_about" and other comments
-      for (const auto& [key, entry] : keys.items()) {
-        SchemaEntry e;
-        e.info.section = section;
-        e.info.key = key;
-        e.info.unit = entry.value("unit", "");
-        e.info.range = entry.value("range", "");
-        e.info.source = entry.value("source", "");
-        e.info.note = entry.value("note", "");
-        if (entry.contains("choices")) e.info.choices = entry.at("choices").get<std::vector<std::string>>();
-        if (!e.info.range.empty()) e.interval = ParseInterval(e.info.range, section + "." + key);
-        e.default_value = entry.at("value");
-        index_[key] = entries_.size();
-        entries_.push_back(std::move(e));
-      }
+      if (section.rfind('_', 0) != 0) schema_keys += keys.size();
     }
-    // Join with the code's binding: every field has a schema entry of its kind, and vice versa.
-    std::size_t bound = 0;
     ParameterSet probe;
     VisitParameters(probe, [&](const char* section, const char* key, auto& field) {
       using T = std::decay_t<decltype(field)>;
-      SchemaEntry* e = Find(key);
-      if (e == nullptr || e->info.section != section) {
+      const auto section_it = document.find(section);
+      if (section_it == document.end() || !section_it->contains(key)) {
         throw std::logic_error(std::string("parameter schema has no entry ") + section + "." + key);
       }
-      e->info.kind = KindOf<T>();
-      const bool needs_range = e->info.kind == ParameterInfo::Kind::kReal ||
-                               e->info.kind == ParameterInfo::Kind::kInteger;
-      if (needs_range == e->info.range.empty() ||
-          (e->info.kind == ParameterInfo::Kind::kChoice) == e->info.choices.empty()) {
+      const nlohmann::json& entry = section_it->at(key);
+      SchemaEntry e;
+      e.info.section = section;
+      e.info.key = key;
+      e.info.kind = KindOf<T>();
+      e.info.unit = entry.value("unit", "");
+      e.info.range = entry.value("range", "");
+      e.info.source = entry.value("source", "");
+      e.info.note = entry.value("note", "");
+      if (entry.contains("choices")) e.info.choices = entry.at("choices").get<std::vector<std::string>>();
+      const bool needs_range = e.info.kind == ParameterInfo::Kind::kReal ||
+                               e.info.kind == ParameterInfo::Kind::kInteger;
+      if (needs_range == e.info.range.empty() ||
+          (e.info.kind == ParameterInfo::Kind::kChoice) == e.info.choices.empty()) {
         throw std::logic_error(std::string("parameter schema: ") + section + "." + key +
                                ": range/choices do not fit its type");
       }
-      ++bound;
+      if (!e.info.range.empty()) e.interval = ParseInterval(e.info.range, std::string(section) + "." + key);
+      e.default_value = entry.at("value");
+      index_[key] = entries_.size();
+      entries_.push_back(std::move(e));
     });
-    if (bound != entries_.size()) {
-      for (const auto& e : entries_) {
-        bool found = false;
-        VisitParameters(probe, [&](const char*, const char* key, auto&) { found |= e.info.key == key; });
-        if (!found) {
-          throw std::logic_error("parameter schema entry " + e.info.section + "." + e.info.key +
-                                 " is bound to no field");
+    if (entries_.size() != schema_keys) {
+      for (const auto& [section, keys] : document.items()) {
+        for (const auto& [key, entry] : keys.items()) {
+          if (section.rfind('_', 0) != 0 && Find(key) == nullptr) {
+            throw std::logic_error("parameter schema entry " + section + "." + key + " is bound to no field");
+          }
         }
       }
     }
     for (const auto& e : entries_) infos_.push_back(e.info);
   }
 
-  SchemaEntry* Find(std::string_view key) {
+  const SchemaEntry* Find(std::string_view key) const {
     const auto it = index_.find(std::string(key));
     return it == index_.end() ? nullptr : &entries_[it->second];
   }
-  const SchemaEntry* Find(std::string_view key) const { return const_cast<Schema*>(this)->Find(key); }
   const std::vector<ParameterInfo>& infos() const { return infos_; }
   bool HasSection(std::string_view section) const {
     for (const auto& e : entries_) {
@@ -339,15 +336,15 @@ std::string RangeText(const SchemaEntry& e) {
 
 // Assigns a JSON value to one field, checking type, finiteness and range. `origin` says where the
 // value came from ("parameter file 'x.json'", "--set m_P=3").
-template <class T>
-void AssignJson(T& field, const json& value, const SchemaEntry& e, const std::string& origin) {
+template <class T, class Json>
+void AssignJson(T& field, const Json& value, const SchemaEntry& e, const std::string& origin) {
   const std::string name = "'" + Qualified(e) + "'";
   const auto bad_type = [&](const char* expected) {
     throw ConfigError(origin + ": " + name + " expects " + expected + ", got " + value.dump());
   };
   if constexpr (std::is_same_v<T, double>) {
     if (!value.is_number()) bad_type("a number");
-    const double x = value.get<double>();
+    const double x = value.template get<double>();
     if (!std::isfinite(x)) throw ConfigError(origin + ": " + name + " = " + value.dump() + " is not finite");
     if (!e.interval.Contains(x)) {
       throw ConfigError(origin + ": " + name + " = " + FormatNumber(x) + " is out of range " + RangeText(e));
@@ -355,17 +352,17 @@ void AssignJson(T& field, const json& value, const SchemaEntry& e, const std::st
     field = x;
   } else if constexpr (std::is_same_v<T, int>) {
     if (!value.is_number_integer()) bad_type("an integer");
-    const auto x = value.get<long long>();
+    const auto x = value.template get<long long>();
     if (!e.interval.Contains(static_cast<double>(x))) {
       throw ConfigError(origin + ": " + name + " = " + std::to_string(x) + " is out of range " + RangeText(e));
     }
     field = static_cast<int>(x);
   } else if constexpr (std::is_same_v<T, bool>) {
     if (!value.is_boolean()) bad_type("true or false");
-    field = value.get<bool>();
+    field = value.template get<bool>();
   } else {
     if (!value.is_string()) bad_type("a string");
-    const auto text = value.get<std::string>();
+    const auto text = value.template get<std::string>();
     for (const auto& [enumerator, enum_name] : EnumNames<T>::kNames) {
       if (text == enum_name) {
         field = enumerator;
@@ -412,7 +409,8 @@ json JsonFromText(ParameterInfo::Kind kind, const std::string& text, const std::
 }
 
 // Assigns `value` to the field bound to `key`.
-void AssignByKey(ParameterSet& set, const SchemaEntry& e, const json& value, const std::string& origin) {
+template <class Json>
+void AssignByKey(ParameterSet& set, const SchemaEntry& e, const Json& value, const std::string& origin) {
   VisitParameters(set, [&](const char*, const char* key, auto& field) {
     if (e.info.key == key) AssignJson(field, value, e, origin);
   });
