@@ -7,6 +7,8 @@ add_library(hehpa_emulator
   src/plant_model.cpp
   src/plant_integrator.cpp
   src/plant_runtime.cpp
+  src/sensors.cpp
+  src/realtime.cpp
   src/eigen_dense_solver.cpp
   src/fast_serial_vector.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")

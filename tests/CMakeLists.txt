@@ -20,3 +20,5 @@ hehpa_add_test(integrator_test hehpa::apps SUNDIALS::arkode_static SUNDIALS::nve
 hehpa_add_test(controller_test hehpa::apps)
 hehpa_add_test(profiles_test hehpa::profiles)
 hehpa_add_test(cli_test nlohmann_json::nlohmann_json)
+
+hehpa_add_test(sensors_test hehpa::emulator)

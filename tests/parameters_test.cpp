@@ -60,6 +60,7 @@ TEST(ParametersTest, SchemaCoversEverySectionWithUnitsAndRanges) {
   EXPECT_EQ(per_section["controller"], 47);
   EXPECT_EQ(per_section["scenario"], 17);
   EXPECT_GT(per_section["solver"], 0);
+  EXPECT_EQ(per_section["sensors"], 1 + 6 * 9);  // seed, and six settings of each of nine channels
 }
 
 TEST(ParametersTest, JsonDumpRoundTripsThroughAParameterFile) {

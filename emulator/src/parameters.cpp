@@ -25,6 +25,19 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
+// "<channel>_period_steps" ... for each sensor channel, built once.
+const std::array<std::array<std::string, 6>, kSensorChannelNames.size()>& SensorKeys() {
+  static const auto keys = [] {
+    std::array<std::array<std::string, 6>, kSensorChannelNames.size()> k;
+    for (std::size_t i = 0; i < k.size(); ++i) {
+      const std::string n = kSensorChannelNames[i];
+      k[i] = {n + "_period_steps", n + "_noise", n + "_quantum", n + "_min", n + "_max", n + "_latency_steps"};
+    }
+    return k;
+  }();
+  return keys;
+}
+
 // The binding between keys and fields: visits every field of a ParameterSet with its section and key.
 // It is the only place that lists the keys in code; the schema file holds everything else.
 template <class Set, class Visitor>
@@ -174,6 +187,19 @@ void VisitParameters(Set& s, Visitor&& v) {
   v("solver", "max_order", so.max_order);
   v("solver", "linear_solver", so.linear_solver);
   v("solver", "restart_on_input_change", so.restart_on_input_change);
+
+  auto& se = s.sensors;
+  v("sensors", "seed", se.seed);
+  const auto& keys = SensorKeys();
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    auto& channel = se.channels[i];
+    v("sensors", keys[i][0].c_str(), channel.period_steps);
+    v("sensors", keys[i][1].c_str(), channel.noise);
+    v("sensors", keys[i][2].c_str(), channel.quantum);
+    v("sensors", keys[i][3].c_str(), channel.min);
+    v("sensors", keys[i][4].c_str(), channel.max);
+    v("sensors", keys[i][5].c_str(), channel.latency_steps);
+  }
 }
 
 template <class T>
@@ -449,7 +475,7 @@ void ApplyParameterFile(ParameterSet& set, const std::string& path) {
     if (section.rfind('_', 0) == 0) continue;  // comments such as "_about"
     if (!schema.HasSection(section)) {
       throw ConfigError(origin + ": unknown section '" + section +
-                        "' (sections: plant, controller, scenario, solver)");
+                        "' (sections: plant, controller, scenario, solver, sensors)");
     }
     if (!keys.is_object()) throw ConfigError(origin + ": section '" + section + "' must be an object");
     for (const auto& [key, entry] : keys.items()) {
@@ -535,6 +561,12 @@ void ValidateParameterSet(const ParameterSet& set) {
   const auto& s = set.scenario;
   require(s.pulse_t_on <= s.pulse_t_off, "'scenario.pulse_t_on' = " + n(s.pulse_t_on) +
                                              " must not be after 'scenario.pulse_t_off' = " + n(s.pulse_t_off));
+  for (std::size_t i = 0; i < kSensorChannelNames.size(); ++i) {
+    const auto& channel = set.sensors.channels[i];
+    const std::string name = kSensorChannelNames[i];
+    require(channel.min < channel.max, "'sensors." + name + "_min' = " + n(channel.min) +
+                                           " must be below 'sensors." + name + "_max' = " + n(channel.max));
+  }
 }
 
 nlohmann::ordered_json ParameterSetToJson(const ParameterSet& set) {

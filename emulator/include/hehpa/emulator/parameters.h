@@ -8,6 +8,7 @@
 // set and the schema every other parameter file and every --set override is validated against.
 // SI units throughout; pressures are gauge (tank = 0).
 
+#include <array>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -165,11 +166,30 @@ struct SolverParameters {
   bool restart_on_input_change = true;  ///< CVodeReInit where a held input changes
 };
 
+/// One sensor channel: what stands between the true value and the reading. Ideal by default.
+struct SensorChannelParameters {
+  int period_steps = 1;    ///< I/O steps between samples (held in between)
+  double noise = 0;        ///< standard deviation of Gaussian noise [unit of the signal]
+  double quantum = 0;      ///< quantization step, 0: none
+  double min = -1e15;      ///< measuring range, saturates
+  double max = 1e15;
+  int latency_steps = 0;   ///< steps between sampling and reporting
+};
+
+/// The sensor channels, in the order of PlantMeasurement's fields.
+inline constexpr std::array<const char*, 9> kSensorChannelNames = {"a_P", "v_P", "x_P", "p_B", "p_S",
+                                                                   "x_SV", "dx_SV", "x_PC", "dx_PC"};
+struct SensorParameters {
+  int seed = 1;
+  std::array<SensorChannelParameters, kSensorChannelNames.size()> channels;
+};
+
 struct ParameterSet {
   PlantParameters plant;
   ControllerParameters controller;
   ScenarioParameters scenario;
   SolverParameters solver;
+  SensorParameters sensors;
 };
 
 /// What the schema says of one parameter key.
@@ -192,7 +212,7 @@ ParameterSet ReferenceParameters();
 const std::vector<ParameterInfo>& ParameterSchema();
 
 /// Applies a parameter file over `set`. The file has the layout of the reference file: sections
-/// (plant, controller, scenario, solver) of keys, each either a bare value or an object with
+/// (plant, controller, scenario, solver, sensors) of keys, each either a bare value or an object with
 /// "value" and optionally "unit" (must match the schema), "range" (must match), "source", "note".
 /// Keys a file leaves out keep their value. Throws ConfigError naming the file, key and value.
 void ApplyParameterFile(ParameterSet& set, const std::string& path);

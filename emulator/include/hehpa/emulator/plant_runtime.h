@@ -12,6 +12,10 @@
 
 namespace hehpa {
 
+/// t_k [s] of a fixed step of `step_ns`: k * step correctly rounded, never accumulated. Every node
+/// (plant, controller on the bus) computes step times with this, so they agree bit for bit.
+inline double TimeOfStep(std::int64_t k, std::int64_t step_ns) { return static_cast<double>(k * step_ns) / 1e9; }
+
 /// Phi_D as the sum of every force source (scenario disturbance, fault pulses, ...).
 class ForceSum final : public ExternalForce {
  public:
@@ -38,7 +42,7 @@ class PlantRuntime {
   std::int64_t step_index() const { return step_index_; }
   /// t_k [s], computed from the index so it never drifts.
   double time() const { return TimeOfStep(step_index_); }
-  double TimeOfStep(std::int64_t k) const { return static_cast<double>(k * step_ns_) / 1e9; }
+  double TimeOfStep(std::int64_t k) const { return hehpa::TimeOfStep(k, step_ns_); }
   const PlantState& state() const { return integrator_.state(); }
   const PlantModel& model() const { return integrator_.model(); }
 

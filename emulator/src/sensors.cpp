@@ -1,0 +1,67 @@
+#include "hehpa/emulator/sensors.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hehpa {
+namespace {
+
+constexpr double PlantMeasurement::*kFields[] = {
+    &PlantMeasurement::a_P,   &PlantMeasurement::v_P,  &PlantMeasurement::x_P,
+    &PlantMeasurement::p_B,   &PlantMeasurement::p_S,  &PlantMeasurement::x_SV,
+    &PlantMeasurement::dx_SV, &PlantMeasurement::x_PC, &PlantMeasurement::dx_PC,
+};
+static_assert(std::size(kFields) == kSensorChannelNames.size());
+
+// splitmix64: independent streams from one seed.
+std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t channel) {
+  std::uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (channel + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
+
+double PlantMeasurement::* SensorChannelField(std::size_t channel) { return kFields[channel]; }
+
+SensorBank::SensorBank(const SensorParameters& parameters) : parameters_(parameters) {
+  channels_.resize(kSensorChannelNames.size());
+  for (std::size_t i = 0; i < channels_.size(); ++i) {
+    channels_[i].noise.seed(StreamSeed(static_cast<std::uint64_t>(parameters.seed), i));
+    channels_[i].history.reserve(static_cast<std::size_t>(parameters.channels[i].latency_steps) + 1);
+  }
+}
+
+void SensorBank::SetParameters(const SensorParameters& parameters) { parameters_ = parameters; }
+
+double SensorBank::Gaussian(Channel& channel) {
+  // Box-Muller from the 53-bit uniforms of mt19937_64: the same numbers on every platform (the
+  // standard leaves std::normal_distribution's algorithm open).
+  const double u1 = static_cast<double>(channel.noise() >> 11) * 0x1.0p-53;
+  const double u2 = static_cast<double>(channel.noise() >> 11) * 0x1.0p-53;
+  return std::sqrt(-2.0 * std::log(1.0 - u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+}
+
+PlantMeasurement SensorBank::Read(std::int64_t k, const PlantMeasurement& truth) {
+  PlantMeasurement reading = truth;
+  for (std::size_t i = 0; i < channels_.size(); ++i) {
+    const SensorChannelParameters& p = parameters_.channels[i];
+    Channel& c = channels_[i];
+    if (k % p.period_steps == 0) {
+      double value = truth.*kFields[i];
+      if (p.noise > 0) value += p.noise * Gaussian(c);
+      value = std::clamp(value, p.min, p.max);
+      if (p.quantum > 0) value = std::round(value / p.quantum) * p.quantum;
+      c.held = value;
+    }
+    const auto depth = static_cast<std::size_t>(p.latency_steps) + 1;
+    if (c.history.size() != depth) c.history.assign(depth, c.held);  // (re)filled with the current reading
+    c.history[static_cast<std::size_t>(k) % depth] = c.held;
+    // The reading latency_steps ago is the slot the next step will overwrite.
+    reading.*kFields[i] = c.history[static_cast<std::size_t>(k + 1) % depth];
+  }
+  return reading;
+}
+
+}  // namespace hehpa
