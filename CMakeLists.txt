@@ -15,6 +15,7 @@ option(HEHPA_WERROR "Treat compiler warnings as errors" OFF)
 option(HEHPA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HEHPA_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(HEHPA_STATIC_CLI "Link hehpa-emu statically (faster start; ignored under sanitizers)" ON)
+option(HEHPA_FUZZ "Build the libFuzzer targets (clang; implies coverage instrumentation of the libraries)" OFF)
 
 include(cmake/HehpaBuildOptions.cmake)
 include(cmake/HehpaEmbedFile.cmake)
@@ -24,8 +25,9 @@ find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixd
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 
-# Dependencies point inward: apps -> {controller_ref, profiles} -> emulator.
+# Dependencies point inward: apps -> {controller_ref, profiles, io_bridge} -> emulator.
 add_subdirectory(emulator)
+add_subdirectory(io_bridge)
 add_subdirectory(profiles)
 add_subdirectory(controller_ref)
 add_subdirectory(apps)
@@ -38,4 +40,7 @@ endif()
 if(HEHPA_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+if(HEHPA_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

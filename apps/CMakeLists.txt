@@ -4,18 +4,28 @@ hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/plot_trace_script.cpp"
 
 add_library(hehpa_apps
   src/session.cpp
+  src/async_sink.cpp
+  src/bus_driver.cpp
+  src/controller_node.cpp
   src/trace.cpp
   src/plots.cpp
+  src/cli_common.cpp
   src/cli.cpp
+  src/ctrl_cli.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/plot_trace_script.cpp")
 add_library(hehpa::apps ALIAS hehpa_apps)
 target_include_directories(hehpa_apps PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(hehpa_apps PUBLIC hehpa::controller_ref hehpa::profiles PRIVATE CLI11::CLI11)
+find_package(Threads REQUIRED)
+target_link_libraries(hehpa_apps PUBLIC hehpa::controller_ref hehpa::profiles hehpa::io_bridge Threads::Threads
+                                 PRIVATE CLI11::CLI11)
 
 add_executable(hehpa-emu hehpa_emu/main.cpp)
 target_link_libraries(hehpa-emu PRIVATE hehpa::apps)
+add_executable(hehpa-ctrl hehpa_ctrl/main.cpp)
+target_link_libraries(hehpa-ctrl PRIVATE hehpa::apps)
 # A static executable starts in about half the time (no shared objects to map and relocate), which
 # counts when campaigns start thousands of runs. Sanitizers need the dynamic runtime.
 if(HEHPA_STATIC_CLI AND NOT HEHPA_SANITIZE AND NOT HEHPA_TSAN)
   target_link_options(hehpa-emu PRIVATE -static)
+  target_link_options(hehpa-ctrl PRIVATE -static)
 endif()

@@ -5,13 +5,16 @@ add_library(hehpa_test_support STATIC test_support.cpp)
 target_link_libraries(hehpa_test_support PUBLIC GTest::gtest GTest::gmock hehpa::build_options)
 target_compile_definitions(hehpa_test_support PUBLIC
   HEHPA_EMU_PATH="$<TARGET_FILE:hehpa-emu>"
+  HEHPA_CTRL_PATH="$<TARGET_FILE:hehpa-ctrl>"
   HEHPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# hehpa_add_test(name libraries... [LABELS label...])
 function(hehpa_add_test name)
+  cmake_parse_arguments(TEST "" "" "LABELS" ${ARGN})
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE hehpa_test_support GTest::gmock_main ${ARGN})
-  add_dependencies(${name} hehpa-emu)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  target_link_libraries(${name} PRIVATE hehpa_test_support GTest::gmock_main ${TEST_UNPARSED_ARGUMENTS})
+  add_dependencies(${name} hehpa-emu hehpa-ctrl)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${TEST_LABELS}")
 endfunction()
 
 hehpa_add_test(parameters_test hehpa::emulator)
@@ -20,5 +23,11 @@ hehpa_add_test(integrator_test hehpa::apps SUNDIALS::arkode_static SUNDIALS::nve
 hehpa_add_test(controller_test hehpa::apps)
 hehpa_add_test(profiles_test hehpa::profiles)
 hehpa_add_test(cli_test nlohmann_json::nlohmann_json)
-
+hehpa_add_test(codec_test hehpa::io_bridge)
+hehpa_add_test(dbc_test hehpa::io_bridge)
+hehpa_add_test(protocol_test hehpa::apps)
 hehpa_add_test(sensors_test hehpa::emulator)
+hehpa_add_test(async_sink_test hehpa::apps)
+# On a real kernel CAN stack: vcan0 must exist (scripts/vcan-tests.sh provides it, in UML if need be).
+hehpa_add_test(socketcan_test hehpa::io_bridge LABELS vcan)
+hehpa_add_test(vcan_cli_test nlohmann_json::nlohmann_json LABELS vcan)

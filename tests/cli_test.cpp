@@ -163,6 +163,60 @@ TEST(CliTest, BenchJsonReportsStepPercentiles) {
   EXPECT_EQ(bench["steps"], 2000);
 }
 
+TEST(CliTest, NoisySensorsAreDeterministicToo) {
+  TempDir dir;
+  const std::vector<std::string> noisy = {"sim", "--set", "sensors.x_P_noise=1e-6", "--set", "sensors.p_B_noise=2000",
+                                          "--set", "sensors.p_B_quantum=500", "--set", "sensors.a_P_latency_steps=2"};
+  auto a = noisy, b = noisy;
+  a.insert(a.end(), {"--out", dir / "a"});
+  b.insert(b.end(), {"--out", dir / "b"});
+  ASSERT_EQ(RunHehpaEmu(a).exit_code, 0);
+  ASSERT_EQ(RunHehpaEmu(b).exit_code, 0);
+  EXPECT_EQ(ReadFile(dir / "a/trace.csv"), ReadFile(dir / "b/trace.csv"));
+  ASSERT_EQ(RunHehpaEmu({"sim", "--out", dir / "ideal"}).exit_code, 0);
+  EXPECT_NE(ReadFile(dir / "a/trace.csv"), ReadFile(dir / "ideal/trace.csv"));  // the noise acted
+}
+
+TEST(CliTest, RealtimeSimReportsLatencyAndExecutionPercentiles) {
+  TempDir dir;
+  const ProcessResult r =
+      RunHehpaEmu({"sim", "--mode", "realtime", "--on-overrun", "warn", "--duration", "0.05", "--out", dir / "rt"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "rt/summary.json"));
+  const auto& rt = summary["realtime"];
+  EXPECT_EQ(rt["steps"], 500);
+  for (const char* series : {"wake_latency_us", "execution_us"}) {
+    for (const char* q : {"p50", "p99", "p999", "max"}) EXPECT_TRUE(rt[series][q].is_number()) << series << q;
+  }
+  EXPECT_TRUE(rt["overruns"].is_number());
+  EXPECT_TRUE(Contains(r.out, "rt wake-up"));
+  EXPECT_EQ(ReadTrace(dir / "rt/trace.csv").rows(), 501u);  // written off the real-time thread, complete
+}
+
+TEST(CliTest, BusLoadCountsWorstCaseFrames) {
+  const ProcessResult r = RunHehpaEmu({"bus-load", "--bitrate", "1000000", "--data-bitrate", "5000000", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto load = nlohmann::json::parse(r.out);
+  // An 8-byte classic frame is at most 135 bits: 111 + 24 stuff bits. Eight messages every 100 us and
+  // Diagnostics every 10 ms on 1 Mbit/s: 8 * 1.35 + 0.0135 = 10.81 of the bus.
+  for (const auto& m : load["messages"]) EXPECT_EQ(m["classic_bits"], 135);
+  EXPECT_NEAR(load["classic_load"].get<double>(), 8 * 1.35 + 0.0135, 1e-9);
+  EXPECT_LT(load["fd_load"].get<double>(), load["classic_load"].get<double>());
+}
+
+TEST(CliTest, DbcCommandPrintsTheShippedFile) {
+  const ProcessResult r = RunHehpaEmu({"dbc"});
+  ASSERT_EQ(r.exit_code, 0);
+  EXPECT_EQ(r.out, ReadFile(testing::SourcePath("io_bridge/hehpa.dbc")));
+}
+
+TEST(CliTest, RunWithoutACanInterfaceIsAConfigurationError) {
+  TempDir dir;
+  const ProcessResult r = RunHehpaEmu({"run", "--can", "nosuchcan0", "--mode", "lockstep", "--out", dir / "run"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(Contains(r.err, "nosuchcan0")) << r.err;
+}
+
 TEST(CliTest, HelpExitsWith0) {
   const ProcessResult r = RunHehpaEmu({"sim", "--help"});
   EXPECT_EQ(r.exit_code, 0);

@@ -1,6 +1,7 @@
 #include "test_support.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -39,10 +40,9 @@ void WriteFile(const std::string& path, const std::string& text) {
   if (!out) throw std::runtime_error("cannot write " + path);
 }
 
-ProcessResult RunHehpaEmu(const std::vector<std::string>& args) {
-  TempDir capture;
-  const std::string out_path = capture / "stdout", err_path = capture / "stderr";
-  std::vector<std::string> argv_storage = {HEHPA_EMU_PATH};
+BackgroundProcess::BackgroundProcess(const std::string& program, const std::vector<std::string>& args) {
+  const std::string out_path = capture_ / "stdout", err_path = capture_ / "stderr";
+  std::vector<std::string> argv_storage = {program};
   argv_storage.insert(argv_storage.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& a : argv_storage) argv.push_back(a.data());
@@ -53,17 +53,31 @@ ProcessResult RunHehpaEmu(const std::vector<std::string>& args) {
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   pid_t pid = 0;
-  const int error = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  const int error = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
-  if (error != 0) throw std::runtime_error("cannot start " + argv_storage[0]);
+  if (error != 0) throw std::runtime_error("cannot start " + program);
+  pid_ = pid;
+}
+
+BackgroundProcess::~BackgroundProcess() {
+  if (pid_ > 0) {
+    kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+  }
+}
+
+ProcessResult BackgroundProcess::Wait() {
   int status = 0;
-  waitpid(pid, &status, 0);
+  waitpid(pid_, &status, 0);
+  pid_ = -1;
   ProcessResult result;
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  result.out = ReadFile(out_path);
-  result.err = ReadFile(err_path);
+  result.out = ReadFile(capture_ / "stdout");
+  result.err = ReadFile(capture_ / "stderr");
   return result;
 }
+
+ProcessResult RunHehpaEmu(const std::vector<std::string>& args) { return BackgroundProcess(HEHPA_EMU_PATH, args).Wait(); }
 
 Trace ReadTrace(const std::string& path) {
   std::ifstream in(path);

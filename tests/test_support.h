@@ -31,6 +31,21 @@ struct ProcessResult {
 /// Runs the built hehpa-emu with `args` (no shell) and captures its output.
 ProcessResult RunHehpaEmu(const std::vector<std::string>& args);
 
+/// A program started in the background (no shell); Wait() returns its exit status and output. Killed
+/// if still running when destroyed.
+class BackgroundProcess {
+ public:
+  BackgroundProcess(const std::string& program, const std::vector<std::string>& args);
+  ~BackgroundProcess();
+  BackgroundProcess(const BackgroundProcess&) = delete;
+  BackgroundProcess& operator=(const BackgroundProcess&) = delete;
+  ProcessResult Wait();
+
+ private:
+  TempDir capture_;
+  int pid_ = -1;
+};
+
 /// The whole file as a string ("" if it cannot be read).
 std::string ReadFile(const std::string& path);
 void WriteFile(const std::string& path, const std::string& text);

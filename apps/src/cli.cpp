@@ -6,199 +6,121 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
-
+#include "cli_common.h"
+#include "hehpa/apps/async_sink.h"
+#include "hehpa/apps/bus_driver.h"
 #include "hehpa/apps/plots.h"
 #include "hehpa/apps/session.h"
 #include "hehpa/apps/trace.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
+#include "hehpa/io_bridge/bus_load.h"
+#include "hehpa/io_bridge/dbc.h"
 
 namespace hehpa {
 namespace {
 
-using json = nlohmann::ordered_json;
+using cli::json;
 namespace fs = std::filesystem;
 
-// Options every command that builds a parameter set shares.
-struct ParameterOptions {
-  std::string params_file;
-  std::vector<std::string> overrides;
-  std::string duration_text;  // kept as text so "nan" is caught with the flag named
-  int step_us = 100;
-
-  void AddTo(CLI::App& command, bool with_duration) {
-    command.add_option("--params", params_file, "parameter file (JSON, layout of profiles/params/hehpa_reference.json)");
-    command.add_option("--set", overrides, "override one parameter: key=value or section.key=value (repeatable)")
-        ->allow_extra_args(false);
-    if (with_duration) command.add_option("--duration", duration_text, "run duration [s] (default scenario.t_end)");
-    command.add_option("--step-us", step_us, "fixed I/O step [us]")->check(CLI::Range(1, 1000000));
-  }
-
-  std::int64_t step_ns() const { return static_cast<std::int64_t>(step_us) * 1000; }
-
-  ParameterSet Load() const {
-    ParameterSet set = ReferenceParameters();
-    if (!params_file.empty()) ApplyParameterFile(set, params_file);
-    for (const auto& o : overrides) ApplyParameterOverride(set, o);
-    if (!duration_text.empty()) {
-      double duration = 0;
-      std::istringstream in(duration_text);
-      in >> duration;
-      if (!in || !in.eof() || !std::isfinite(duration) || duration <= 0 || duration > 3600) {
-        throw ConfigError("--duration " + duration_text + ": must be a number of seconds in (0, 3600]");
-      }
-      set.scenario.t_end = duration;
-    }
-    ValidateParameterSet(set);
-    return set;
-  }
+// What a sim or run writes, and how it ended.
+struct RunOutputs {
+  json summary;
+  int exit_code = kExitSuccess;
 };
 
-std::string Milliseconds(const json& seconds) {
-  if (!seconds.is_number()) return "-";
-  char text[32];
-  std::snprintf(text, sizeof text, "%.2f", seconds.get<double>() * 1e3);
-  return text;
-}
-
-std::string Scaled(const json& value, double factor, const char* format = "%.4g") {
-  if (!value.is_number()) return "-";
-  char text[32];
-  std::snprintf(text, sizeof text, format, value.get<double>() * factor);
-  return text;
-}
-
-// The readable summary on the terminal: one column per run.
-void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, json>>& runs) {
-  const json& first = runs.front().second;
-  const json& run = first["run"];
-  out << "HEHPA run: profile " << run["profile"].get<std::string>() << ", "
-      << FormatNumber(run["duration_s"].get<double>()) << " s at " << FormatNumber(run["step_us"].get<double>())
-      << " us steps, disturbance " << (run["disturbance"].get<bool>() ? "on" : "off") << "\n";
-  struct Line {
-    const char* label;
-    std::string (*cell)(const json&);
-  };
-  const Line lines[] = {
-      {"acceleration error RMS [m/s^2]", [](const json& s) { return Scaled(s["tracking"]["acceleration"]["rms"], 1); }},
-      {"acceleration error max [m/s^2]",
-       [](const json& s) { return Scaled(s["tracking"]["acceleration"].value("max_abs", json()), 1); }},
-      {"acceleration 5% settling [ms]",
-       [](const json& s) { return Milliseconds(s["tracking"]["acceleration"].value("settling_time_s", json())); }},
-      {"velocity error RMS [mm/s]", [](const json& s) { return Scaled(s["tracking"]["velocity"]["rms"], 1e3); }},
-      {"position error RMS [um]", [](const json& s) { return Scaled(s["tracking"]["position"]["rms"], 1e6); }},
-      {"brake pressure error RMS [bar]",
-       [](const json& s) { return Scaled(s["tracking"]["brake_pressure"]["rms"], 1e-5); }},
-      {"brake pressure 5% settling [ms]",
-       [](const json& s) { return Milliseconds(s["tracking"]["brake_pressure"].value("settling_time_s", json())); }},
-      {"servo spool 5% settling [ms]",
-       [](const json& s) { return Milliseconds(s["tracking"]["servo_spool"].value("settling_time_s", json())); }},
-      {"supply pressure error RMS [bar]",
-       [](const json& s) { return Scaled(s["tracking"]["supply_pressure"]["rms"], 1e-5); }},
-      {"disturbance recovery [ms]",
-       [](const json& s) { return s["disturbance"].is_object() ? Milliseconds(s["disturbance"]["recovery_s"]) : "-"; }},
-      {"release recovery [ms]",
-       [](const json& s) {
-         return s["disturbance"].is_object() ? Milliseconds(s["disturbance"]["release_recovery_s"]) : "-";
-       }},
-      {"solver steps / rhs / jac",
-       [](const json& s) {
-         const json& v = s["solver"];
-         return std::to_string(v["steps"].get<long>()) + "/" + std::to_string(v["rhs_evaluations"].get<long>()) +
-                "/" + std::to_string(v["jacobian_evaluations"].get<long>());
-       }},
-      {"error-test / convergence fails",
-       [](const json& s) {
-         const json& v = s["solver"];
-         return std::to_string(v["error_test_failures"].get<long>()) + "/" +
-                std::to_string(v["nonlinear_convergence_failures"].get<long>());
-       }},
-      {"wall time [ms]", [](const json& s) { return Milliseconds(s["wall_time_s"]); }},
-  };
-  char text[160];
-  std::snprintf(text, sizeof text, "  %-34s", "");
-  out << text;
-  for (const auto& [label, summary] : runs) {
-    std::snprintf(text, sizeof text, "%16s", label.c_str());
-    out << text;
-  }
-  out << "\n";
-  for (const Line& line : lines) {
-    std::snprintf(text, sizeof text, "  %-34s", line.label);
-    out << text;
-    for (const auto& [label, summary] : runs) {
-      std::snprintf(text, sizeof text, "%16s", line.cell(summary).c_str());
-      out << text;
-    }
-    out << "\n";
-  }
-}
-
-void WriteJsonFile(const fs::path& path, const json& value) {
-  std::ofstream out(path);
-  out << value.dump(1) << "\n";
-  if (!out) throw SetupError("writing '" + path.string() + "' failed");
-}
-
-struct SimOptions {
-  ParameterOptions parameters;
+// Options of the outputs and of the run's shape that sim and run share.
+struct RunOptions {
+  cli::ParameterOptions parameters;
   std::string profile = "sine";
-  std::string controller = "ftsmc";
-  std::string valve_input;
   std::string disturbance = "on";
   std::string out_dir;
-  bool plots = false;
-  bool compare = false;
-};
+  std::string trace = "full";
+  std::string on_overrun = "halt";
+  int spin_us = 30;
 
-struct RunOutcome {
-  json summary;
-  bool solver_failed = false;
-};
-
-RunOutcome RunOne(const SimOptions& options, const ParameterSet& set, const std::string& controller,
-                  const AccelerationProfile& profile, const std::shared_ptr<const ValveInputSchedule>& schedule,
-                  const fs::path& dir) {
-  fs::create_directories(dir);
-  SessionConfig config;
-  config.step_ns = options.parameters.step_ns();
-  config.duration_s = set.scenario.t_end;
-  config.disturbance = options.disturbance == "on";
-  std::unique_ptr<ValveDriver> driver;
-  if (controller == "none") {
-    driver = std::make_unique<ScheduleDriver>(schedule);
-  } else {
-    driver = std::make_unique<InProcessControllerDriver>(
-        controller == "ftsmc" ? ControllerKind::kFtsmc : ControllerKind::kSmc, set, config.step_ns);
+  void AddTo(CLI::App& command) {
+    parameters.AddTo(command, true);
+    command.add_option("--profile", profile, "sine, pulse, or a CSV file with columns t[s],a_T[m/s^2]");
+    command.add_option("--disturbance", disturbance, "composite disturbance Phi_D: on or off")
+        ->check(CLI::IsMember({"on", "off"}));
+    command.add_option("--out", out_dir, "output directory (trace.csv, summary.json, plots/)")->required();
+    command.add_option("--trace", trace, "full: write trace.csv; off: summary only (long real-time runs)")
+        ->check(CLI::IsMember({"full", "off"}));
+    command.add_option("--on-overrun", on_overrun, "real time: halt at the first missed deadline, or warn")
+        ->check(CLI::IsMember({"halt", "warn"}));
+    command.add_option("--spin-us", spin_us, "real time: sleep until this long before each deadline, then spin")
+        ->check(CLI::Range(0, 1000000));
   }
-  CsvTraceWriter writer((dir / "trace.csv").string());
+
+  SessionConfig Session(const ParameterSet& set, bool realtime) const {
+    SessionConfig config;
+    config.step_ns = parameters.step_ns();
+    config.duration_s = set.scenario.t_end;
+    config.disturbance = disturbance == "on";
+    config.realtime = realtime;
+    config.on_overrun = on_overrun == "halt" ? OverrunPolicy::kHalt : OverrunPolicy::kWarn;
+    config.spin_ns = static_cast<std::int64_t>(spin_us) * 1000;
+    return config;
+  }
+};
+
+// Runs one session into `dir`: trace.csv (unless --trace off), summary.json, and the messages a user
+// needs on failure. `controller` names the run in the summary.
+RunOutputs RunInto(const RunOptions& options, const ParameterSet& set, const SessionConfig& config,
+                   const std::string& controller, const AccelerationProfile& profile, ValveDriver& driver,
+                   bool controller_internal_columns, const fs::path& dir) {
+  fs::create_directories(dir);
+  std::unique_ptr<CsvTraceWriter> writer;
+  if (options.trace == "full") writer = std::make_unique<CsvTraceWriter>((dir / "trace.csv").string(), controller_internal_columns);
   MetricsRecorder metrics;
-  const SessionResult result = RunSession(set, config, profile, *driver, {&writer, &metrics});
-  writer.Close();
-  RunDescription description{options.profile,       controller,
-                             config.disturbance,    config.duration_s,
-                             config.step_s(),       options.parameters.params_file,
-                             options.parameters.overrides};
-  RunOutcome outcome{SummarizeRun(description, set, metrics, result), result.solver_failed};
-  WriteJsonFile(dir / "summary.json", outcome.summary);
+  metrics.Reserve(static_cast<std::size_t>(StepCount(config.duration_s, config.step_ns)) + 1);
+  std::vector<TraceSink*> sinks = {&metrics};
+  // In real time the trace is formatted and written on a thread of its own, off the step loop.
+  std::unique_ptr<AsyncTraceSink> async_writer;
+  if (writer && config.realtime) async_writer = std::make_unique<AsyncTraceSink>(*writer);
+  if (writer) sinks.push_back(async_writer ? static_cast<TraceSink*>(async_writer.get()) : writer.get());
+  const SessionResult result = RunSession(set, config, profile, driver, sinks);
+  if (async_writer) async_writer->Drain();
+  if (writer) writer->Close();
+  RunDescription description{options.profile, controller, config.disturbance, config.duration_s, config.step_s(),
+                             options.parameters.params_file, options.parameters.overrides};
+  RunOutputs outputs{SummarizeRun(description, set, metrics, result)};
+  const std::string trace_note = writer ? "the trace up to there is in " + (dir / "trace.csv").string() : "";
+  if (result.realtime_environment && !result.realtime_environment->notice.empty()) {
+    std::cerr << "hehpa-emu: real time: " << result.realtime_environment->notice << "\n";
+  }
   if (result.solver_failed) {
     std::cerr << "hehpa-emu: solver failure (" << controller << "): CVODE returned " << result.failure.FlagName()
               << " at t = " << FormatNumber(result.failure.t) << " s, last step size "
               << FormatNumber(result.failure.last_step_size) << " s"
-              << (result.failure.message.empty() ? "" : ": " + result.failure.message) << "\n"
-              << "hehpa-emu: the trace up to the failure is in " << (dir / "trace.csv").string() << "\n";
+              << (result.failure.message.empty() ? "" : ": " + result.failure.message) << "\n";
+    if (!trace_note.empty()) std::cerr << "hehpa-emu: " << trace_note << "\n";
+    outputs.exit_code = kExitSolverFailure;
+  } else if (result.overrun_halted) {
+    std::cerr << "hehpa-emu: real-time deadline missed at t = " << FormatNumber(result.events.back().t)
+              << " s; halted (--on-overrun halt)" << (trace_note.empty() ? "" : "; " + trace_note) << "\n";
+    outputs.exit_code = kExitRealtimeOverrun;
   }
-  return outcome;
+  outputs.summary["out_dir"] = dir.string();
+  return outputs;
 }
+
+// ----- sim -----
+
+struct SimOptions {
+  RunOptions run;
+  std::string controller = "ftsmc";
+  std::string valve_input;
+  std::string mode = "free";
+  bool bus_quantization = false;
+  bool plots = false;
+  bool compare = false;
+};
 
 int RunSim(const SimOptions& options) {
   if (options.compare && options.controller == "none") {
@@ -207,55 +129,153 @@ int RunSim(const SimOptions& options) {
   if (!options.valve_input.empty() && options.controller != "none") {
     throw ConfigError("--valve-input replays recorded inputs open loop; it needs --controller none");
   }
-  const ParameterSet set = options.parameters.Load();
-  StepCount(set.scenario.t_end, options.parameters.step_ns());  // a whole number of steps, checked up front
-  const std::unique_ptr<AccelerationProfile> profile = MakeAccelerationProfile(options.profile, set.scenario);
+  const ParameterSet set = options.run.parameters.Load();
+  StepCount(set.scenario.t_end, options.run.parameters.step_ns());  // a whole number of steps, checked up front
+  const std::unique_ptr<AccelerationProfile> profile = MakeAccelerationProfile(options.run.profile, set.scenario);
   std::shared_ptr<const ValveInputSchedule> schedule;
   if (!options.valve_input.empty()) {
     schedule = std::make_shared<ValveInputSchedule>(ValveInputSchedule::FromCsv(options.valve_input, set.plant));
   }
-  const fs::path out_dir(options.out_dir);
+  const fs::path out_dir(options.run.out_dir);
   std::error_code error;
   fs::create_directories(out_dir, error);
-  if (error) throw ConfigError("--out '" + options.out_dir + "': cannot create the directory: " + error.message());
+  if (error) throw ConfigError("--out '" + options.run.out_dir + "': cannot create the directory: " + error.message());
 
+  const SessionConfig config = options.run.Session(set, options.mode == "realtime");
   const std::vector<std::string> controllers =
       options.compare ? std::vector<std::string>{"ftsmc", "smc"} : std::vector<std::string>{options.controller};
   std::vector<std::pair<std::string, json>> summaries;
   std::vector<std::pair<std::string, std::string>> traces;
-  bool solver_failed = false;
+  int exit_code = kExitSuccess;
   for (const auto& controller : controllers) {
     const fs::path dir = options.compare ? out_dir / controller : out_dir;
-    RunOutcome outcome = RunOne(options, set, controller, *profile, schedule, dir);
-    solver_failed |= outcome.solver_failed;
-    summaries.emplace_back(controller, std::move(outcome.summary));
-    traces.emplace_back(controller, (dir / "trace.csv").string());
+    std::unique_ptr<ValveDriver> driver;
+    if (controller == "none") {
+      driver = std::make_unique<ScheduleDriver>(schedule);
+    } else {
+      driver = std::make_unique<InProcessControllerDriver>(
+          controller == "ftsmc" ? ControllerKind::kFtsmc : ControllerKind::kSmc, set, config.step_ns);
+    }
+    std::unique_ptr<ValveDriver> quantized;
+    if (options.bus_quantization) quantized = std::make_unique<BusQuantizingDriver>(*driver);
+    RunOutputs outputs = RunInto(options.run, set, config, controller, *profile, quantized ? *quantized : *driver,
+                                 /*controller_internal_columns=*/true, dir);
+    outputs.summary["run"]["mode"] = options.mode;
+    outputs.summary["run"]["bus_quantization"] = options.bus_quantization;
+    cli::WriteJsonFile(dir / "summary.json", outputs.summary);
+    if (outputs.exit_code != kExitSuccess) exit_code = outputs.exit_code;
+    summaries.emplace_back(controller, std::move(outputs.summary));
+    if (options.run.trace == "full") traces.emplace_back(controller, (dir / "trace.csv").string());
   }
   if (options.compare) {
     json combined;
     for (const auto& [label, summary] : summaries) combined[label] = summary;
-    WriteJsonFile(out_dir / "compare.json", combined);
+    cli::WriteJsonFile(out_dir / "compare.json", combined);
   }
-  PrintSummary(std::cout, summaries);
-  for (const auto& [label, trace] : traces) {
-    std::cout << "  trace " << trace << "\n";
-  }
+  cli::PrintSummary(std::cout, summaries);
+  for (const auto& [label, trace] : traces) std::cout << "  trace " << trace << "\n";
   if (options.plots) {
+    if (traces.empty()) throw ConfigError("--plots needs a trace: drop --trace off");
     RenderPlots((out_dir / "plots").string(), traces);
     std::cout << "  plots " << (out_dir / "plots").string() << "/ (acceleration.png, overview.png, ...)\n";
   }
-  return solver_failed ? kExitSolverFailure : kExitSuccess;
+  return exit_code;
 }
 
-int RunParams(const ParameterOptions& options, bool as_json) {
+// ----- run (the plant as a bus node) -----
+
+struct BusRunOptions {
+  RunOptions run;
+  cli::CanOptions can;
+  std::string mode;
+  double watchdog_ms = 0;  // 0: 2.5 periods of ValveCommand
+  double start_timeout_s = 30;
+  double lockstep_timeout_s = 10;
+  double bitrate = 0;
+  double data_bitrate = 2e6;
+};
+
+void WarnAboutBusLoad(const BusRunOptions& options) {
+  if (options.bitrate <= 0) return;  // vcan has no bit rate; a bench bus does (--bitrate)
+  const bus::BusLoadReport load = bus::ComputeBusLoad(bus::BusSchema::Builtin(), options.bitrate, options.data_bitrate);
+  const double used = options.can.fd ? load.fd_load : load.classic_load;
+  if (used > 0.7) {
+    std::cerr << "hehpa-emu: warning: the schema's cyclic messages need " << FormatNumber(std::round(used * 1000) / 10)
+              << "% of a " << FormatNumber(options.bitrate) << " bit/s bus" << (options.can.fd ? " (CAN FD)" : "")
+              << " (worst-case stuffing), above 70%; see hehpa-emu bus-load\n";
+  }
+}
+
+int RunBus(const BusRunOptions& options) {
+  const ParameterSet set = options.run.parameters.Load();
+  StepCount(set.scenario.t_end, options.run.parameters.step_ns());
+  const std::unique_ptr<AccelerationProfile> profile = MakeAccelerationProfile(options.run.profile, set.scenario);
+  WarnAboutBusLoad(options);
+  BusDriverOptions driver_options;
+  driver_options.mode = options.mode == "realtime" ? bus::RunMode::kRealtime : bus::RunMode::kLockstep;
+  driver_options.step_ns = options.run.parameters.step_ns();
+  // The controller answers every sample, so its command period is the I/O step, or the schema's cycle
+  // time if that is longer.
+  const double command_period_s =
+      std::max(bus::BusSchema::Builtin().Message("ValveCommand").cycle_time_us * 1e-6,
+               static_cast<double>(driver_options.step_ns) / 1e9);
+  driver_options.watchdog_s = options.watchdog_ms > 0 ? options.watchdog_ms * 1e-3 : 2.5 * command_period_s;
+  driver_options.start_timeout_s = options.start_timeout_s;
+  driver_options.lockstep_timeout_s = options.lockstep_timeout_s;
+
+  std::unique_ptr<bus::CanController> can;
+  try {
+    can = options.can.Open();
+  } catch (const bus::TransportError& e) {
+    throw ConfigError(e.what());  // a missing or unsuitable interface is a configuration error
+  }
+  BusValveDriver driver(*can, driver_options);
+  const SessionConfig config = options.run.Session(set, driver_options.mode == bus::RunMode::kRealtime);
+  const fs::path dir(options.run.out_dir);
+  RunOutputs outputs = RunInto(options.run, set, config, "bus", *profile, driver, /*controller_internal_columns=*/false, dir);
+
+  json rejected;
+  for (int r = 0; r < bus::kRejectReasonCount; ++r) {
+    rejected[std::string(bus::ToString(static_cast<bus::RejectReason>(r)))] = driver.rejections().by_reason[static_cast<std::size_t>(r)];
+  }
+  const bus::TransportStatistics t = can->statistics();
+  outputs.summary["run"]["mode"] = options.mode;
+  outputs.summary["bus"] = {{"interface", options.can.interface},
+                            {"can_fd", options.can.fd},
+                            {"watchdog_s", driver_options.watchdog_s},
+                            {"watchdog_trips", driver.watchdog_trips()},
+                            {"rejected_total", driver.rejections().total()},
+                            {"rejected", rejected},
+                            {"send_drops", driver.send_drops()},
+                            {"transport",
+                             {{"sent", t.sent},
+                              {"received", t.received},
+                              {"dropped_no_buffer", t.dropped_no_buffer},
+                              {"rx_queue_overflows", t.rx_queue_overflows},
+                              {"error_frames", t.error_frames},
+                              {"malformed_reads", t.malformed_reads},
+                              {"send_failures", t.send_failures}}}};
+  cli::WriteJsonFile(dir / "summary.json", outputs.summary);
+  cli::PrintSummary(std::cout, {{options.mode, outputs.summary}});
+  if (options.run.trace == "full") std::cout << "  trace " << (dir / "trace.csv").string() << "\n";
+  if (driver.lost_controller()) {
+    std::cerr << "hehpa-emu: " << driver.stop_reason() << "\n";
+    return kExitBusPeer;
+  }
+  return outputs.exit_code;
+}
+
+// ----- params, bench, bus-load, dbc -----
+
+int RunParams(const cli::ParameterOptions& options, bool as_json) {
   const ParameterSet set = options.Load();
+  const json values = ParameterSetToJson(set);
   if (as_json) {
-    std::cout << ParameterSetToJson(set).dump(1) << "\n";
+    std::cout << values.dump(1) << "\n";
     return kExitSuccess;
   }
-  const json values = ParameterSetToJson(set);
   for (const ParameterInfo& info : ParameterSchema()) {
-    std::printf("%-10s %-18s %-14s %-8s %-16s %s\n", info.section.c_str(), info.key.c_str(),
+    std::printf("%-10s %-22s %-14s %-8s %-16s %s\n", info.section.c_str(), info.key.c_str(),
                 values[info.section][info.key].dump().c_str(), info.unit.c_str(),
                 info.range.empty() ? "" : info.range.c_str(), info.note.c_str());
   }
@@ -280,13 +300,7 @@ class StepTimer final : public TraceSink {
   bool has_last_ = false;
 };
 
-double Percentile(const std::vector<double>& sorted, double q) {
-  if (sorted.empty()) return 0;
-  const auto index = static_cast<std::size_t>(std::ceil(q * static_cast<double>(sorted.size()))) - 1;
-  return sorted[std::min(index, sorted.size() - 1)];
-}
-
-int RunBench(const ParameterOptions& options, int repeats, bool as_json) {
+int RunBench(const cli::ParameterOptions& options, int repeats, bool as_json) {
   const ParameterSet set = options.Load();
   SessionConfig config;
   config.step_ns = options.step_ns();
@@ -301,26 +315,47 @@ int RunBench(const ParameterOptions& options, int repeats, bool as_json) {
     if (result.solver_failed) throw SetupError("bench: the scenario failed: " + result.failure.FlagName());
     scenario_ms.push_back(result.wall_time_s * 1e3);
   }
-  std::vector<double> steps = timer.step_us;
-  std::sort(steps.begin(), steps.end());
-  std::sort(scenario_ms.begin(), scenario_ms.end());
-  json out = {{"step_us_p50", Percentile(steps, 0.5)},
-              {"step_us_p99", Percentile(steps, 0.99)},
-              {"step_us_p999", Percentile(steps, 0.999)},
-              {"step_us_max", steps.empty() ? 0.0 : steps.back()},
-              {"scenario_ms", Percentile(scenario_ms, 0.5)},
-              {"steps", steps.size()},
-              {"repeats", repeats},
-              {"step_us", options.step_us}};
+  const std::size_t steps = timer.step_us.size();
+  const Percentiles step = ComputePercentiles(timer.step_us);
+  const Percentiles scenario = ComputePercentiles(scenario_ms);
+  const json out = {{"step_us_p50", step.p50},     {"step_us_p99", step.p99}, {"step_us_p999", step.p999},
+                    {"step_us_max", step.max},     {"scenario_ms", scenario.p50}, {"steps", steps},
+                    {"repeats", repeats},          {"step_us", options.step_us}};
   if (as_json) {
     std::cout << out.dump() << "\n";
   } else {
-    std::printf("closed-loop step (sine, ftsmc, disturbance on), %zu steps over %d runs:\n", steps.size(), repeats);
-    std::printf("  p50 %.3f us   p99 %.3f us   p99.9 %.3f us   max %.3f us\n", out["step_us_p50"].get<double>(),
-                out["step_us_p99"].get<double>(), out["step_us_p999"].get<double>(), out["step_us_max"].get<double>());
+    std::printf("closed-loop step (sine, ftsmc, disturbance on), %zu steps over %d runs:\n", steps, repeats);
+    std::printf("  p50 %.3f us   p99 %.3f us   p99.9 %.3f us   max %.3f us\n", step.p50, step.p99, step.p999, step.max);
     std::printf("  whole %s s scenario (median of %d): %.3f ms\n", FormatNumber(config.duration_s).c_str(), repeats,
-                out["scenario_ms"].get<double>());
+                scenario.p50);
   }
+  return kExitSuccess;
+}
+
+int RunBusLoad(double bitrate, double data_bitrate, bool as_json) {
+  if (!(bitrate > 0) || !(data_bitrate > 0)) throw ConfigError("--bitrate and --data-bitrate must be positive");
+  const bus::BusLoadReport load = bus::ComputeBusLoad(bus::BusSchema::Builtin(), bitrate, data_bitrate);
+  if (as_json) {
+    json messages = json::array();
+    for (const auto& m : load.messages) {
+      messages.push_back({{"name", m.name}, {"id", m.id}, {"bytes", m.bytes}, {"cycle_time_us", m.cycle_time_us},
+                          {"classic_bits", m.classic_bits}, {"classic_load", m.classic_load}, {"fd_load", m.fd_load}});
+    }
+    std::cout << json{{"bitrate", bitrate}, {"data_bitrate", data_bitrate}, {"classic_load", load.classic_load},
+                      {"fd_load", load.fd_load}, {"messages", messages}}.dump(1) << "\n";
+    return kExitSuccess;
+  }
+  std::printf("bus load at %s bit/s (CAN FD data phase %s bit/s), worst-case bit stuffing\n", FormatNumber(bitrate).c_str(),
+              FormatNumber(data_bitrate).c_str());
+  std::printf("  %-20s %5s %5s %10s %6s %10s %10s\n", "message", "id", "bytes", "cycle [us]", "bits", "classic", "CAN FD");
+  for (const auto& m : load.messages) {
+    std::printf("  %-20s 0x%03X %5d %10d %6d %9.2f%% %9.2f%%\n", m.name.c_str(), m.id, m.bytes, m.cycle_time_us,
+                m.classic_bits, 100 * m.classic_load, 100 * m.fd_load);
+  }
+  std::printf("  %-20s %5s %5s %10s %6s %9.2f%% %9.2f%%\n", "total", "", "", "", "", 100 * load.classic_load,
+              100 * load.fd_load);
+  if (load.classic_load > 0.7) std::printf("  classic CAN: above 70%% of the bus\n");
+  if (load.fd_load > 0.7) std::printf("  CAN FD: above 70%% of the bus\n");
   return kExitSuccess;
 }
 
@@ -332,26 +367,42 @@ int RunHehpaEmu(int argc, char** argv) {
   app.require_subcommand(1);
 
   SimOptions sim;
-  CLI::App* sim_command = app.add_subcommand("sim", "closed- or open-loop run as fast as possible");
-  sim.parameters.AddTo(*sim_command, true);
-  sim_command->add_option("--profile", sim.profile, "sine, pulse, or a CSV file with columns t[s],a_T[m/s^2]");
+  CLI::App* sim_command = app.add_subcommand("sim", "closed- or open-loop run, as fast as possible or in real time");
+  sim.run.AddTo(*sim_command);
   sim_command->add_option("--controller", sim.controller, "ftsmc, smc, or none (open loop)")
       ->check(CLI::IsMember({"ftsmc", "smc", "none"}));
   sim_command->add_option("--valve-input", sim.valve_input,
                           "CSV with columns t[s],u_s[V],u_PC[V], each row held until the next (--controller none)");
-  sim_command->add_option("--disturbance", sim.disturbance, "composite disturbance Phi_D: on or off")
-      ->check(CLI::IsMember({"on", "off"}));
-  sim_command->add_option("--out", sim.out_dir, "output directory (trace.csv, summary.json, plots/)")->required();
+  sim_command->add_option("--mode", sim.mode, "free (as fast as possible) or realtime (paced by the wall clock)")
+      ->check(CLI::IsMember({"free", "realtime"}));
+  sim_command->add_flag("--bus-quantization", sim.bus_quantization,
+                        "pass sensors and commands through the bus codec's scaling, as run over CAN would");
   sim_command->add_flag("--plots", sim.plots, "draw PNG plots into OUT/plots");
   sim_command->add_flag("--compare", sim.compare, "run ftsmc and smc and draw them together");
 
-  ParameterOptions params;
+  BusRunOptions run;
+  CLI::App* run_command = app.add_subcommand("run", "the plant as a node on a CAN bus, with a controller on the other end");
+  run.run.AddTo(*run_command);
+  run.can.AddTo(*run_command, /*required=*/true);
+  run_command->add_option("--mode", run.mode, "realtime (wall clock) or lockstep (each step waits for the controller's tick)")
+      ->check(CLI::IsMember({"realtime", "lockstep"}))
+      ->required();
+  run_command->add_option("--watchdog-ms", run.watchdog_ms,
+                          "command watchdog [ms] (default 2.5 command periods: the I/O step, or ValveCommand's "
+                          "cycle time if longer)")->check(CLI::PositiveNumber);
+  run_command->add_option("--start-timeout", run.start_timeout_s, "seconds to wait for Control(start)")->check(CLI::PositiveNumber);
+  run_command->add_option("--lockstep-timeout", run.lockstep_timeout_s, "seconds to wait for a tick before the controller counts as lost")
+      ->check(CLI::PositiveNumber);
+  run_command->add_option("--bitrate", run.bitrate, "the bench bus's bit rate: warn above 70% load")->check(CLI::PositiveNumber);
+  run_command->add_option("--data-bitrate", run.data_bitrate, "CAN FD data-phase bit rate")->check(CLI::PositiveNumber);
+
+  cli::ParameterOptions params;
   bool params_json = false;
   CLI::App* params_command = app.add_subcommand("params", "print the effective parameter set");
   params.AddTo(*params_command, true);
   params_command->add_flag("--json", params_json, "as {section: {key: value}} in SI");
 
-  ParameterOptions bench;
+  cli::ParameterOptions bench;
   bool bench_json = false;
   int repeats = 20;
   CLI::App* bench_command = app.add_subcommand("bench", "time the closed-loop step and the whole scenario");
@@ -359,21 +410,34 @@ int RunHehpaEmu(int argc, char** argv) {
   bench_command->add_flag("--json", bench_json, "one JSON object");
   bench_command->add_option("--repeats", repeats, "runs of the scenario")->check(CLI::Range(1, 100000));
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help
-    std::cerr << "hehpa-emu: " << e.what() << "\nRun 'hehpa-emu --help' for usage.\n";
-    return kExitUsageError;
-  }
+  double bitrate = 0, data_bitrate = 2e6;
+  bool load_json = false;
+  CLI::App* load_command = app.add_subcommand("bus-load", "the bus contract's load at its cycle times, classic CAN and CAN FD");
+  load_command->add_option("--bitrate", bitrate, "nominal bit rate [bit/s]")->required();
+  load_command->add_option("--data-bitrate", data_bitrate, "CAN FD data-phase bit rate [bit/s]");
+  load_command->add_flag("--json", load_json, "as JSON");
+
+  CLI::App* dbc_command = app.add_subcommand("dbc", "print the bus contract as a DBC file (io_bridge/hehpa.dbc)");
+
+  int exit_code = 0;
+  if (cli::ParseCommandLine(app, argc, argv, "hehpa-emu", exit_code)) return exit_code;
 
   try {
     if (*sim_command) return RunSim(sim);
+    if (*run_command) return RunBus(run);
     if (*params_command) return RunParams(params, params_json);
     if (*bench_command) return RunBench(bench, repeats, bench_json);
+    if (*load_command) return RunBusLoad(bitrate, data_bitrate, load_json);
+    if (*dbc_command) {
+      std::cout << bus::GenerateDbc(bus::BusSchema::Builtin());
+      return kExitSuccess;
+    }
   } catch (const ConfigError& e) {
     std::cerr << "hehpa-emu: " << e.what() << "\n";
     return kExitUsageError;
+  } catch (const BusPeerError& e) {
+    std::cerr << "hehpa-emu: " << e.what() << "\n";
+    return kExitBusPeer;
   } catch (const PlotError& e) {
     std::cerr << "hehpa-emu: plots: " << e.what() << "\n";
     return kExitOtherError;

@@ -60,35 +60,66 @@ ValveInputs ScheduleDriver::Drive(std::int64_t /*k*/, double t, const PlantMeasu
 SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& config,
                          const AccelerationProfile& profile, ValveDriver& driver,
                          const std::vector<TraceSink*>& sinks) {
-  const auto started = std::chrono::steady_clock::now();
   const std::int64_t steps = StepCount(config.duration_s, config.step_ns);
   PlantRuntime runtime(parameters.plant, parameters.solver, config.step_ns,
                        InitialState(parameters.plant, parameters.scenario));
   if (config.disturbance) runtime.AddForce(std::make_shared<TrapezoidDisturbance>(parameters.scenario));
-
+  SensorBank sensors(parameters.sensors);
   SessionResult result;
+  std::optional<RealtimePacer> pacer;
+  if (config.realtime) {
+    result.realtime_environment = PrepareRealtimeProcess(/*priority=*/80);
+    pacer.emplace(config.step_ns, config.spin_ns);
+    pacer->Reserve(static_cast<std::size_t>(steps) + 1);
+  }
+
+  driver.BeforeRun();
+  const auto started = std::chrono::steady_clock::now();
+  if (pacer) pacer->Start();
   TraceRow row;
+  constexpr int kMaxOverrunEvents = 20;  // the count is in the statistics; the log keeps the first ones
+  int overrun_events = 0;
+  const auto take_events = [&] {
+    for (SessionEvent& e : driver.TakeEvents()) result.events.push_back(std::move(e));
+  };
   for (std::int64_t k = 0;; ++k) {
+    if (pacer) pacer->WaitForStep(k);
     row.k = k;
     row.t = runtime.time();
     row.x = runtime.state();
     row.outputs = runtime.Outputs();  // a_P, flows: none of them depends on the valve voltages
     row.Phi_D = runtime.DisturbanceForceAt(row.t);
     row.reference = profile.At(row.t);
-    row.valves = driver.Drive(k, row.t, IdealMeasurement(row.x, row.outputs), row.reference, row.targets);
+    row.measurement = sensors.Read(k, IdealMeasurement(row.x, row.outputs));
+    row.valves = driver.Drive(k, row.t, row.measurement, row.reference, row.targets);
     runtime.SetValveInputs(row.valves);
     for (TraceSink* sink : sinks) sink->Append(row);
     ++result.rows;
-    if (k == steps) break;
+    take_events();
+    result.stop_reason = driver.stop_reason();
+    if (k == steps || !result.stop_reason.empty()) break;
     const AdvanceStatus status = runtime.Step();
     if (!status.ok()) {
       result.solver_failed = true;
       result.failure = status;
       break;
     }
+    if (pacer && pacer->EndStep(k)) {
+      driver.NoteOverrun(k);
+      if (++overrun_events <= kMaxOverrunEvents) {
+        result.events.push_back({row.t, k, "real-time overrun: step " + std::to_string(k) + " finished after its deadline"});
+      }
+      if (config.on_overrun == OverrunPolicy::kHalt) {
+        result.overrun_halted = true;
+        break;
+      }
+    }
   }
+  driver.AfterRun(result.rows - 1);
+  take_events();
   result.solver = runtime.solver_statistics();
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  if (pacer) result.realtime = pacer->ComputeStatistics();
   return result;
 }
 

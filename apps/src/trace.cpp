@@ -33,12 +33,12 @@ constexpr TraceColumn kColumns[] = {
     {"a_T", "m/s^2", [](const TraceRow& r) { return r.reference.a_T; }},
     {"v_T", "m/s", [](const TraceRow& r) { return r.reference.v_T; }},
     {"x_T", "m", [](const TraceRow& r) { return r.reference.x_T; }},
-    {"p_BT", "Pa", [](const TraceRow& r) { return r.targets.p_BT; }},
-    {"dp_BT", "Pa/s", [](const TraceRow& r) { return r.targets.dp_BT; }},
-    {"chi_SVT", "m", [](const TraceRow& r) { return r.targets.chi_SVT; }},
-    {"chi_SVT_cmd", "m", [](const TraceRow& r) { return r.targets.chi_SVT_cmd; }},
-    {"chi_PCT", "m", [](const TraceRow& r) { return r.targets.chi_PCT; }},
-    {"chi_PCT_cmd", "m", [](const TraceRow& r) { return r.targets.chi_PCT_cmd; }},
+    {"p_BT", "Pa", [](const TraceRow& r) { return r.targets.p_BT; }, true},
+    {"dp_BT", "Pa/s", [](const TraceRow& r) { return r.targets.dp_BT; }, true},
+    {"chi_SVT", "m", [](const TraceRow& r) { return r.targets.chi_SVT; }, true},
+    {"chi_SVT_cmd", "m", [](const TraceRow& r) { return r.targets.chi_SVT_cmd; }, true},
+    {"chi_PCT", "m", [](const TraceRow& r) { return r.targets.chi_PCT; }, true},
+    {"chi_PCT_cmd", "m", [](const TraceRow& r) { return r.targets.chi_PCT_cmd; }, true},
     {"p_P", "Pa", [](const TraceRow& r) { return r.outputs.p_P; }},
     {"q_A", "m^3/s", [](const TraceRow& r) { return r.outputs.q_A; }},
     {"q_B", "m^3/s", [](const TraceRow& r) { return r.outputs.q_B; }},
@@ -89,15 +89,18 @@ json OptionalNumber(const std::optional<double>& value) { return value ? json(*v
 
 std::span<const TraceColumn> TraceColumns() { return kColumns; }
 
-CsvTraceWriter::CsvTraceWriter(const std::string& path) : path_(path) {
+CsvTraceWriter::CsvTraceWriter(const std::string& path, bool controller_internal) : path_(path) {
+  for (const TraceColumn& c : kColumns) {
+    if (controller_internal || !c.controller_internal) columns_.push_back(&c);
+  }
   file_ = std::fopen(path.c_str(), "wb");
   if (file_ == nullptr) throw ConfigError("cannot create '" + path + "': " + std::strerror(errno));
   buffer_.reserve(kFlushBytes + 4096);
-  for (std::size_t c = 0; c < std::size(kColumns); ++c) {
+  for (std::size_t c = 0; c < columns_.size(); ++c) {
     if (c > 0) buffer_ += ',';
-    buffer_ += kColumns[c].name;
+    buffer_ += columns_[c]->name;
     buffer_ += '[';
-    buffer_ += kColumns[c].unit;
+    buffer_ += columns_[c]->unit;
     buffer_ += ']';
   }
   buffer_ += '\n';
@@ -112,9 +115,9 @@ CsvTraceWriter::~CsvTraceWriter() {
 
 void CsvTraceWriter::Append(const TraceRow& row) {
   char cell[32];
-  for (std::size_t c = 0; c < std::size(kColumns); ++c) {
+  for (std::size_t c = 0; c < columns_.size(); ++c) {
     if (c > 0) buffer_ += ',';
-    const auto result = std::to_chars(cell, cell + sizeof cell, kColumns[c].value(row));
+    const auto result = std::to_chars(cell, cell + sizeof cell, columns_[c]->value(row));
     buffer_.append(cell, result.ptr);
   }
   buffer_ += '\n';
@@ -134,6 +137,14 @@ void CsvTraceWriter::Close() {
   const bool close_failed = std::fclose(file_) != 0;
   file_ = nullptr;
   if (write_failed_ || close_failed) throw SetupError("writing '" + path_ + "' failed: " + std::strerror(errno));
+}
+
+void MetricsRecorder::Reserve(std::size_t rows) {
+  Series& s = series_;
+  for (auto* v : {&s.t, &s.a_error, &s.a_T, &s.v_error, &s.x_error, &s.p_B_error, &s.p_BT, &s.x_SV_error, &s.chi_SVT,
+                  &s.p_S, &s.x_PC_error, &s.chi_PCT}) {
+    v->reserve(rows);
+  }
 }
 
 void MetricsRecorder::Append(const TraceRow& r) {
@@ -161,7 +172,11 @@ json SummarizeRun(const RunDescription& run, const ParameterSet& parameters, con
   const double t_stop = t_last + run.step_s;  // windows are half-open: [from, until)
 
   json out;
-  out["status"] = result.solver_failed ? "solver_failure" : "ok";
+  out["status"] = result.solver_failed    ? "solver_failure"
+                  : result.overrun_halted ? "overrun"
+                  : !result.stop_reason.empty() ? "stopped"
+                                                : "ok";
+  if (!result.stop_reason.empty()) out["stop_reason"] = result.stop_reason;
   if (result.solver_failed) {
     out["failure"] = {{"flag", result.failure.FlagName()},
                       {"t_s", result.failure.t},
@@ -246,6 +261,24 @@ json SummarizeRun(const RunDescription& run, const ParameterSet& parameters, con
                    {"nonlinear_convergence_failures", st.nonlinear_convergence_failures},
                    {"reinitializations", st.reinitializations}};
   out["wall_time_s"] = result.wall_time_s;
+  if (result.realtime) {
+    const auto percentiles = [](const Percentiles& p) {
+      return json{{"p50", p.p50}, {"p99", p.p99}, {"p999", p.p999}, {"max", p.max}};
+    };
+    const RealtimePacer::Statistics& r = *result.realtime;
+    out["realtime"] = {{"steps", r.steps},
+                       {"overruns", r.overruns},
+                       {"wake_latency_us", percentiles(r.wake_latency_us)},
+                       {"execution_us", percentiles(r.execution_us)}};
+    if (result.realtime_environment) {
+      out["realtime"]["memory_locked"] = result.realtime_environment->memory_locked;
+      out["realtime"]["sched_fifo_priority"] = result.realtime_environment->fifo_priority;
+      out["realtime"]["notice"] = result.realtime_environment->notice;
+    }
+  }
+  json events = json::array();
+  for (const SessionEvent& e : result.events) events.push_back({{"t_s", e.t}, {"step", e.step}, {"what", e.what}});
+  out["events"] = events;
   return out;
 }
 

@@ -18,6 +18,7 @@ struct TraceColumn {
   const char* name;
   const char* unit;
   double (*value)(const TraceRow&);
+  bool controller_internal = false;  ///< a target inside the controller: unknown to a plant on the bus
 };
 
 /// The columns of trace.csv, in order.
@@ -26,8 +27,9 @@ std::span<const TraceColumn> TraceColumns();
 /// Writes trace.csv as rows arrive; a run that fails midway leaves every row so far on disk.
 class CsvTraceWriter final : public TraceSink {
  public:
-  /// Throws ConfigError if the file cannot be created.
-  explicit CsvTraceWriter(const std::string& path);
+  /// Throws ConfigError if the file cannot be created. Without `controller_internal`, the columns
+  /// only an in-process controller can fill (its targets) are left out.
+  explicit CsvTraceWriter(const std::string& path, bool controller_internal = true);
   ~CsvTraceWriter() override;
   CsvTraceWriter(const CsvTraceWriter&) = delete;
   CsvTraceWriter& operator=(const CsvTraceWriter&) = delete;
@@ -37,6 +39,7 @@ class CsvTraceWriter final : public TraceSink {
 
  private:
   void Flush();
+  std::vector<const TraceColumn*> columns_;
   std::string path_;
   std::FILE* file_ = nullptr;
   std::string buffer_;
@@ -46,6 +49,8 @@ class CsvTraceWriter final : public TraceSink {
 /// What summary.json reports needs of each row, kept in memory.
 class MetricsRecorder final : public TraceSink {
  public:
+  /// Room for `rows`, so a long real-time run never reallocates (and copies) inside its loop.
+  void Reserve(std::size_t rows);
   void Append(const TraceRow& row) override;
 
   struct Series {
@@ -70,7 +75,9 @@ struct RunDescription {
 };
 
 /// summary.json: run description, tracking errors and settling times, disturbance recovery, solver
-/// statistics and wall time (status "ok" or "solver_failure" with the failure's flag, time and step).
+/// statistics and wall time (status "ok" or "solver_failure" with the failure's flag, time and step;
+/// "overrun" when a real-time run halted at a missed deadline, "stopped" when the driver ended it),
+/// real-time statistics and the run's events.
 nlohmann::ordered_json SummarizeRun(const RunDescription& run, const ParameterSet& parameters,
                                     const MetricsRecorder& metrics, const SessionResult& result);
 

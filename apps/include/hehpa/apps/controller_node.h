@@ -1,0 +1,37 @@
+#pragma once
+// The reference controller as a bus node (hehpa-ctrl): it answers the plant's Status(waiting) with
+// Control(start), computes the controller on every sample the plant closes with Status(k) (every
+// T_s / step samples; the command is resent every sample in between, as a cyclic message), sends
+// the ValveCommand and, in lockstep, Tick(k); it ends when the plant reports stopped.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "hehpa/controller_ref/reference_controller.h"
+#include "hehpa/io_bridge/protocol.h"
+#include "hehpa/profiles/profiles.h"
+
+namespace hehpa {
+
+struct ControllerNodeOptions {
+  ControllerKind kind = ControllerKind::kFtsmc;
+  std::int64_t step_ns = 100'000;  ///< the plant's I/O step (the step counter's unit)
+  double idle_timeout_s = 30;      ///< give up after this long without a frame from the plant
+  bool measure_round_trip = false; ///< time each command to the plant's next sensor frame
+};
+
+struct ControllerNodeResult {
+  std::uint64_t samples = 0;             ///< samples answered
+  std::uint64_t incomplete_samples = 0;  ///< samples with a sensor message missing or rejected
+  bool plant_stopped = false;            ///< ended by the plant's Status(stopped)
+  std::string error;                     ///< why it ended otherwise
+  bus::RejectionCounts rejections;
+  std::vector<double> round_trip_us;  ///< with measure_round_trip: command sent -> next sensor frame
+};
+
+/// Throws ConfigError if T_s is not a whole number of steps.
+ControllerNodeResult RunControllerNode(bus::CanController& can, const ParameterSet& parameters,
+                                       const AccelerationProfile& profile, const ControllerNodeOptions& options);
+
+}  // namespace hehpa

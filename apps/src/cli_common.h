@@ -1,0 +1,52 @@
+#pragma once
+// Pieces the command lines of hehpa-emu and hehpa-ctrl share.
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "hehpa/emulator/parameters.h"
+#include "hehpa/io_bridge/can_bus.h"
+
+namespace hehpa::cli {
+
+using json = nlohmann::ordered_json;
+
+/// Options every command that builds a parameter set shares.
+struct ParameterOptions {
+  std::string params_file;
+  std::vector<std::string> overrides;
+  std::string duration_text;  ///< kept as text so "nan" is caught with the flag named
+  int step_us = 100;
+
+  void AddTo(CLI::App& command, bool with_duration);
+  std::int64_t step_ns() const { return static_cast<std::int64_t>(step_us) * 1000; }
+  /// The reference set, the file, the overrides, the duration; validated. Throws ConfigError.
+  ParameterSet Load() const;
+};
+
+/// Options of a CAN transport.
+struct CanOptions {
+  std::string interface;
+  bool fd = false;
+  std::string log_path;
+
+  void AddTo(CLI::App& command, bool required);
+  /// SocketCAN on the interface, wrapped in a candump logger with --can-log. Throws TransportError.
+  std::unique_ptr<bus::CanController> Open() const;
+};
+
+/// The readable summary on the terminal, one column per run.
+void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, json>>& runs);
+
+void WriteJsonFile(const std::filesystem::path& path, const json& value);
+
+/// CLI11's parse; returns an exit code when the program should end now (help, usage error).
+bool ParseCommandLine(CLI::App& app, int argc, char** argv, const char* program, int& exit_code);
+
+}  // namespace hehpa::cli

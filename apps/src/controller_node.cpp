@@ -1,0 +1,63 @@
+#include "hehpa/apps/controller_node.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
+#include "hehpa/emulator/plant_runtime.h"
+
+namespace hehpa {
+
+ControllerNodeResult RunControllerNode(bus::CanController& can, const ParameterSet& parameters,
+                                       const AccelerationProfile& profile, const ControllerNodeOptions& options) {
+  using Clock = std::chrono::steady_clock;
+  const double samples_per_period = parameters.controller.T_s * 1e9 / static_cast<double>(options.step_ns);
+  const auto steps_per_sample = static_cast<std::int64_t>(std::llround(samples_per_period));
+  if (steps_per_sample < 1 || std::abs(samples_per_period - static_cast<double>(steps_per_sample)) > 1e-9) {
+    throw ConfigError("'controller.T_s' = " + FormatNumber(parameters.controller.T_s) +
+                      " s is not a whole multiple of the I/O step " +
+                      FormatNumber(static_cast<double>(options.step_ns) / 1e3) + " us (--step-us)");
+  }
+  bus::ControllerBusEndpoint endpoint(can);
+  ReferenceController controller(options.kind, parameters.controller, parameters.plant);
+  ControllerNodeResult result;
+  ValveInputs command;
+  auto last_frame = Clock::now();
+  while (true) {
+    if (can.Poll(std::chrono::microseconds(100'000)) > 0) last_frame = Clock::now();
+    if (options.measure_round_trip) {
+      if (const auto us = endpoint.TakeRoundTripUs()) result.round_trip_us.push_back(*us);
+    }
+    for (const bus::ControllerBusEndpoint::Sample& sample : endpoint.TakeSamples()) {
+      switch (sample.status.state) {
+        case bus::PlantRunState::kWaiting:
+          endpoint.SendControl(bus::ControlCommand::kStart);
+          continue;
+        case bus::PlantRunState::kStopped:
+          result.plant_stopped = true;
+          result.rejections = endpoint.rejections();
+          return result;
+        case bus::PlantRunState::kRunning:
+        case bus::PlantRunState::kSafe:
+          break;
+      }
+      const std::int64_t k = sample.status.step;
+      if (!sample.complete) ++result.incomplete_samples;
+      if (k % steps_per_sample == 0) {
+        command = controller.Step(sample.measurement, profile.At(TimeOfStep(k, options.step_ns))).command;
+      }
+      if (options.measure_round_trip) endpoint.MarkRoundTrip();
+      endpoint.SendCommand(command);
+      if (sample.status.mode == bus::RunMode::kLockstep) endpoint.SendTick(static_cast<std::uint32_t>(k));
+      ++result.samples;
+    }
+    if (std::chrono::duration<double>(Clock::now() - last_frame).count() > options.idle_timeout_s) {
+      result.error = "no frame from the plant on " + can.name() + " for " + FormatNumber(options.idle_timeout_s) + " s";
+      result.rejections = endpoint.rejections();
+      return result;
+    }
+  }
+}
+
+}  // namespace hehpa

@@ -1,0 +1,77 @@
+// hehpa-ctrl: the reference controller as its own process on the bus, the box a user's firmware
+// replaces.
+#include <iostream>
+
+#include "cli_common.h"
+#include "hehpa/apps/cli.h"
+#include "hehpa/apps/controller_node.h"
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/realtime.h"
+#include "hehpa/io_bridge/codec.h"
+
+namespace hehpa {
+
+int RunHehpaCtrl(int argc, char** argv) {
+  CLI::App app{"HEHPA-HIL reference controller as a bus node: reads the plant's sensor frames, sends valve commands "
+               "(and lockstep ticks)"};
+  cli::ParameterOptions parameters;
+  cli::CanOptions can_options;
+  std::string controller = "ftsmc";
+  std::string profile_name = "sine";
+  double timeout_s = 30;
+  bool round_trip = false;
+  parameters.AddTo(app, false);
+  can_options.AddTo(app, /*required=*/true);
+  app.add_option("--controller", controller, "ftsmc or smc")->check(CLI::IsMember({"ftsmc", "smc"}));
+  app.add_option("--profile", profile_name, "sine, pulse, or a CSV file with columns t[s],a_T[m/s^2] (as the plant's)");
+  app.add_option("--timeout", timeout_s, "give up after this many seconds without a frame from the plant")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--round-trip", round_trip,
+               "benchmark: time each command to the plant's next sensor frame and print percentiles as JSON");
+  int exit_code = 0;
+  if (cli::ParseCommandLine(app, argc, argv, "hehpa-ctrl", exit_code)) return exit_code;
+
+  try {
+    const ParameterSet set = parameters.Load();
+    const std::unique_ptr<AccelerationProfile> profile = MakeAccelerationProfile(profile_name, set.scenario);
+    std::unique_ptr<bus::CanController> can;
+    try {
+      can = can_options.Open();
+    } catch (const bus::TransportError& e) {
+      throw ConfigError(e.what());
+    }
+    ControllerNodeOptions options;
+    options.kind = controller == "ftsmc" ? ControllerKind::kFtsmc : ControllerKind::kSmc;
+    options.step_ns = parameters.step_ns();
+    options.idle_timeout_s = timeout_s;
+    options.measure_round_trip = round_trip;
+    ControllerNodeResult result = RunControllerNode(*can, set, *profile, options);
+    if (round_trip) {
+      const std::size_t samples = result.round_trip_us.size();
+      const Percentiles p = ComputePercentiles(result.round_trip_us);
+      std::cout << cli::json{{"round_trip_us_p50", p.p50}, {"round_trip_us_p99", p.p99}, {"round_trip_us_p999", p.p999},
+                             {"round_trip_us_max", p.max}, {"samples", samples}, {"interface", can_options.interface}}
+                       .dump()
+                << "\n";
+    }
+    std::cout << "hehpa-ctrl: " << result.samples << " samples answered, " << result.incomplete_samples
+              << " incomplete; frames rejected:";
+    for (int r = 0; r < bus::kRejectReasonCount; ++r) {
+      std::cout << ' ' << bus::ToString(static_cast<bus::RejectReason>(r)) << '=' << result.rejections.by_reason[static_cast<std::size_t>(r)];
+    }
+    std::cout << "\n";
+    if (!result.plant_stopped) {
+      std::cerr << "hehpa-ctrl: " << result.error << "\n";
+      return kExitBusPeer;
+    }
+    return kExitSuccess;
+  } catch (const ConfigError& e) {
+    std::cerr << "hehpa-ctrl: " << e.what() << "\n";
+    return kExitUsageError;
+  } catch (const std::exception& e) {
+    std::cerr << "hehpa-ctrl: " << e.what() << "\n";
+    return kExitOtherError;
+  }
+}
+
+}  // namespace hehpa

@@ -1,0 +1,138 @@
+#pragma once
+// The HEHPA protocol over any CanController, both ends of it:
+//   plant -> controller: the sensor messages of step k, then Status(step = k) closing the sample;
+//                        Diagnostics (rejection counters) every 10 ms.
+//   controller -> plant: ValveCommand (applied from the plant's next step boundary, or in lockstep
+//                        from t_k), Tick(step = k) in lockstep, Control (start, stop, reset) on events.
+// Each signal's scaling comes from the bus schema; which field of the plant's data types a signal
+// carries is the one table in protocol.cpp.
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "hehpa/emulator/signals.h"
+#include "hehpa/io_bridge/bus_schema.h"
+#include "hehpa/io_bridge/can_bus.h"
+#include "hehpa/io_bridge/codec.h"
+
+namespace hehpa::bus {
+
+inline constexpr const char* kPlantNode = "HEHPA_Plant";
+inline constexpr const char* kControllerNode = "HEHPA_Controller";
+
+enum class RunMode : int { kFree = 0, kRealtime = 1, kLockstep = 2 };
+enum class PlantRunState : int { kWaiting = 0, kRunning = 1, kSafe = 2, kStopped = 3 };
+enum class ControlCommand : int { kStart = 1, kStop = 2, kReset = 3 };
+
+struct PlantStatus {
+  std::uint32_t step = 0;
+  RunMode mode = RunMode::kFree;
+  PlantRunState state = PlantRunState::kWaiting;
+  bool watchdog_tripped = false;
+  bool overrun = false;
+  bool fault_active = false;
+};
+
+/// What the bus does to values: the codec's scaling and saturation of every sensor and command
+/// signal. `sim --bus-quantization` applies it in-process.
+class BusQuantizer {
+ public:
+  explicit BusQuantizer(const BusSchema& schema = BusSchema::Builtin());
+  PlantMeasurement Measurement(const PlantMeasurement& y) const;
+  ValveInputs Command(const ValveInputs& u) const;
+
+ private:
+  std::vector<std::pair<const SignalSpec*, double PlantMeasurement::*>> sensors_;
+  std::vector<std::pair<const SignalSpec*, double ValveInputs::*>> commands_;
+};
+
+/// The plant's end: sends sensors, status and diagnostics; receives and validates commands, ticks and
+/// control messages (frames from the controller's node only).
+class PlantBusEndpoint {
+ public:
+  explicit PlantBusEndpoint(CanController& can, const BusSchema& schema = BusSchema::Builtin());
+
+  /// The sensor messages of one sample. A value that cannot be encoded (NaN) leaves its frame unsent.
+  void SendMeasurement(const PlantMeasurement& y);
+  void SendStatus(const PlantStatus& status);
+  void SendDiagnostics(std::uint64_t overruns);
+
+  struct Received {
+    std::optional<ValveInputs> command;  ///< the latest valid ValveCommand
+    std::vector<std::uint32_t> ticks;
+    std::vector<ControlCommand> controls;
+  };
+  /// What has been handled since the last call (frames arrive through the controller's Poll).
+  Received Take();
+
+  const RejectionCounts& rejections() const { return validator_.rejections(); }
+  std::uint64_t unsent_frames() const { return unsent_; }
+  std::uint64_t send_drops() const { return send_drops_; }
+
+ private:
+  void OnFrame(const CanFrame& frame);
+  void Send(MessageSender& sender, CanFrame& frame);
+
+  CanController& can_;
+  FrameValidator validator_;
+  struct SensorMessage {
+    MessageSender sender;
+    std::vector<std::pair<int, double PlantMeasurement::*>> fields;
+  };
+  std::vector<SensorMessage> sensors_;
+  MessageSender status_, diagnostics_;
+  const MessageSpec &command_, &tick_, &control_;
+  Received received_;
+  std::uint64_t unsent_ = 0;
+  std::uint64_t send_drops_ = 0;
+};
+
+/// The controller's end: assembles samples from the sensor messages and the closing Status; sends
+/// commands, ticks and control messages (frames from the plant's node only).
+class ControllerBusEndpoint {
+ public:
+  explicit ControllerBusEndpoint(CanController& can, const BusSchema& schema = BusSchema::Builtin());
+
+  void SendCommand(const ValveInputs& u);
+  void SendTick(std::uint32_t step);
+  void SendControl(ControlCommand command);
+
+  struct Sample {
+    PlantStatus status;
+    PlantMeasurement measurement;
+    bool complete = false;  ///< every sensor message of the sample arrived valid
+  };
+  /// Samples closed by a Status frame since the last call, oldest first.
+  std::vector<Sample> TakeSamples();
+
+  const RejectionCounts& rejections() const { return validator_.rejections(); }
+  std::uint64_t send_drops() const { return send_drops_; }
+
+  /// Round-trip measurement: the time from MarkRoundTrip() (call it just before sending the command)
+  /// to the handling of the next valid sensor frame [us], once that frame has arrived.
+  void MarkRoundTrip();
+  std::optional<double> TakeRoundTripUs();
+
+ private:
+  void OnFrame(const CanFrame& frame);
+  void Send(MessageSender& sender, CanFrame& frame);
+
+  CanController& can_;
+  FrameValidator validator_;
+  std::optional<std::chrono::steady_clock::time_point> round_trip_start_, round_trip_end_;
+  struct SensorMessage {
+    const MessageSpec* spec;
+    std::vector<std::pair<int, double PlantMeasurement::*>> fields;
+  };
+  std::vector<SensorMessage> sensors_;
+  const MessageSpec& status_;
+  MessageSender command_, tick_, control_;
+  PlantMeasurement current_;
+  std::uint32_t received_mask_ = 0;
+  std::vector<Sample> samples_;
+  std::uint64_t send_drops_ = 0;
+};
+
+}  // namespace hehpa::bus

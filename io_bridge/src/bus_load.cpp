@@ -1,0 +1,50 @@
+#include "hehpa/io_bridge/bus_load.h"
+
+#include <cmath>
+
+namespace hehpa::bus {
+
+int ClassicFrameBitsWorstCase(int bytes) {
+  // SOF 1, id 11, RTR 1, IDE 1, r0 1, DLC 4, data 8n, CRC 15: 34 + 8n bits exposed to stuffing; CRC
+  // delimiter 1, ACK 2, EOF 7 and interframe space 3 are not.
+  const int stuffable = 34 + 8 * bytes;
+  return stuffable + (stuffable - 1) / 4 + 13;
+}
+
+double FdFrameSecondsWorstCase(int bytes, double nominal_bitrate, double data_bitrate) {
+  // Nominal rate: SOF 1, id 11, RRS 1, IDE 1, FDF 1, res 1, BRS 1 (stuffable), then CRC delimiter 1,
+  // ACK 2, EOF 7, IFS 3. Data rate: ESI 1, DLC 4, data 8n (stuffable, dynamic stuffing continues from
+  // the arbitration phase), stuff count 4 and CRC 17 (n <= 16) or 21, with a fixed stuff bit before
+  // every 4 bits of those.
+  const int arbitration = 17;
+  const int dynamic = 5 + 8 * bytes;
+  const int crc = bytes <= 16 ? 17 : 21;
+  const int fixed = 4 + crc;
+  const int stuff = (arbitration + dynamic - 1) / 4;  // worst case over both phases
+  const int arbitration_stuff = (arbitration - 1) / 4;
+  const double nominal_bits = arbitration + arbitration_stuff + 13;
+  const double data_bits = dynamic + (stuff - arbitration_stuff) + fixed + std::ceil(fixed / 4.0);
+  return nominal_bits / nominal_bitrate + data_bits / data_bitrate;
+}
+
+BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate) {
+  BusLoadReport report;
+  for (const MessageSpec& m : schema.messages()) {
+    if (m.cycle_time_us <= 0) continue;
+    MessageLoad load;
+    load.name = m.name;
+    load.id = m.id;
+    load.bytes = m.length;
+    load.cycle_time_us = m.cycle_time_us;
+    load.classic_bits = ClassicFrameBitsWorstCase(m.length);
+    const double per_second = 1e6 / m.cycle_time_us;
+    load.classic_load = load.classic_bits * per_second / nominal_bitrate;
+    load.fd_load = FdFrameSecondsWorstCase(m.length, nominal_bitrate, data_bitrate) * per_second;
+    report.classic_load += load.classic_load;
+    report.fd_load += load.fd_load;
+    report.messages.push_back(load);
+  }
+  return report;
+}
+
+}  // namespace hehpa::bus

@@ -1,0 +1,240 @@
+#include "hehpa/io_bridge/protocol.h"
+
+#include <string>
+
+namespace hehpa::bus {
+namespace {
+
+// The one table of which signal carries which field.
+constexpr std::pair<const char*, double PlantMeasurement::*> kMeasurementSignals[] = {
+    {"a_P", &PlantMeasurement::a_P},   {"v_P", &PlantMeasurement::v_P},     {"x_P", &PlantMeasurement::x_P},
+    {"p_B", &PlantMeasurement::p_B},   {"p_S", &PlantMeasurement::p_S},     {"x_SV", &PlantMeasurement::x_SV},
+    {"dx_SV", &PlantMeasurement::dx_SV}, {"x_PC", &PlantMeasurement::x_PC}, {"dx_PC", &PlantMeasurement::dx_PC},
+};
+constexpr std::pair<const char*, double ValveInputs::*> kCommandSignals[] = {
+    {"u_s", &ValveInputs::u_s},
+    {"u_PC", &ValveInputs::u_PC},
+};
+
+bool IsE2e(const SignalSpec& s) { return s.name == "E2E_CRC" || s.name == "E2E_Counter"; }
+
+// The plant's sensor messages and, for each, which signal index carries which field. Throws
+// ConfigError unless every field is carried exactly once and every sensor signal is a field.
+std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double PlantMeasurement::*>>>> SensorLayout(
+    const BusSchema& schema) {
+  std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double PlantMeasurement::*>>>> layout;
+  std::vector<int> carried(std::size(kMeasurementSignals), 0);
+  for (const MessageSpec& m : schema.messages()) {
+    if (m.sender != kPlantNode || m.name.rfind("Sensors", 0) != 0) continue;
+    std::vector<std::pair<int, double PlantMeasurement::*>> fields;
+    for (std::size_t i = 0; i < m.signals.size(); ++i) {
+      if (IsE2e(m.signals[i])) continue;
+      bool found = false;
+      for (std::size_t f = 0; f < std::size(kMeasurementSignals); ++f) {
+        if (m.signals[i].name == kMeasurementSignals[f].first) {
+          fields.emplace_back(static_cast<int>(i), kMeasurementSignals[f].second);
+          ++carried[f];
+          found = true;
+        }
+      }
+      if (!found) throw ConfigError("bus schema: " + m.name + "." + m.signals[i].name + " is no sensor signal");
+    }
+    layout.emplace_back(&m, std::move(fields));
+  }
+  for (std::size_t f = 0; f < carried.size(); ++f) {
+    if (carried[f] != 1) {
+      throw ConfigError(std::string("bus schema: sensor ") + kMeasurementSignals[f].first + " is carried " +
+                        std::to_string(carried[f]) + " times (must be once)");
+    }
+  }
+  return layout;
+}
+
+template <class T>
+void SetStatusField(MessageSender& sender, CanFrame& frame, const char* name, T value) {
+  sender.Set(frame, sender.spec().SignalIndex(name), static_cast<double>(value));
+}
+
+double Value(const MessageSpec& m, const CanFrame& frame, const char* name) {
+  return DecodeSignal(m.Signal(name), frame.data.data());
+}
+
+}  // namespace
+
+BusQuantizer::BusQuantizer(const BusSchema& schema) {
+  for (const auto& [message, fields] : SensorLayout(schema)) {
+    for (const auto& [index, field] : fields) sensors_.emplace_back(&message->signals[static_cast<std::size_t>(index)], field);
+  }
+  const MessageSpec& command = schema.Message("ValveCommand");
+  for (const auto& [name, field] : kCommandSignals) commands_.emplace_back(&command.Signal(name), field);
+}
+
+PlantMeasurement BusQuantizer::Measurement(const PlantMeasurement& y) const {
+  PlantMeasurement q = y;
+  for (const auto& [signal, field] : sensors_) q.*field = Quantize(*signal, y.*field);
+  return q;
+}
+
+ValveInputs BusQuantizer::Command(const ValveInputs& u) const {
+  ValveInputs q = u;
+  for (const auto& [signal, field] : commands_) q.*field = Quantize(*signal, u.*field);
+  return q;
+}
+
+PlantBusEndpoint::PlantBusEndpoint(CanController& can, const BusSchema& schema)
+    : can_(can),
+      validator_(schema),
+      status_(schema.Message("Status")),
+      diagnostics_(schema.Message("Diagnostics")),
+      command_(schema.Message("ValveCommand")),
+      tick_(schema.Message("Tick")),
+      control_(schema.Message("Control")) {
+  validator_.AcceptOnlyFrom(kControllerNode);
+  for (auto& [message, fields] : SensorLayout(schema)) sensors_.push_back({MessageSender(*message), std::move(fields)});
+  can_.AddFrameHandler([this](const CanFrame& frame) { OnFrame(frame); });
+}
+
+void PlantBusEndpoint::Send(MessageSender& sender, CanFrame& frame) {
+  sender.Finish(frame);
+  if (can_.Send(frame) != SendStatus::kSent) ++send_drops_;
+}
+
+void PlantBusEndpoint::SendMeasurement(const PlantMeasurement& y) {
+  for (SensorMessage& m : sensors_) {
+    CanFrame frame = m.sender.Begin();
+    bool encodable = true;
+    for (const auto& [index, field] : m.fields) encodable &= m.sender.Set(frame, index, y.*field) != EncodeStatus::kNotFinite;
+    if (!encodable) {
+      ++unsent_;  // a NaN sensor value: the receiver sees the frame missing, never a made-up value
+      continue;
+    }
+    Send(m.sender, frame);
+  }
+}
+
+void PlantBusEndpoint::SendStatus(const PlantStatus& s) {
+  CanFrame frame = status_.Begin();
+  SetStatusField(status_, frame, "step", s.step);
+  SetStatusField(status_, frame, "mode", static_cast<int>(s.mode));
+  SetStatusField(status_, frame, "state", static_cast<int>(s.state));
+  SetStatusField(status_, frame, "watchdog_tripped", s.watchdog_tripped);
+  SetStatusField(status_, frame, "overrun", s.overrun);
+  SetStatusField(status_, frame, "fault_active", s.fault_active);
+  Send(status_, frame);
+}
+
+void PlantBusEndpoint::SendDiagnostics(std::uint64_t overruns) {
+  CanFrame frame = diagnostics_.Begin();
+  const RejectionCounts& r = rejections();
+  // EncodeSignal saturates at the signals' 255.
+  SetStatusField(diagnostics_, frame, "rejected_length", r[RejectReason::kWrongLength]);
+  SetStatusField(diagnostics_, frame, "rejected_crc", r[RejectReason::kBadCrc]);
+  SetStatusField(diagnostics_, frame, "rejected_counter", r[RejectReason::kBadCounter]);
+  SetStatusField(diagnostics_, frame, "rejected_range", r[RejectReason::kOutOfRange]);
+  SetStatusField(diagnostics_, frame, "rejected_unknown_id", r[RejectReason::kUnknownId]);
+  SetStatusField(diagnostics_, frame, "overruns", overruns);
+  Send(diagnostics_, frame);
+}
+
+void PlantBusEndpoint::OnFrame(const CanFrame& frame) {
+  const FrameValidator::Result r = validator_.Check(frame);
+  if (r.rejected || r.message == nullptr) return;
+  if (r.message == &command_) {
+    ValveInputs u;
+    for (const auto& [name, field] : kCommandSignals) u.*field = Value(command_, frame, name);
+    received_.command = u;
+  } else if (r.message == &tick_) {
+    received_.ticks.push_back(static_cast<std::uint32_t>(Value(tick_, frame, "step")));
+  } else if (r.message == &control_) {
+    received_.controls.push_back(static_cast<ControlCommand>(static_cast<int>(Value(control_, frame, "command"))));
+  }
+}
+
+PlantBusEndpoint::Received PlantBusEndpoint::Take() {
+  Received out = std::move(received_);
+  received_ = Received{};
+  return out;
+}
+
+ControllerBusEndpoint::ControllerBusEndpoint(CanController& can, const BusSchema& schema)
+    : can_(can),
+      validator_(schema),
+      status_(schema.Message("Status")),
+      command_(schema.Message("ValveCommand")),
+      tick_(schema.Message("Tick")),
+      control_(schema.Message("Control")) {
+  validator_.AcceptOnlyFrom(kPlantNode);
+  for (auto& [message, fields] : SensorLayout(schema)) sensors_.push_back({message, std::move(fields)});
+  can_.AddFrameHandler([this](const CanFrame& frame) { OnFrame(frame); });
+}
+
+void ControllerBusEndpoint::Send(MessageSender& sender, CanFrame& frame) {
+  sender.Finish(frame);
+  if (can_.Send(frame) != SendStatus::kSent) ++send_drops_;
+}
+
+void ControllerBusEndpoint::SendCommand(const ValveInputs& u) {
+  CanFrame frame = command_.Begin();
+  for (const auto& [name, field] : kCommandSignals) command_.Set(frame, command_.spec().SignalIndex(name), u.*field);
+  Send(command_, frame);
+}
+
+void ControllerBusEndpoint::SendTick(std::uint32_t step) {
+  CanFrame frame = tick_.Begin();
+  SetStatusField(tick_, frame, "step", step);
+  Send(tick_, frame);
+}
+
+void ControllerBusEndpoint::SendControl(ControlCommand command) {
+  CanFrame frame = control_.Begin();
+  SetStatusField(control_, frame, "command", static_cast<int>(command));
+  Send(control_, frame);
+}
+
+void ControllerBusEndpoint::OnFrame(const CanFrame& frame) {
+  const FrameValidator::Result r = validator_.Check(frame);
+  if (r.rejected || r.message == nullptr) return;
+  if (r.message == &status_) {
+    Sample sample;
+    sample.status.step = static_cast<std::uint32_t>(Value(status_, frame, "step"));
+    sample.status.mode = static_cast<RunMode>(static_cast<int>(Value(status_, frame, "mode")));
+    sample.status.state = static_cast<PlantRunState>(static_cast<int>(Value(status_, frame, "state")));
+    sample.status.watchdog_tripped = Value(status_, frame, "watchdog_tripped") != 0;
+    sample.status.overrun = Value(status_, frame, "overrun") != 0;
+    sample.status.fault_active = Value(status_, frame, "fault_active") != 0;
+    sample.measurement = current_;
+    sample.complete = received_mask_ == (1U << sensors_.size()) - 1;
+    received_mask_ = 0;
+    samples_.push_back(sample);
+    return;
+  }
+  for (std::size_t m = 0; m < sensors_.size(); ++m) {
+    if (r.message != sensors_[m].spec) continue;
+    if (round_trip_start_ && !round_trip_end_) round_trip_end_ = std::chrono::steady_clock::now();
+    for (const auto& [index, field] : sensors_[m].fields) {
+      current_.*field = DecodeSignal(sensors_[m].spec->signals[static_cast<std::size_t>(index)], frame.data.data());
+    }
+    received_mask_ |= 1U << m;
+  }
+}
+
+void ControllerBusEndpoint::MarkRoundTrip() {
+  round_trip_start_ = std::chrono::steady_clock::now();
+  round_trip_end_.reset();
+}
+
+std::optional<double> ControllerBusEndpoint::TakeRoundTripUs() {
+  if (!round_trip_start_ || !round_trip_end_) return std::nullopt;
+  const double us = std::chrono::duration<double, std::micro>(*round_trip_end_ - *round_trip_start_).count();
+  round_trip_start_.reset();
+  round_trip_end_.reset();
+  return us;
+}
+
+std::vector<ControllerBusEndpoint::Sample> ControllerBusEndpoint::TakeSamples() {
+  std::vector<Sample> out = std::move(samples_);
+  samples_.clear();
+  return out;
+}
+
+}  // namespace hehpa::bus

@@ -1,0 +1,50 @@
+// The shipped DBC says what the bus schema says.
+#include <gtest/gtest.h>
+
+#include "hehpa/io_bridge/dbc.h"
+#include "test_support.h"
+
+namespace hehpa::bus {
+namespace {
+
+TEST(DbcTest, ShippedFileIsTheOneGeneratedFromTheSchema) {
+  // Regenerate with: build/release/apps/hehpa-emu dbc > io_bridge/hehpa.dbc
+  EXPECT_EQ(testing::ReadFile(testing::SourcePath("io_bridge/hehpa.dbc")), GenerateDbc(BusSchema::Builtin()));
+}
+
+TEST(DbcTest, ShippedFileReadsBackAsTheSchema) {
+  const std::vector<DbcMessage> dbc = ParseDbc(testing::ReadFile(testing::SourcePath("io_bridge/hehpa.dbc")));
+  const BusSchema& schema = BusSchema::Builtin();
+  ASSERT_EQ(dbc.size(), schema.messages().size());
+  for (std::size_t i = 0; i < dbc.size(); ++i) {
+    const MessageSpec& m = schema.messages()[i];
+    const DbcMessage& d = dbc[i];
+    EXPECT_EQ(d.id, m.id);
+    EXPECT_EQ(d.name, m.name);
+    EXPECT_EQ(d.length, m.length);
+    EXPECT_EQ(d.sender, m.sender);
+    EXPECT_EQ(d.cycle_time_us, m.cycle_time_us) << m.name;
+    EXPECT_EQ(d.data_id, m.data_id) << m.name;
+    ASSERT_EQ(d.signals.size(), m.signals.size()) << m.name;
+    for (std::size_t j = 0; j < d.signals.size(); ++j) {
+      const SignalSpec& s = m.signals[j];
+      const DbcSignal& g = d.signals[j];
+      const std::string where = m.name + "." + s.name;
+      EXPECT_EQ(g.name, s.name) << where;
+      EXPECT_EQ(g.start_bit, s.start_bit) << where;
+      EXPECT_EQ(g.length, s.length) << where;
+      EXPECT_EQ(g.little_endian, s.little_endian) << where;
+      EXPECT_EQ(g.is_signed, s.is_signed) << where;
+      EXPECT_EQ(g.factor, s.factor) << where;
+      EXPECT_EQ(g.offset, s.offset) << where;
+      EXPECT_EQ(g.min, s.min) << where;
+      EXPECT_EQ(g.max, s.max) << where;
+      EXPECT_EQ(g.unit, s.unit) << where;
+      ASSERT_EQ(g.receivers.size(), 1u) << where;
+      EXPECT_NE(g.receivers[0], m.sender) << where;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hehpa::bus

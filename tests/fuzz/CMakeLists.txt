@@ -1,0 +1,10 @@
+# libFuzzer targets (clang only; scripts/fuzz.sh builds them with ASan + UBSan and runs each for a
+# bounded time). The libraries they link are instrumented for coverage by HEHPA_FUZZ.
+function(hehpa_add_fuzzer name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endfunction()
+
+hehpa_add_fuzzer(can_frame_fuzzer hehpa::io_bridge)
+hehpa_add_fuzzer(schema_fuzzer hehpa::io_bridge)

@@ -1,0 +1,175 @@
+// The emulator and the reference controller as two processes on vcan0 (label "vcan"): the lockstep
+// proof, the candump log and its replay, real time, and frames from outside the protocol.
+#include <gtest/gtest.h>
+
+#include <cctype>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace hehpa {
+namespace {
+
+using testing::BackgroundProcess;
+using testing::ProcessResult;
+using testing::ReadFile;
+using testing::ReadTrace;
+using testing::RunHehpaEmu;
+using testing::TempDir;
+
+constexpr const char* kInterface = "vcan0";
+
+struct BusPair {
+  ProcessResult plant, controller;
+};
+
+BusPair RunPlantAndController(std::vector<std::string> plant_args, std::vector<std::string> controller_args,
+                              const std::function<void()>& between = nullptr) {
+  BackgroundProcess plant(HEHPA_EMU_PATH, plant_args);
+  if (between) between();
+  BackgroundProcess controller(HEHPA_CTRL_PATH, controller_args);
+  BusPair result;
+  result.plant = plant.Wait();
+  result.controller = controller.Wait();
+  return result;
+}
+
+TEST(VcanCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
+  TempDir dir;
+  const ProcessResult sim = RunHehpaEmu({"sim", "--bus-quantization", "--duration", "0.03", "--out", dir / "sim"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const BusPair run = RunPlantAndController(
+      {"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.03", "--out", dir / "bus"},
+      {"--can", kInterface, "--controller", "ftsmc"});
+  ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
+  ASSERT_EQ(run.controller.exit_code, 0) << run.controller.err;
+
+  // Column for column, in the columns both have (the bus trace has no controller targets), as text.
+  const std::string sim_text = ReadFile(dir / "sim/trace.csv"), bus_text = ReadFile(dir / "bus/trace.csv");
+  const auto split = [](const std::string& text) {
+    std::vector<std::vector<std::string>> rows;
+    std::stringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      std::vector<std::string> cells;
+      std::stringstream l(line);
+      for (std::string c; std::getline(l, c, ',');) cells.push_back(c);
+      rows.push_back(cells);
+    }
+    return rows;
+  };
+  const auto sim_rows = split(sim_text), bus_rows = split(bus_text);
+  ASSERT_EQ(sim_rows.size(), bus_rows.size());
+  ASSERT_EQ(bus_rows.size(), 302u);  // header + 301 rows
+  std::size_t compared = 0;
+  for (std::size_t b = 0; b < bus_rows[0].size(); ++b) {
+    const auto s = std::find(sim_rows[0].begin(), sim_rows[0].end(), bus_rows[0][b]);
+    ASSERT_NE(s, sim_rows[0].end()) << bus_rows[0][b];
+    const std::size_t c = static_cast<std::size_t>(s - sim_rows[0].begin());
+    for (std::size_t r = 1; r < bus_rows.size(); ++r) {
+      ASSERT_EQ(bus_rows[r][b], sim_rows[r][c]) << bus_rows[0][b] << " differs at row " << r;
+    }
+    ++compared;
+  }
+  EXPECT_GE(compared, 20u);  // t, the eight states, a_P, u_s, u_PC, Phi_D, a_T, v_T, x_T, p_P, flows
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "bus/summary.json"));
+  EXPECT_EQ(summary["bus"]["rejected_total"], 0);
+  EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
+}
+
+TEST(VcanCliTest, CanLogIsCandumpFormatAndReplaysWithCanplayer) {
+  TempDir dir;
+  const BusPair run = RunPlantAndController({"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.005",
+                                             "--can-log", dir / "bus.log", "--out", dir / "bus"},
+                                            {"--can", kInterface});
+  ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
+  const std::string log = ReadFile(dir / "bus.log");
+  // "(seconds.micro) vcan0 III#DDDDDDDDDDDDDDDD": 10-digit seconds, 6-digit microseconds, 3 hex id
+  // digits, 16 hex data digits.
+  const auto candump_line = [](const std::string& l) {
+    const auto hex = [](char c) { return std::isdigit(static_cast<unsigned char>(c)) || (c >= 'A' && c <= 'F'); };
+    if (l.size() != 46 || l[0] != '(' || l[11] != '.' || l[18] != ')' || l.substr(19, 7) != " vcan0 " || l[29] != '#') {
+      return false;
+    }
+    for (std::size_t i : {1u, 2u, 3u, 10u, 12u, 17u}) {
+      if (!std::isdigit(static_cast<unsigned char>(l[i]))) return false;
+    }
+    for (std::size_t i = 26; i < 46; ++i) {
+      if (i != 29 && !hex(l[i])) return false;
+    }
+    return true;
+  };
+  std::stringstream in(log);
+  std::vector<std::string> frames;
+  for (std::string l; std::getline(in, l);) {
+    ASSERT_TRUE(candump_line(l)) << l;
+    frames.push_back(l.substr(l.find(' ', l.find(')')) + 1));
+  }
+  // Per step: five sensor frames and a status from the plant, a command and a tick back.
+  EXPECT_GE(frames.size(), 51u * 8);
+
+  // canplayer sends the log on vcan0 again; candump sees the same frames in the same order.
+  BackgroundProcess dump("candump", {"-L", "-n", std::to_string(frames.size()), kInterface});
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  BackgroundProcess player("canplayer", {"-I", dir / "bus.log", "vcan0=vcan0"});
+  ASSERT_EQ(player.Wait().exit_code, 0);
+  const ProcessResult dumped = dump.Wait();
+  ASSERT_EQ(dumped.exit_code, 0) << dumped.err;
+  std::stringstream replayed(dumped.out);
+  std::size_t i = 0;
+  for (std::string l; std::getline(replayed, l) && i < frames.size(); ++i) {
+    EXPECT_EQ(l.substr(l.find(' ', l.find(')')) + 1), frames[i]) << i;
+  }
+  EXPECT_EQ(i, frames.size());
+}
+
+TEST(VcanCliTest, RealtimeRunWithHehpaCtrl) {
+  // 100 Hz and no spinning: where this runs (User Mode Linux: one CPU, ~0.2 ms per system call) the
+  // plant and the controller take turns on one processor and a round trip takes ~3 ms. The protocol is
+  // what is tested, not the tracking (the gains are tuned for 10 kHz).
+  TempDir dir;
+  const std::vector<std::string> rate = {"--step-us", "10000", "--set", "controller.T_s=0.01"};
+  std::vector<std::string> plant = {"run", "--can", kInterface, "--mode", "realtime", "--on-overrun", "warn",
+                                    "--spin-us", "0", "--duration", "0.3", "--disturbance", "off",
+                                    "--out", dir / "rt"};
+  std::vector<std::string> controller = {"--can", kInterface};
+  plant.insert(plant.end(), rate.begin(), rate.end());
+  controller.insert(controller.end(), rate.begin(), rate.end());
+  const BusPair run = RunPlantAndController(plant, controller);
+  ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
+  EXPECT_EQ(run.controller.exit_code, 0) << run.controller.err;
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "rt/summary.json"));
+  EXPECT_EQ(summary["run"]["mode"], "realtime");
+  EXPECT_EQ(summary["realtime"]["steps"], 30);
+  EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
+  EXPECT_EQ(summary["bus"]["rejected_total"], 0);
+  EXPECT_GT(summary["bus"]["transport"]["received"].get<long>(), 25);  // a command a step, and the start
+  EXPECT_EQ(ReadTrace(dir / "rt/trace.csv").rows(), 31u);
+}
+
+TEST(VcanCliTest, FramesFromOutsideTheProtocolAreCountedAndNeverApplied) {
+  TempDir dir;
+  const BusPair run = RunPlantAndController(
+      {"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.005", "--out", dir / "bus"},
+      {"--can", kInterface},
+      [] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the plant is waiting for start
+        // An unknown id, a ValveCommand with a wrong CRC (would command 10 V), and a short one.
+        for (const char* frame : {"555#0011223344556677", "100#00001027A0000000", "100#0011"}) {
+          ASSERT_EQ(BackgroundProcess("cansend", {kInterface, frame}).Wait().exit_code, 0);
+        }
+      });
+  ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "bus/summary.json"));
+  const auto& rejected = summary["bus"]["rejected"];
+  EXPECT_EQ(rejected["unknown_id"], 1);
+  EXPECT_EQ(rejected["bad_crc"], 1);
+  EXPECT_EQ(rejected["wrong_length"], 1);
+  const auto trace = ReadTrace(dir / "bus/trace.csv");
+  for (const double u : trace["u_s"]) EXPECT_LT(std::abs(u), 9.0);  // the forged 10 V never reached the valve
+}
+
+}  // namespace
+}  // namespace hehpa
