@@ -24,6 +24,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixdense sunlinsoldense)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
+find_package(CycloneDDS 0.10 REQUIRED)
 
 # Dependencies point inward: apps -> {controller_ref, profiles, io_bridge} -> emulator.
 add_subdirectory(emulator)

@@ -9,6 +9,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev           # parameter files, command line
   libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
   python3 python3-matplotlib                # --plots
+  cyclonedds-dev cyclonedds-tools           # DDS transport (C API, idlc, ddsperf)
   iproute2 kmod can-utils user-mode-linux   # SocketCAN tests on vcan0 (in User Mode Linux if need be)
   clang libfuzzer-14-dev libclang-rt-14-dev # libFuzzer targets with ASan + UBSan
 )

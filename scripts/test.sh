@@ -1,30 +1,37 @@
 #!/usr/bin/env bash
 # Sets up, builds, and runs the whole test suite: the release build (and its SocketCAN tests on vcan0,
-# in User Mode Linux where this kernel has no CAN), the same tests under AddressSanitizer +
-# UndefinedBehaviorSanitizer, the threaded tests under ThreadSanitizer, and the fuzzers for a bounded
-# time. Any failure or sanitizer finding fails it.
+# in User Mode Linux where this kernel has no CAN, and its DDS tests in a private network namespace),
+# the same tests under AddressSanitizer + UndefinedBehaviorSanitizer, the threaded tests under
+# ThreadSanitizer, and the fuzzers for a bounded time. Any failure or sanitizer finding fails it.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/setup.sh"
 
 echo "== release build and tests"
 "$root/scripts/build.sh" release
-ctest --test-dir "$root/build/release" --output-on-failure -j "$(nproc)" -LE vcan
+ctest --test-dir "$root/build/release" --output-on-failure -j "$(nproc)" -LE "vcan|dds"
 
 echo "== SocketCAN tests on vcan0"
 "$root/scripts/vcan-tests.sh" "$root/build/release"
 
+echo "== DDS tests"
+"$root/scripts/dds-tests.sh" "$root/build/release"
+
 echo "== ASan + UBSan build and tests"
 "$root/scripts/build.sh" asan
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir "$root/build/asan" --output-on-failure -j "$(nproc)" -LE vcan
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+ctest --test-dir "$root/build/asan" --output-on-failure -j "$(nproc)" -LE "vcan|dds"
+"$root/scripts/dds-tests.sh" "$root/build/asan"
+unset ASAN_OPTIONS UBSAN_OPTIONS
 
 echo "== ThreadSanitizer: the tests that use threads"
-threaded=(protocol_test async_sink_test)
+threaded=(protocol_test async_sink_test dds_test)
 "$root/scripts/build.sh" tsan --target "${threaded[@]}"
-for t in "${threaded[@]}"; do
-  TSAN_OPTIONS=halt_on_error=1 "$root/build/tsan/tests/$t" --gtest_brief=1
+export TSAN_OPTIONS="halt_on_error=1 suppressions=$root/tests/tsan-suppressions.txt"
+for t in protocol_test async_sink_test; do
+  "$root/build/tsan/tests/$t" --gtest_brief=1
 done
+"$root/scripts/dds-tests.sh" "$root/build/tsan" -R "^Dds(Test|/)"  # dds_test only: its processes are not TSan's
 
 echo "== fuzzers (libFuzzer, ASan + UBSan)"
 "$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-30}"

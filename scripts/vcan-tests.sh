@@ -5,6 +5,7 @@
 # Usage: scripts/vcan-tests.sh BUILD_DIR
 set -euo pipefail
 build=$(cd "${1:?usage: vcan-tests.sh BUILD_DIR}" && pwd)
+unset CYCLONEDDS_URI  # the DDS parts use the loopback-only configuration
 ctest_command="ctest --test-dir $build -L vcan --output-on-failure"
 
 have_native_vcan() {
@@ -32,6 +33,7 @@ modules=/usr/lib/uml/modules/\$(uname -r)/kernel
 for m in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko drivers/net/can/vcan.ko; do
   insmod \$modules/\$m || { echo "insmod \$m failed" > $work/log; echo 90 > $work/status; poweroff -f; }
 done
+ip link set lo up  # DDS (the tests with CAN and DDS at once) runs on the guest's own loopback
 ip link add dev vcan0 type vcan && ip link set up vcan0
 cd $build && $ctest_command > $work/log 2>&1
 echo \$? > $work/status

@@ -8,12 +8,12 @@ target_compile_definitions(hehpa_test_support PUBLIC
   HEHPA_CTRL_PATH="$<TARGET_FILE:hehpa-ctrl>"
   HEHPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# hehpa_add_test(name libraries... [LABELS label...])
+# hehpa_add_test(name libraries... [SOURCES more.cpp...] [LABELS label...])
 function(hehpa_add_test name)
-  cmake_parse_arguments(TEST "" "" "LABELS" ${ARGN})
-  add_executable(${name} ${name}.cpp)
+  cmake_parse_arguments(TEST "" "" "LABELS;SOURCES" ${ARGN})
+  add_executable(${name} ${name}.cpp ${TEST_SOURCES})
   target_link_libraries(${name} PRIVATE hehpa_test_support GTest::gmock_main ${TEST_UNPARSED_ARGUMENTS})
-  add_dependencies(${name} hehpa-emu hehpa-ctrl)
+  add_dependencies(${name} hehpa-emu hehpa-emu-dds hehpa-ctrl)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${TEST_LABELS}")
 endfunction()
 
@@ -25,9 +25,14 @@ hehpa_add_test(profiles_test hehpa::profiles)
 hehpa_add_test(cli_test nlohmann_json::nlohmann_json)
 hehpa_add_test(codec_test hehpa::io_bridge)
 hehpa_add_test(dbc_test hehpa::io_bridge)
-hehpa_add_test(protocol_test hehpa::apps)
+hehpa_add_test(protocol_test hehpa::apps SOURCES link_cases.cpp)
+hehpa_add_test(idl_test hehpa::io_bridge)
 hehpa_add_test(sensors_test hehpa::emulator)
 hehpa_add_test(async_sink_test hehpa::apps)
 # On a real kernel CAN stack: vcan0 must exist (scripts/vcan-tests.sh provides it, in UML if need be).
 hehpa_add_test(socketcan_test hehpa::io_bridge LABELS vcan)
 hehpa_add_test(vcan_cli_test nlohmann_json::nlohmann_json LABELS vcan)
+# DDS participants: only in a private network namespace or under the loopback-only configuration
+# (scripts/dds-tests.sh runs them so, one at a time).
+hehpa_add_test(dds_test hehpa::apps hehpa::io_bridge_dds SOURCES link_cases.cpp LABELS dds)
+hehpa_add_test(dds_cli_test nlohmann_json::nlohmann_json LABELS dds)

@@ -6,6 +6,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -96,12 +98,52 @@ Trace ReadTrace(const std::string& path) {
     std::stringstream row(line);
     std::size_t c = 0;
     for (std::string cell; std::getline(row, cell, ','); ++c) {
-      trace.columns[names.at(c)].push_back(std::stod(cell));
+      // strtod, not stod: stod throws on subnormal values (ERANGE), which a decaying state can reach.
+      char* end = nullptr;
+      const double value = std::strtod(cell.c_str(), &end);
+      if (end == cell.c_str()) throw std::invalid_argument("trace " + path + ": '" + cell + "' is no number");
+      trace.columns[names.at(c)].push_back(value);
     }
   }
   return trace;
 }
 
 std::string SourcePath(const std::string& relative) { return std::string(HEHPA_SOURCE_DIR) + "/" + relative; }
+
+::testing::AssertionResult SameCommonColumns(const std::string& expected_path, const std::string& actual_path,
+                                             std::size_t rows, std::size_t min_columns) {
+  const auto split = [](const std::string& text) {
+    std::vector<std::vector<std::string>> cells;
+    std::stringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      std::vector<std::string> row;
+      std::stringstream l(line);
+      for (std::string c; std::getline(l, c, ',');) row.push_back(c);
+      cells.push_back(row);
+    }
+    return cells;
+  };
+  const auto expected = split(ReadFile(expected_path)), actual = split(ReadFile(actual_path));
+  if (expected.size() != rows + 1 || actual.size() != rows + 1) {
+    return ::testing::AssertionFailure() << "rows: expected " << rows << ", " << expected_path << " has "
+                                         << static_cast<long>(expected.size()) - 1 << ", " << actual_path << " has "
+                                         << static_cast<long>(actual.size()) - 1;
+  }
+  std::size_t compared = 0;
+  for (std::size_t a = 0; a < actual[0].size(); ++a) {
+    const auto e = std::find(expected[0].begin(), expected[0].end(), actual[0][a]);
+    if (e == expected[0].end()) return ::testing::AssertionFailure() << "column " << actual[0][a] << " only in " << actual_path;
+    const auto c = static_cast<std::size_t>(e - expected[0].begin());
+    for (std::size_t r = 1; r < actual.size(); ++r) {
+      if (actual[r].at(a) != expected[r].at(c)) {
+        return ::testing::AssertionFailure() << actual[0][a] << " differs at row " << r << ": " << actual[r][a]
+                                             << " against " << expected[r][c];
+      }
+    }
+    ++compared;
+  }
+  if (compared < min_columns) return ::testing::AssertionFailure() << "only " << compared << " columns in common";
+  return ::testing::AssertionSuccess();
+}
 
 }  // namespace hehpa::testing

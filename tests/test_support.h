@@ -1,6 +1,8 @@
 #pragma once
 // Helpers shared by the tests: temporary directories, running hehpa-emu as a process, reading traces.
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <map>
 #include <string>
@@ -40,6 +42,7 @@ class BackgroundProcess {
   BackgroundProcess(const BackgroundProcess&) = delete;
   BackgroundProcess& operator=(const BackgroundProcess&) = delete;
   ProcessResult Wait();
+  int pid() const { return pid_; }
 
  private:
   TempDir capture_;
@@ -59,7 +62,12 @@ struct Trace {
 };
 Trace ReadTrace(const std::string& path);
 
-/// profiles/params/hehpa_reference.json in the source tree.
+/// A file of the source tree, by its path from the root.
 std::string SourcePath(const std::string& relative);
+
+/// Every column of the CSV at `actual_path` has, in the CSV at `expected_path`, a column of the same
+/// name with the same cells, as text; `rows` data rows each, and at least `min_columns` compared.
+::testing::AssertionResult SameCommonColumns(const std::string& expected_path, const std::string& actual_path,
+                                             std::size_t rows, std::size_t min_columns);
 
 }  // namespace hehpa::testing

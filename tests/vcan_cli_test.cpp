@@ -47,36 +47,35 @@ TEST(VcanCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
   ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
   ASSERT_EQ(run.controller.exit_code, 0) << run.controller.err;
 
-  // Column for column, in the columns both have (the bus trace has no controller targets), as text.
-  const std::string sim_text = ReadFile(dir / "sim/trace.csv"), bus_text = ReadFile(dir / "bus/trace.csv");
-  const auto split = [](const std::string& text) {
-    std::vector<std::vector<std::string>> rows;
-    std::stringstream in(text);
-    for (std::string line; std::getline(in, line);) {
-      std::vector<std::string> cells;
-      std::stringstream l(line);
-      for (std::string c; std::getline(l, c, ',');) cells.push_back(c);
-      rows.push_back(cells);
-    }
-    return rows;
-  };
-  const auto sim_rows = split(sim_text), bus_rows = split(bus_text);
-  ASSERT_EQ(sim_rows.size(), bus_rows.size());
-  ASSERT_EQ(bus_rows.size(), 302u);  // header + 301 rows
-  std::size_t compared = 0;
-  for (std::size_t b = 0; b < bus_rows[0].size(); ++b) {
-    const auto s = std::find(sim_rows[0].begin(), sim_rows[0].end(), bus_rows[0][b]);
-    ASSERT_NE(s, sim_rows[0].end()) << bus_rows[0][b];
-    const std::size_t c = static_cast<std::size_t>(s - sim_rows[0].begin());
-    for (std::size_t r = 1; r < bus_rows.size(); ++r) {
-      ASSERT_EQ(bus_rows[r][b], sim_rows[r][c]) << bus_rows[0][b] << " differs at row " << r;
-    }
-    ++compared;
-  }
-  EXPECT_GE(compared, 20u);  // t, the eight states, a_P, u_s, u_PC, Phi_D, a_T, v_T, x_T, p_P, flows
+  // Column for column, in the columns both have (the bus trace has no controller targets), as text:
+  // t, the eight states, a_P, u_s, u_PC, Phi_D, a_T, v_T, x_T, p_P, flows.
+  EXPECT_TRUE(testing::SameCommonColumns(dir / "sim/trace.csv", dir / "bus/trace.csv", 301, 20));
   const auto summary = nlohmann::json::parse(ReadFile(dir / "bus/summary.json"));
   EXPECT_EQ(summary["bus"]["rejected_total"], 0);
   EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
+}
+
+TEST(VcanCliTest, ControllerOnCanWhileAnotherNodeWatchesOnDds) {
+  // Both transports at once: hehpa-ctrl on vcan0 controls the plant, a second hehpa-ctrl on DDS only
+  // listens (what it sends on the monitoring side is ignored). The run is the CAN run, unchanged.
+  TempDir dir;
+  const ProcessResult sim = RunHehpaEmu({"sim", "--bus-quantization", "--duration", "0.03", "--out", dir / "sim"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  BackgroundProcess plant(HEHPA_EMU_PATH, {"run", "--can", kInterface, "--dds", "--dds-domain", "220", "--mode",
+                                           "lockstep", "--duration", "0.03", "--out", dir / "bus"});
+  BackgroundProcess monitor(HEHPA_CTRL_PATH, {"--dds", "--dds-domain", "220"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // DDS discovery, before the run starts
+  BackgroundProcess controller(HEHPA_CTRL_PATH, {"--can", kInterface});
+  const ProcessResult p = plant.Wait(), c = controller.Wait(), m = monitor.Wait();
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_EQ(m.exit_code, 0) << m.err;
+  EXPECT_NE(m.out.find(" samples answered, 0 incomplete"), std::string::npos) << m.out;
+  EXPECT_TRUE(testing::SameCommonColumns(dir / "sim/trace.csv", dir / "bus/trace.csv", 301, 20));
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "bus/summary.json"));
+  EXPECT_EQ(summary["bus"]["controller_link"], "can:vcan0");
+  EXPECT_GE(summary["bus"]["links"]["dds:220"]["written"].get<long>(), 2 * 301);  // sensors and status a step
+  EXPECT_EQ(summary["bus"]["rejected_total"], 0);
 }
 
 TEST(VcanCliTest, CanLogIsCandumpFormatAndReplaysWithCanplayer) {
@@ -145,7 +144,7 @@ TEST(VcanCliTest, RealtimeRunWithHehpaCtrl) {
   EXPECT_EQ(summary["realtime"]["steps"], 30);
   EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
   EXPECT_EQ(summary["bus"]["rejected_total"], 0);
-  EXPECT_GT(summary["bus"]["transport"]["received"].get<long>(), 25);  // a command a step, and the start
+  EXPECT_GT(summary["bus"]["links"]["can:vcan0"]["received"].get<long>(), 25);  // a command a step, and the start
   EXPECT_EQ(ReadTrace(dir / "rt/trace.csv").rows(), 31u);
 }
 

@@ -1,4 +1,8 @@
 // hehpa-ctrl: the reference controller as a separate process on the bus (see README.md).
 #include "hehpa/apps/cli.h"
+#include "hehpa/io_bridge/dds_links.h"
 
-int main(int argc, char** argv) { return hehpa::RunHehpaCtrl(argc, argv); }
+int main(int argc, char** argv) {
+  hehpa::bus::RegisterDdsTransport();
+  return hehpa::RunHehpaCtrl(argc, argv);
+}

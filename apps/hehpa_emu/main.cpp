@@ -1,4 +1,13 @@
 // hehpa-emu: the HEHPA plant emulator's command line (see README.md, "Command-line reference").
+// Built twice: hehpa-emu (static, no DDS) and hehpa-emu-dds (with the DDS transport).
 #include "hehpa/apps/cli.h"
+#ifdef HEHPA_WITH_DDS
+#include "hehpa/io_bridge/dds_links.h"
+#endif
 
-int main(int argc, char** argv) { return hehpa::RunHehpaEmu(argc, argv); }
+int main(int argc, char** argv) {
+#ifdef HEHPA_WITH_DDS
+  hehpa::bus::RegisterDdsTransport();
+#endif
+  return hehpa::RunHehpaEmu(argc, argv);
+}

@@ -14,42 +14,43 @@ constexpr int kStoppedAnnouncements = 5;
 
 }  // namespace
 
-BusValveDriver::BusValveDriver(bus::CanController& can, const BusDriverOptions& options)
-    : can_(can), endpoint_(can), options_(options) {}
+BusValveDriver::BusValveDriver(bus::PlantLink& link, const BusDriverOptions& options) : link_(link), options_(options) {}
 
 void BusValveDriver::BeforeRun() {
   const auto deadline = Clock::now() + duration<double>(options_.start_timeout_s);
   bus::PlantStatus waiting;
   waiting.mode = options_.mode;
   waiting.state = bus::PlantRunState::kWaiting;
+  bool started = false;
   while (Clock::now() < deadline) {
-    endpoint_.SendStatus(waiting);
+    if (!started) link_.SendStatus(waiting);
     const auto next_announce = Clock::now() + std::chrono::milliseconds(100);
     while (Clock::now() < next_announce) {
-      can_.Poll(microseconds(10'000));
-      for (const bus::ControlCommand c : endpoint_.Take().controls) {
-        if (c == bus::ControlCommand::kStart) {
-          events_.push_back({0.0, 0, "controller started the run"});
-          last_command_wall_ = Clock::now();
-          return;
-        }
+      for (const bus::ControlCommand c : link_.Poll(microseconds(10'000)).controls) started |= c == bus::ControlCommand::kStart;
+      // The controller's start can come before this side's matching is complete (DDS): wait for it.
+      if (started && link_.ReadyToStart()) {
+        events_.push_back({0.0, 0, "controller started the run"});
+        last_command_wall_ = Clock::now();
+        return;
       }
     }
   }
-  throw BusPeerError("no Control(start) on " + can_.name() + " within " + FormatNumber(options_.start_timeout_s) +
-                     " s: is the controller (hehpa-ctrl) running on the same bus?");
+  const std::string problems = link_.Problems();
+  throw BusPeerError((started ? "Control(start) came, but the transport " + link_.name() + " did not connect within "
+                              : "no Control(start) on " + link_.name() + " within ") +
+                     FormatNumber(options_.start_timeout_s) + " s" + (problems.empty() ? "" : ": " + problems) +
+                     ": is the controller (hehpa-ctrl) running on the same bus?");
 }
 
-void BusValveDriver::TripWatchdog(std::int64_t k, double t) {
+void BusValveDriver::TripWatchdog(std::int64_t k, double t, const std::string& why) {
   if (safe_) return;
   safe_ = true;
   watchdog_tripped_ = true;
   ++watchdog_trips_;
-  events_.push_back({t, k, "watchdog: no valid valve command for " + FormatNumber(options_.watchdog_s * 1e6) +
-                               " us; safe state (u_s = 0, u_PC = 0) until Control(reset)"});
+  events_.push_back({t, k, "watchdog: " + why + "; safe state (u_s = 0, u_PC = 0) until Control(reset)"});
 }
 
-void BusValveDriver::Handle(const bus::PlantBusEndpoint::Received& received, std::int64_t k, double t) {
+void BusValveDriver::Handle(const bus::PlantInbox& received, std::int64_t k, double t) {
   if (received.command) {
     command_ = *received.command;
     last_command_wall_ = Clock::now();
@@ -59,7 +60,7 @@ void BusValveDriver::Handle(const bus::PlantBusEndpoint::Received& received, std
     if (c == bus::ControlCommand::kStop && stop_reason_.empty()) {
       stop_reason_ = "Control(stop) from the controller";
       events_.push_back({t, k, stop_reason_});
-    } else if (c == bus::ControlCommand::kReset && safe_) {
+    } else if (c == bus::ControlCommand::kReset && safe_ && !lost_controller_) {
       safe_ = false;
       watchdog_tripped_ = false;
       last_command_wall_ = Clock::now();
@@ -67,10 +68,22 @@ void BusValveDriver::Handle(const bus::PlantBusEndpoint::Received& received, std
       events_.push_back({t, k, "Control(reset): left the safe state"});
     }
   }
+  if (received.deadline_missed > 0 && options_.mode == bus::RunMode::kRealtime) {
+    TripWatchdog(k, t, "the ValveCommand deadline (" + FormatNumber(options_.watchdog_s * 1e6) + " us) was missed on " +
+                           link_.name());
+  }
+  if (received.controller_lost) {
+    TripWatchdog(k, t, "the controller's liveliness lapsed on " + link_.name() + " (controller lost)");
+    if (options_.mode == bus::RunMode::kLockstep && stop_reason_.empty()) {
+      lost_controller_ = true;
+      stop_reason_ = "the controller was lost (liveliness lapsed on " + link_.name() + ")";
+      events_.push_back({t, k, stop_reason_});
+    }
+  }
 }
 
 void BusValveDriver::Publish(std::int64_t k, const PlantMeasurement& measurement) {
-  endpoint_.SendMeasurement(measurement);
+  link_.SendMeasurement(static_cast<std::uint32_t>(k), measurement);
   bus::PlantStatus status;
   status.step = static_cast<std::uint32_t>(k);
   status.mode = options_.mode;
@@ -78,17 +91,21 @@ void BusValveDriver::Publish(std::int64_t k, const PlantMeasurement& measurement
   status.watchdog_tripped = watchdog_tripped_;
   status.overrun = overran_;
   overran_ = false;
-  endpoint_.SendStatus(status);
-  if (k % kDiagnosticsEverySteps == 0) endpoint_.SendDiagnostics(overruns_);
+  link_.SendStatus(status);
+  if (k % kDiagnosticsEverySteps == 0) link_.SendDiagnostics(overruns_);
 }
 
 ValveInputs BusValveDriver::Drive(std::int64_t k, double t, const PlantMeasurement& measurement,
                                   const ReferenceSample& /*reference*/, ControllerTargets& targets) {
   targets = NoTargets();
   if (options_.mode == bus::RunMode::kRealtime) {
-    can_.Poll(microseconds(0));
-    Handle(endpoint_.Take(), k, t);
-    if (duration<double>(Clock::now() - last_command_wall_).count() > options_.watchdog_s) TripWatchdog(k, t);
+    // The watchdog counts from the first step: the pacer's lead-in lies between the start and it, and
+    // the first command can only answer sample 0.
+    if (k == 0) last_command_wall_ = Clock::now();
+    Handle(link_.Poll(microseconds(0)), k, t);
+    if (duration<double>(Clock::now() - last_command_wall_).count() > options_.watchdog_s) {
+      TripWatchdog(k, t, "no valid valve command for " + FormatNumber(options_.watchdog_s * 1e6) + " us");
+    }
     Publish(k, measurement);
   } else {
     Publish(k, measurement);
@@ -102,14 +119,15 @@ ValveInputs BusValveDriver::Drive(std::int64_t k, double t, const PlantMeasureme
         events_.push_back({t, k, stop_reason_});
         break;
       }
-      can_.Poll(microseconds(100'000));
-      const bus::PlantBusEndpoint::Received received = endpoint_.Take();
+      const bus::PlantInbox received = link_.Poll(microseconds(100'000));
       Handle(received, k, t);
       for (const std::uint32_t tick : received.ticks) ticked |= tick == static_cast<std::uint32_t>(k);
     }
     // Virtual time: the steps since the last valid command.
     const double since_command = static_cast<double>(k - last_command_step_) * static_cast<double>(options_.step_ns) / 1e9;
-    if (since_command > options_.watchdog_s + 1e-12) TripWatchdog(k, t);
+    if (since_command > options_.watchdog_s + 1e-12) {
+      TripWatchdog(k, t, "no valid valve command for " + FormatNumber(options_.watchdog_s * 1e6) + " us");
+    }
   }
   return safe_ ? ValveInputs{} : command_;
 }
@@ -126,13 +144,13 @@ void BusValveDriver::AfterRun(std::int64_t last_step) {
   stopped.mode = options_.mode;
   stopped.state = bus::PlantRunState::kStopped;
   stopped.watchdog_tripped = watchdog_tripped_;
-  endpoint_.SendDiagnostics(overruns_);
+  link_.SendDiagnostics(overruns_);
   // Several times over 100 ms: a controller that fell behind (its receive queue full) still learns
   // that the run is over.
   for (int i = 0; i < kStoppedAnnouncements; ++i) {
-    endpoint_.SendStatus(stopped);
-    can_.Poll(microseconds(20'000));
-    endpoint_.Take();
+    link_.SendStatus(stopped);
+    const auto next = Clock::now() + std::chrono::milliseconds(20);
+    while (Clock::now() < next) link_.Poll(std::chrono::duration_cast<microseconds>(next - Clock::now()));
   }
 }
 

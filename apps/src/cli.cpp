@@ -1,14 +1,18 @@
 #include "hehpa/apps/cli.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "cli_common.h"
 #include "hehpa/apps/async_sink.h"
@@ -20,6 +24,7 @@
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/io_bridge/bus_load.h"
 #include "hehpa/io_bridge/dbc.h"
+#include "hehpa/io_bridge/idl.h"
 
 namespace hehpa {
 namespace {
@@ -187,6 +192,8 @@ int RunSim(const SimOptions& options) {
 struct BusRunOptions {
   RunOptions run;
   cli::CanOptions can;
+  cli::DdsCliOptions dds;
+  std::string controller_on;  // "can" or "dds"; default: the one transport, or can when both
   std::string mode;
   double watchdog_ms = 0;  // 0: 2.5 periods of ValveCommand
   double start_timeout_s = 30;
@@ -196,7 +203,7 @@ struct BusRunOptions {
 };
 
 void WarnAboutBusLoad(const BusRunOptions& options) {
-  if (options.bitrate <= 0) return;  // vcan has no bit rate; a bench bus does (--bitrate)
+  if (options.bitrate <= 0 || options.can.interface.empty()) return;  // vcan has no bit rate; a bench bus does
   const bus::BusLoadReport load = bus::ComputeBusLoad(bus::BusSchema::Builtin(), options.bitrate, options.data_bitrate);
   const double used = options.can.fd ? load.fd_load : load.classic_load;
   if (used > 0.7) {
@@ -207,6 +214,14 @@ void WarnAboutBusLoad(const BusRunOptions& options) {
 }
 
 int RunBus(const BusRunOptions& options) {
+  const bool with_can = !options.can.interface.empty();
+  if (!with_can && !options.dds.enabled) throw ConfigError("run needs a transport: --can IFACE, --dds, or both");
+  std::string controller_on = options.controller_on;
+  if (controller_on.empty()) controller_on = with_can ? "can" : "dds";
+  if ((controller_on == "can" && !with_can) || (controller_on == "dds" && !options.dds.enabled)) {
+    throw ConfigError("--controller-on " + controller_on + ": that transport is not enabled (give --" +
+                      (controller_on == "can" ? std::string("can IFACE") : std::string("dds")) + ")");
+  }
   const ParameterSet set = options.run.parameters.Load();
   StepCount(set.scenario.t_end, options.run.parameters.step_ns());
   const std::unique_ptr<AccelerationProfile> profile = MakeAccelerationProfile(options.run.profile, set.scenario);
@@ -223,13 +238,34 @@ int RunBus(const BusRunOptions& options) {
   driver_options.start_timeout_s = options.start_timeout_s;
   driver_options.lockstep_timeout_s = options.lockstep_timeout_s;
 
+  // The transports: the one that carries the controller first, the other for monitoring.
   std::unique_ptr<bus::CanController> can;
+  std::unique_ptr<bus::PlantLink> can_link, dds_link;
+  bus::DdsOptions dds_options;
   try {
-    can = options.can.Open();
+    if (with_can) {
+      can = options.can.Open();
+      can_link = std::make_unique<bus::CanPlantLink>(*can);
+    }
+    if (options.dds.enabled) {
+      dds_options = options.dds.Resolve();
+      dds_link = bus::RegisteredDdsTransport().make_plant_link(dds_options, driver_options.mode, driver_options.watchdog_s);
+    }
   } catch (const bus::TransportError& e) {
-    throw ConfigError(e.what());  // a missing or unsuitable interface is a configuration error
+    throw ConfigError(e.what());  // a missing interface or a bad DDS configuration is a configuration error
   }
-  BusValveDriver driver(*can, driver_options);
+  std::vector<bus::PlantLink*> links;
+  if (controller_on == "can") {
+    links.push_back(can_link.get());
+    if (dds_link) links.push_back(dds_link.get());
+  } else {
+    links.push_back(dds_link.get());
+    if (can_link) links.push_back(can_link.get());
+  }
+  bus::PlantLinkGroup group(links);
+  bus::PlantLink& link = links.size() == 1 ? *links.front() : static_cast<bus::PlantLink&>(group);
+
+  BusValveDriver driver(link, driver_options);
   const SessionConfig config = options.run.Session(set, driver_options.mode == bus::RunMode::kRealtime);
   const fs::path dir(options.run.out_dir);
   RunOutputs outputs = RunInto(options.run, set, config, "bus", *profile, driver, /*controller_internal_columns=*/false, dir);
@@ -238,23 +274,25 @@ int RunBus(const BusRunOptions& options) {
   for (int r = 0; r < bus::kRejectReasonCount; ++r) {
     rejected[std::string(bus::ToString(static_cast<bus::RejectReason>(r)))] = driver.rejections().by_reason[static_cast<std::size_t>(r)];
   }
-  const bus::TransportStatistics t = can->statistics();
+  json link_counters;
+  for (const bus::PlantLink* l : links) {
+    json counters;
+    for (const auto& [key, value] : l->counters()) counters[key] = value;
+    link_counters[l->name()] = counters;
+  }
   outputs.summary["run"]["mode"] = options.mode;
-  outputs.summary["bus"] = {{"interface", options.can.interface},
-                            {"can_fd", options.can.fd},
+  outputs.summary["bus"] = {{"controller_link", links.front()->name()},
                             {"watchdog_s", driver_options.watchdog_s},
                             {"watchdog_trips", driver.watchdog_trips()},
                             {"rejected_total", driver.rejections().total()},
                             {"rejected", rejected},
-                            {"send_drops", driver.send_drops()},
-                            {"transport",
-                             {{"sent", t.sent},
-                              {"received", t.received},
-                              {"dropped_no_buffer", t.dropped_no_buffer},
-                              {"rx_queue_overflows", t.rx_queue_overflows},
-                              {"error_frames", t.error_frames},
-                              {"malformed_reads", t.malformed_reads},
-                              {"send_failures", t.send_failures}}}};
+                            {"links", link_counters}};
+  if (with_can) outputs.summary["bus"]["can"] = {{"interface", options.can.interface}, {"can_fd", options.can.fd}};
+  if (dds_link) {
+    outputs.summary["bus"]["dds"] = {{"domain", dds_options.domain_id},
+                                     {"config", dds_options.config_source},
+                                     {"ros2_names", dds_options.ros2_names}};
+  }
   cli::WriteJsonFile(dir / "summary.json", outputs.summary);
   cli::PrintSummary(std::cout, {{options.mode, outputs.summary}});
   if (options.run.trace == "full") std::cout << "  trace " << (dir / "trace.csv").string() << "\n";
@@ -359,6 +397,31 @@ int RunBusLoad(double bitrate, double data_bitrate, bool as_json) {
   return kExitSuccess;
 }
 
+// hehpa-emu has no DDS (dds_options.h): a --dds run continues in hehpa-emu-dds, next to it.
+[[noreturn]] void ContinueInDdsTwin(char** argv) {
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  const fs::path twin = (error ? fs::path(argv[0]) : self).parent_path() / "hehpa-emu-dds";
+  std::string twin_text = twin.string();
+  argv[0] = twin_text.data();
+  execv(twin_text.c_str(), argv);
+  throw SetupError("--dds: cannot start " + twin_text + " (hehpa-emu's twin with the DDS transport): " +
+                   std::strerror(errno));
+}
+
+int RunIdl(const std::string& ros2_dir) {
+  if (!ros2_dir.empty()) {
+    std::error_code error;
+    fs::create_directories(ros2_dir, error);
+    if (error) throw ConfigError("--ros2-dir '" + ros2_dir + "': " + error.message());
+    for (const auto& [file, text] : bus::GenerateRos2Messages(bus::BusSchema::Builtin())) {
+      cli::WriteTextFile(fs::path(ros2_dir) / file, text);
+    }
+  }
+  std::cout << bus::GenerateIdl(bus::BusSchema::Builtin());
+  return kExitSuccess;
+}
+
 }  // namespace
 
 int RunHehpaEmu(int argc, char** argv) {
@@ -381,9 +444,14 @@ int RunHehpaEmu(int argc, char** argv) {
   sim_command->add_flag("--compare", sim.compare, "run ftsmc and smc and draw them together");
 
   BusRunOptions run;
-  CLI::App* run_command = app.add_subcommand("run", "the plant as a node on a CAN bus, with a controller on the other end");
+  CLI::App* run_command =
+      app.add_subcommand("run", "the plant as a bus node (CAN, DDS, or both), with a controller on the other end");
   run.run.AddTo(*run_command);
-  run.can.AddTo(*run_command, /*required=*/true);
+  run.can.AddTo(*run_command, /*required=*/false);
+  run.dds.AddTo(*run_command);
+  run_command->add_option("--controller-on", run.controller_on,
+                          "with both transports, the one the controller is on (the other is for monitoring; default can)")
+      ->check(CLI::IsMember({"can", "dds"}));
   run_command->add_option("--mode", run.mode, "realtime (wall clock) or lockstep (each step waits for the controller's tick)")
       ->check(CLI::IsMember({"realtime", "lockstep"}))
       ->required();
@@ -419,10 +487,16 @@ int RunHehpaEmu(int argc, char** argv) {
 
   CLI::App* dbc_command = app.add_subcommand("dbc", "print the bus contract as a DBC file (io_bridge/hehpa.dbc)");
 
+  std::string ros2_dir;
+  CLI::App* idl_command = app.add_subcommand("idl", "print the bus contract as DDS IDL (io_bridge/hehpa.idl)");
+  idl_command->add_option("--ros2-dir", ros2_dir,
+                          "also write the ROS 2 message files (io_bridge/ros2/hehpa/msg/*.msg) into this folder");
+
   int exit_code = 0;
   if (cli::ParseCommandLine(app, argc, argv, "hehpa-emu", exit_code)) return exit_code;
 
   try {
+    if (*run_command && run.dds.enabled && !bus::RegisteredDdsTransport().available()) ContinueInDdsTwin(argv);
     if (*sim_command) return RunSim(sim);
     if (*run_command) return RunBus(run);
     if (*params_command) return RunParams(params, params_json);
@@ -432,6 +506,7 @@ int RunHehpaEmu(int argc, char** argv) {
       std::cout << bus::GenerateDbc(bus::BusSchema::Builtin());
       return kExitSuccess;
     }
+    if (*idl_command) return RunIdl(ros2_dir);
   } catch (const ConfigError& e) {
     std::cerr << "hehpa-emu: " << e.what() << "\n";
     return kExitUsageError;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -52,6 +53,32 @@ std::unique_ptr<bus::CanController> CanOptions::Open() const {
   if (!log_path.empty()) can = std::make_unique<bus::LoggingCanController>(std::move(can), log_path);
   can->Start();
   return can;
+}
+
+void DdsCliOptions::AddTo(CLI::App& command) {
+  command.add_flag("--dds", enabled, "publish and subscribe on DDS topics (Cyclone DDS)");
+  command.add_option("--dds-domain", domain_id, "DDS domain id")->check(CLI::Range(0, 230));
+  command.add_option("--dds-config", config_path,
+                     "Cyclone DDS configuration XML (default: CYCLONEDDS_URI if set, else loopback only)");
+  command.add_flag("--ros2-names", ros2_names, "ROS 2 names: topics rt/hehpa/..., types hehpa::msg::dds_::Name_");
+}
+
+bus::DdsOptions DdsCliOptions::Resolve() const {
+  bus::DdsOptions options;
+  options.domain_id = static_cast<std::uint32_t>(domain_id);
+  options.ros2_names = ros2_names;
+  if (!config_path.empty()) {
+    std::ifstream in(config_path);
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (!in || text.str().empty()) throw ConfigError("--dds-config '" + config_path + "': cannot read the file");
+    options.config = text.str();
+    options.config_source = "configuration " + config_path;
+  } else if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri != nullptr && *uri != '\0') {
+    options.config.clear();  // Cyclone reads it
+    options.config_source = std::string("CYCLONEDDS_URI=") + uri;
+  }
+  return options;
 }
 
 namespace {
@@ -169,9 +196,11 @@ void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, js
   }
 }
 
-void WriteJsonFile(const std::filesystem::path& path, const json& value) {
+void WriteJsonFile(const std::filesystem::path& path, const json& value) { WriteTextFile(path, value.dump(1) + "\n"); }
+
+void WriteTextFile(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path);
-  out << value.dump(1) << "\n";
+  out << text;
   if (!out) throw SetupError("writing '" + path.string() + "' failed");
 }
 

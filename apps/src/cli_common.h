@@ -12,6 +12,7 @@
 
 #include "hehpa/emulator/parameters.h"
 #include "hehpa/io_bridge/can_bus.h"
+#include "hehpa/io_bridge/dds_options.h"
 
 namespace hehpa::cli {
 
@@ -41,10 +42,24 @@ struct CanOptions {
   std::unique_ptr<bus::CanController> Open() const;
 };
 
+/// Options of the DDS transport.
+struct DdsCliOptions {
+  bool enabled = false;
+  int domain_id = 0;
+  std::string config_path;
+  bool ros2_names = false;
+
+  void AddTo(CLI::App& command);
+  /// --dds-config's file, else CYCLONEDDS_URI, else the built-in loopback configuration. Throws
+  /// ConfigError for a file that cannot be read.
+  bus::DdsOptions Resolve() const;
+};
+
 /// The readable summary on the terminal, one column per run.
 void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, json>>& runs);
 
 void WriteJsonFile(const std::filesystem::path& path, const json& value);
+void WriteTextFile(const std::filesystem::path& path, const std::string& text);
 
 /// CLI11's parse; returns an exit code when the program should end now (help, usage error).
 bool ParseCommandLine(CLI::App& app, int argc, char** argv, const char* program, int& exit_code);

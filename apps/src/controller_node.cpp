@@ -9,7 +9,7 @@
 
 namespace hehpa {
 
-ControllerNodeResult RunControllerNode(bus::CanController& can, const ParameterSet& parameters,
+ControllerNodeResult RunControllerNode(bus::ControllerLink& link, const ParameterSet& parameters,
                                        const AccelerationProfile& profile, const ControllerNodeOptions& options) {
   using Clock = std::chrono::steady_clock;
   const double samples_per_period = parameters.controller.T_s * 1e9 / static_cast<double>(options.step_ns);
@@ -19,24 +19,24 @@ ControllerNodeResult RunControllerNode(bus::CanController& can, const ParameterS
                       " s is not a whole multiple of the I/O step " +
                       FormatNumber(static_cast<double>(options.step_ns) / 1e3) + " us (--step-us)");
   }
-  bus::ControllerBusEndpoint endpoint(can);
   ReferenceController controller(options.kind, parameters.controller, parameters.plant);
   ControllerNodeResult result;
   ValveInputs command;
-  auto last_frame = Clock::now();
+  auto last_sample = Clock::now();
   while (true) {
-    if (can.Poll(std::chrono::microseconds(100'000)) > 0) last_frame = Clock::now();
+    const std::vector<bus::ControllerSample> samples = link.Poll(std::chrono::microseconds(100'000));
+    if (!samples.empty()) last_sample = Clock::now();
     if (options.measure_round_trip) {
-      if (const auto us = endpoint.TakeRoundTripUs()) result.round_trip_us.push_back(*us);
+      if (const auto us = link.TakeRoundTripUs()) result.round_trip_us.push_back(*us);
     }
-    for (const bus::ControllerBusEndpoint::Sample& sample : endpoint.TakeSamples()) {
+    for (const bus::ControllerSample& sample : samples) {
       switch (sample.status.state) {
         case bus::PlantRunState::kWaiting:
-          endpoint.SendControl(bus::ControlCommand::kStart);
+          link.SendControl(bus::ControlCommand::kStart);
           continue;
         case bus::PlantRunState::kStopped:
           result.plant_stopped = true;
-          result.rejections = endpoint.rejections();
+          result.rejections = link.rejections();
           return result;
         case bus::PlantRunState::kRunning:
         case bus::PlantRunState::kSafe:
@@ -47,14 +47,19 @@ ControllerNodeResult RunControllerNode(bus::CanController& can, const ParameterS
       if (k % steps_per_sample == 0) {
         command = controller.Step(sample.measurement, profile.At(TimeOfStep(k, options.step_ns))).command;
       }
-      if (options.measure_round_trip) endpoint.MarkRoundTrip();
-      endpoint.SendCommand(command);
-      if (sample.status.mode == bus::RunMode::kLockstep) endpoint.SendTick(static_cast<std::uint32_t>(k));
+      if (options.measure_round_trip) link.MarkRoundTrip();
+      link.SendCommand(command);
+      if (sample.status.mode == bus::RunMode::kLockstep) link.SendTick(static_cast<std::uint32_t>(k));
       ++result.samples;
     }
-    if (std::chrono::duration<double>(Clock::now() - last_frame).count() > options.idle_timeout_s) {
-      result.error = "no frame from the plant on " + can.name() + " for " + FormatNumber(options.idle_timeout_s) + " s";
-      result.rejections = endpoint.rejections();
+    if (link.peer_lost()) {
+      result.error = "the plant was lost (liveliness lapsed on " + link.name() + ")";
+      result.rejections = link.rejections();
+      return result;
+    }
+    if (std::chrono::duration<double>(Clock::now() - last_sample).count() > options.idle_timeout_s) {
+      result.error = "no sample from the plant on " + link.name() + " for " + FormatNumber(options.idle_timeout_s) + " s";
+      result.rejections = link.rejections();
       return result;
     }
   }

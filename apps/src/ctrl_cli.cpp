@@ -8,6 +8,8 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/realtime.h"
 #include "hehpa/io_bridge/codec.h"
+#include "hehpa/io_bridge/dds_options.h"
+#include "hehpa/io_bridge/links.h"
 
 namespace hehpa {
 
@@ -16,27 +18,39 @@ int RunHehpaCtrl(int argc, char** argv) {
                "(and lockstep ticks)"};
   cli::ParameterOptions parameters;
   cli::CanOptions can_options;
+  cli::DdsCliOptions dds_options;
   std::string controller = "ftsmc";
   std::string profile_name = "sine";
   double timeout_s = 30;
   bool round_trip = false;
   parameters.AddTo(app, false);
-  can_options.AddTo(app, /*required=*/true);
+  can_options.AddTo(app, /*required=*/false);
+  dds_options.AddTo(app);
   app.add_option("--controller", controller, "ftsmc or smc")->check(CLI::IsMember({"ftsmc", "smc"}));
   app.add_option("--profile", profile_name, "sine, pulse, or a CSV file with columns t[s],a_T[m/s^2] (as the plant's)");
-  app.add_option("--timeout", timeout_s, "give up after this many seconds without a frame from the plant")
+  app.add_option("--timeout", timeout_s, "give up after this many seconds without a sample from the plant")
       ->check(CLI::PositiveNumber);
   app.add_flag("--round-trip", round_trip,
-               "benchmark: time each command to the plant's next sensor frame and print percentiles as JSON");
+               "benchmark: time each command to the plant's next sensor sample and print percentiles as JSON");
   int exit_code = 0;
   if (cli::ParseCommandLine(app, argc, argv, "hehpa-ctrl", exit_code)) return exit_code;
 
   try {
     const ParameterSet set = parameters.Load();
     const std::unique_ptr<AccelerationProfile> profile = MakeAccelerationProfile(profile_name, set.scenario);
+    if (can_options.interface.empty() == !dds_options.enabled) {
+      throw ConfigError("give one transport for the controller: --can IFACE or --dds");
+    }
     std::unique_ptr<bus::CanController> can;
+    std::unique_ptr<bus::ControllerLink> link;
     try {
-      can = can_options.Open();
+      if (dds_options.enabled) {
+        if (!bus::RegisteredDdsTransport().available()) throw ConfigError("--dds: this build has no DDS transport");
+        link = bus::RegisteredDdsTransport().make_controller_link(dds_options.Resolve(), parameters.step_ns());
+      } else {
+        can = can_options.Open();
+        link = std::make_unique<bus::CanControllerLink>(*can);
+      }
     } catch (const bus::TransportError& e) {
       throw ConfigError(e.what());
     }
@@ -45,17 +59,17 @@ int RunHehpaCtrl(int argc, char** argv) {
     options.step_ns = parameters.step_ns();
     options.idle_timeout_s = timeout_s;
     options.measure_round_trip = round_trip;
-    ControllerNodeResult result = RunControllerNode(*can, set, *profile, options);
+    ControllerNodeResult result = RunControllerNode(*link, set, *profile, options);
     if (round_trip) {
       const std::size_t samples = result.round_trip_us.size();
       const Percentiles p = ComputePercentiles(result.round_trip_us);
       std::cout << cli::json{{"round_trip_us_p50", p.p50}, {"round_trip_us_p99", p.p99}, {"round_trip_us_p999", p.p999},
-                             {"round_trip_us_max", p.max}, {"samples", samples}, {"interface", can_options.interface}}
+                             {"round_trip_us_max", p.max}, {"samples", samples}, {"link", link->name()}}
                        .dump()
                 << "\n";
     }
     std::cout << "hehpa-ctrl: " << result.samples << " samples answered, " << result.incomplete_samples
-              << " incomplete; frames rejected:";
+              << " incomplete; rejected:";
     for (int r = 0; r < bus::kRejectReasonCount; ++r) {
       std::cout << ' ' << bus::ToString(static_cast<bus::RejectReason>(r)) << '=' << result.rejections.by_reason[static_cast<std::size_t>(r)];
     }

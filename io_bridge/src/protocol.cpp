@@ -175,7 +175,14 @@ void ControllerBusEndpoint::Send(MessageSender& sender, CanFrame& frame) {
 
 void ControllerBusEndpoint::SendCommand(const ValveInputs& u) {
   CanFrame frame = command_.Begin();
-  for (const auto& [name, field] : kCommandSignals) command_.Set(frame, command_.spec().SignalIndex(name), u.*field);
+  bool encodable = true;
+  for (const auto& [name, field] : kCommandSignals) {
+    encodable &= command_.Set(frame, command_.spec().SignalIndex(name), u.*field) != EncodeStatus::kNotFinite;
+  }
+  if (!encodable) {
+    ++unsent_;
+    return;
+  }
   Send(command_, frame);
 }
 
@@ -210,25 +217,12 @@ void ControllerBusEndpoint::OnFrame(const CanFrame& frame) {
   }
   for (std::size_t m = 0; m < sensors_.size(); ++m) {
     if (r.message != sensors_[m].spec) continue;
-    if (round_trip_start_ && !round_trip_end_) round_trip_end_ = std::chrono::steady_clock::now();
+    round_trip_.Arrived();
     for (const auto& [index, field] : sensors_[m].fields) {
       current_.*field = DecodeSignal(sensors_[m].spec->signals[static_cast<std::size_t>(index)], frame.data.data());
     }
     received_mask_ |= 1U << m;
   }
-}
-
-void ControllerBusEndpoint::MarkRoundTrip() {
-  round_trip_start_ = std::chrono::steady_clock::now();
-  round_trip_end_.reset();
-}
-
-std::optional<double> ControllerBusEndpoint::TakeRoundTripUs() {
-  if (!round_trip_start_ || !round_trip_end_) return std::nullopt;
-  const double us = std::chrono::duration<double, std::micro>(*round_trip_end_ - *round_trip_start_).count();
-  round_trip_start_.reset();
-  round_trip_end_.reset();
-  return us;
 }
 
 std::vector<ControllerBusEndpoint::Sample> ControllerBusEndpoint::TakeSamples() {

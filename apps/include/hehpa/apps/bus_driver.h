@@ -1,6 +1,6 @@
 #pragma once
 // The plant as a bus node: a ValveDriver that publishes the sensors and status of every step and
-// takes the valve command from the bus.
+// takes the valve command from the bus, over any PlantLink (CAN frames, DDS samples, or both).
 //
 //   start:    before step 0 the plant sends Status(waiting) every 100 ms until a Control(start).
 //   lockstep: at step k it sends the sensors and Status(k), then waits for Tick(k); the last valid
@@ -8,9 +8,11 @@
 //             the run is the same.
 //   realtime: at each wall-clock deadline it applies the newest valid command received so far (one
 //             step of transport delay, as on a rig), then sends the sensors and Status(k).
-//   watchdog: no valid command for `watchdog_s` (wall clock in realtime, steps in lockstep) puts the
-//             plant in its safe state: both valves de-energised, flagged in Status, logged; only a
-//             Control(reset) leaves it.
+//   watchdog: no valid command for `watchdog_s` (wall clock in realtime, steps in lockstep), or a
+//             command deadline the transport saw missed (DDS), puts the plant in its safe state: both
+//             valves de-energised, flagged in Status, logged; only a Control(reset) leaves it.
+//   lost:     the transport saw the controller go (DDS liveliness): safe state; in lockstep, where
+//             virtual time cannot go on without it, the run ends as with a missing Tick.
 //   stop:     Control(stop), or the duration's end, ends the run with Status(stopped).
 
 #include <chrono>
@@ -18,7 +20,7 @@
 #include <string>
 
 #include "hehpa/apps/session.h"
-#include "hehpa/io_bridge/protocol.h"
+#include "hehpa/io_bridge/links.h"
 
 namespace hehpa {
 
@@ -32,7 +34,7 @@ struct BusDriverOptions {
 
 class BusValveDriver final : public ValveDriver {
  public:
-  BusValveDriver(bus::CanController& can, const BusDriverOptions& options);
+  BusValveDriver(bus::PlantLink& link, const BusDriverOptions& options);
 
   /// Waits for Control(start); throws BusPeerError when none comes in time.
   void BeforeRun() override;
@@ -46,18 +48,16 @@ class BusValveDriver final : public ValveDriver {
   }
   void AfterRun(std::int64_t last_step) override;
 
-  const bus::RejectionCounts& rejections() const { return endpoint_.rejections(); }
+  const bus::RejectionCounts& rejections() const { return link_.rejections(); }
   std::uint64_t watchdog_trips() const { return watchdog_trips_; }
-  std::uint64_t send_drops() const { return endpoint_.send_drops(); }
   bool lost_controller() const { return lost_controller_; }
 
  private:
-  void Handle(const bus::PlantBusEndpoint::Received& received, std::int64_t k, double t);
-  void TripWatchdog(std::int64_t k, double t);
+  void Handle(const bus::PlantInbox& received, std::int64_t k, double t);
+  void TripWatchdog(std::int64_t k, double t, const std::string& why);
   void Publish(std::int64_t k, const PlantMeasurement& measurement);
 
-  bus::CanController& can_;
-  bus::PlantBusEndpoint endpoint_;
+  bus::PlantLink& link_;
   BusDriverOptions options_;
   ValveInputs command_;                  ///< last valid command; zero until the first arrives
   std::chrono::steady_clock::time_point last_command_wall_;

@@ -2,14 +2,15 @@
 // The reference controller as a bus node (hehpa-ctrl): it answers the plant's Status(waiting) with
 // Control(start), computes the controller on every sample the plant closes with Status(k) (every
 // T_s / step samples; the command is resent every sample in between, as a cyclic message), sends
-// the ValveCommand and, in lockstep, Tick(k); it ends when the plant reports stopped.
+// the ValveCommand and, in lockstep, Tick(k); it ends when the plant reports stopped. Over any
+// ControllerLink: CAN frames or DDS samples.
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "hehpa/controller_ref/reference_controller.h"
-#include "hehpa/io_bridge/protocol.h"
+#include "hehpa/io_bridge/links.h"
 #include "hehpa/profiles/profiles.h"
 
 namespace hehpa {
@@ -17,7 +18,7 @@ namespace hehpa {
 struct ControllerNodeOptions {
   ControllerKind kind = ControllerKind::kFtsmc;
   std::int64_t step_ns = 100'000;  ///< the plant's I/O step (the step counter's unit)
-  double idle_timeout_s = 30;      ///< give up after this long without a frame from the plant
+  double idle_timeout_s = 30;      ///< give up after this long without a sample from the plant
   bool measure_round_trip = false; ///< time each command to the plant's next sensor frame
 };
 
@@ -31,7 +32,7 @@ struct ControllerNodeResult {
 };
 
 /// Throws ConfigError if T_s is not a whole number of steps.
-ControllerNodeResult RunControllerNode(bus::CanController& can, const ParameterSet& parameters,
+ControllerNodeResult RunControllerNode(bus::ControllerLink& link, const ParameterSet& parameters,
                                        const AccelerationProfile& profile, const ControllerNodeOptions& options);
 
 }  // namespace hehpa

@@ -35,6 +35,29 @@ struct PlantStatus {
   bool fault_active = false;
 };
 
+/// Round-trip measurement of a controller: Mark() just before sending a command, Arrived() on each
+/// valid sensor reading; Take() gives the time between the mark and the first arrival after it [us].
+class RoundTripTimer {
+ public:
+  void Mark() {
+    start_ = std::chrono::steady_clock::now();
+    end_.reset();
+  }
+  void Arrived() {
+    if (start_ && !end_) end_ = std::chrono::steady_clock::now();
+  }
+  std::optional<double> TakeUs() {
+    if (!start_ || !end_) return std::nullopt;
+    const double us = std::chrono::duration<double, std::micro>(*end_ - *start_).count();
+    start_.reset();
+    end_.reset();
+    return us;
+  }
+
+ private:
+  std::optional<std::chrono::steady_clock::time_point> start_, end_;
+};
+
 /// What the bus does to values: the codec's scaling and saturation of every sensor and command
 /// signal. `sim --bus-quantization` applies it in-process.
 class BusQuantizer {
@@ -95,6 +118,7 @@ class ControllerBusEndpoint {
  public:
   explicit ControllerBusEndpoint(CanController& can, const BusSchema& schema = BusSchema::Builtin());
 
+  /// A command that cannot be encoded (NaN) is not sent: the plant's watchdog sees it missing.
   void SendCommand(const ValveInputs& u);
   void SendTick(std::uint32_t step);
   void SendControl(ControlCommand command);
@@ -109,11 +133,12 @@ class ControllerBusEndpoint {
 
   const RejectionCounts& rejections() const { return validator_.rejections(); }
   std::uint64_t send_drops() const { return send_drops_; }
+  std::uint64_t unsent_frames() const { return unsent_; }
 
   /// Round-trip measurement: the time from MarkRoundTrip() (call it just before sending the command)
   /// to the handling of the next valid sensor frame [us], once that frame has arrived.
-  void MarkRoundTrip();
-  std::optional<double> TakeRoundTripUs();
+  void MarkRoundTrip() { round_trip_.Mark(); }
+  std::optional<double> TakeRoundTripUs() { return round_trip_.TakeUs(); }
 
  private:
   void OnFrame(const CanFrame& frame);
@@ -121,7 +146,7 @@ class ControllerBusEndpoint {
 
   CanController& can_;
   FrameValidator validator_;
-  std::optional<std::chrono::steady_clock::time_point> round_trip_start_, round_trip_end_;
+  RoundTripTimer round_trip_;
   struct SensorMessage {
     const MessageSpec* spec;
     std::vector<std::pair<int, double PlantMeasurement::*>> fields;
@@ -133,6 +158,7 @@ class ControllerBusEndpoint {
   std::uint32_t received_mask_ = 0;
   std::vector<Sample> samples_;
   std::uint64_t send_drops_ = 0;
+  std::uint64_t unsent_ = 0;
 };
 
 }  // namespace hehpa::bus

@@ -1,0 +1,32 @@
+#pragma once
+// The bus contract as IDL for DDS (io_bridge/hehpa.idl = GenerateIdl(BusSchema::Builtin()), printed by
+// `hehpa-emu idl`; idlc compiles it to the C types the DDS transport uses). One struct per message,
+// the Sensors* messages merged into one Sensors_ sample that also carries the step (DDS keeps no order
+// between topics). Physical signals (scaled, or with a unit) are doubles holding the value the CAN
+// signal would carry (its resolution and range), so a controller sees the same numbers on either
+// transport. Integer signals keep the narrowest IDL integer of their width; one-bit flags are booleans.
+// The CAN E2E header becomes a 32-bit `counter` (DDS checks integrity itself; the counter keeps the
+// repeated check). Module hehpa::msg::dds_ and names ending in '_' are what rmw_cyclonedds expects.
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "hehpa/io_bridge/bus_schema.h"
+
+namespace hehpa::bus {
+
+std::string GenerateIdl(const BusSchema& schema);
+
+/// The same structs as ROS 2 message files (io_bridge/ros2/hehpa/msg/<Name>.msg) for a ROS package
+/// named `hehpa`, so ROS 2 tools can decode the topics. ROS field names must be lower case: `a_P`
+/// becomes `a_p`; the wire layout (field order and types) is the IDL's.
+std::vector<std::pair<std::string, std::string>> GenerateRos2Messages(const BusSchema& schema);
+
+/// The DDS struct name of a schema message ("Sensors_" for every Sensors* message).
+std::string IdlStructName(const MessageSpec& message);
+
+/// True for a signal that is a physical quantity (carried as an IDL double).
+bool IsPhysicalSignal(const SignalSpec& signal);
+
+}  // namespace hehpa::bus

@@ -1,0 +1,110 @@
+#include "hehpa/io_bridge/idl.h"
+
+#include <cctype>
+#include <sstream>
+
+namespace hehpa::bus {
+namespace {
+
+bool IsE2e(const SignalSpec& s) { return s.name == "E2E_CRC" || s.name == "E2E_Counter"; }
+
+struct Field {
+  std::string idl_type, ros_type, name, comment;
+};
+
+struct Struct {
+  std::string name;  // "Sensors_"
+  std::string comment;
+  std::vector<Field> fields;
+};
+
+Field FieldOf(const SignalSpec& s) {
+  Field f;
+  f.name = s.name;
+  f.comment = s.unit.empty() ? s.comment : "[" + s.unit + "] " + s.comment;
+  for (char& c : f.comment) {
+    if (c == '\n') c = ' ';
+  }
+  if (IsPhysicalSignal(s)) {
+    f.idl_type = "double";
+    f.ros_type = "float64";
+  } else if (s.length == 1) {
+    f.idl_type = "boolean";
+    f.ros_type = "bool";
+  } else {
+    const int bits = s.length <= 8 ? 8 : s.length <= 16 ? 16 : s.length <= 32 ? 32 : 64;
+    static const char* const kIdl[2][4] = {{"octet", "unsigned short", "unsigned long", "unsigned long long"},
+                                           {"int8", "short", "long", "long long"}};
+    const int index = bits == 8 ? 0 : bits == 16 ? 1 : bits == 32 ? 2 : 3;
+    f.idl_type = kIdl[s.is_signed ? 1 : 0][index];
+    f.ros_type = std::string(s.is_signed ? "int" : "uint") + std::to_string(bits);
+  }
+  return f;
+}
+
+// The messages grouped by struct, in schema order, with the fields every struct carries.
+std::vector<Struct> Structs(const BusSchema& schema) {
+  std::vector<Struct> out;
+  for (const MessageSpec& m : schema.messages()) {
+    const std::string name = IdlStructName(m);
+    auto it = out.begin();
+    while (it != out.end() && it->name != name) ++it;
+    if (it == out.end()) {
+      Struct s;
+      s.name = name;
+      s.comment = name == "Sensors_" ? "the sensor readings of one sample" : m.comment;
+      s.fields.push_back({"unsigned long", "uint32", "counter",
+                          "sequence number of the sample, +1 each (a repeated one is rejected)"});
+      if (name == "Sensors_") {
+        s.fields.push_back({"unsigned long", "uint32", "step", "the sample the readings belong to (Status_.step)"});
+      }
+      out.push_back(std::move(s));
+      it = out.end() - 1;
+    }
+    for (const SignalSpec& signal : m.signals) {
+      if (!IsE2e(signal)) it->fields.push_back(FieldOf(signal));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string IdlStructName(const MessageSpec& message) {
+  return message.name.rfind("Sensors", 0) == 0 ? "Sensors_" : message.name + "_";
+}
+
+bool IsPhysicalSignal(const SignalSpec& s) { return s.factor != 1 || s.offset != 0 || !s.unit.empty(); }
+
+std::string GenerateIdl(const BusSchema& schema) {
+  std::ostringstream out;
+  out << "// HEHPA-HIL bus contract for DDS, generated from io_bridge/bus_schema.json (hehpa-emu idl). Do not edit.\n"
+      << "// Physical quantities are doubles in SI units holding the CAN signal's value (its resolution and\n"
+      << "// range); see the schema for each signal's range.\n"
+      << "module hehpa { module msg { module dds_ {\n";
+  for (const Struct& s : Structs(schema)) {
+    out << "\n  // " << s.comment << "\n  @final struct " << s.name << " {\n";
+    for (const Field& f : s.fields) out << "    " << f.idl_type << ' ' << f.name << ";  // " << f.comment << '\n';
+    out << "  };\n";
+  }
+  out << "\n}; }; };\n";
+  return out.str();
+}
+
+std::vector<std::pair<std::string, std::string>> GenerateRos2Messages(const BusSchema& schema) {
+  std::vector<std::pair<std::string, std::string>> files;
+  for (const Struct& s : Structs(schema)) {
+    std::ostringstream out;
+    out << "# HEHPA-HIL " << s.comment << ".\n"
+        << "# Generated from io_bridge/bus_schema.json (hehpa-emu idl --ros2-dir). Do not edit.\n";
+    for (const Field& f : s.fields) {
+      std::string name = f.name;
+      for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      out << f.ros_type << ' ' << name << "  # " << f.comment << '\n';
+    }
+    files.emplace_back(s.name.substr(0, s.name.size() - 1) + ".msg", out.str());
+  }
+  return files;
+}
+
+}  // namespace hehpa::bus

@@ -1,0 +1,134 @@
+// hehpa-emu and hehpa-ctrl as two processes on DDS (label "dds": a private network namespace or
+// the loopback-only configuration): the lockstep proof, real time, a hung controller seen through
+// liveliness, and configuration errors that name what is wrong.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace hehpa {
+namespace {
+
+using testing::BackgroundProcess;
+using testing::ProcessResult;
+using testing::ReadFile;
+using testing::ReadTrace;
+using testing::RunHehpaEmu;
+using testing::TempDir;
+
+// A domain of its own for every test (see dds_test.cpp: 1..200 there).
+std::string Domain(int offset) { return std::to_string(201 + offset); }
+
+TEST(DdsCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
+  TempDir dir;
+  const ProcessResult sim = RunHehpaEmu({"sim", "--bus-quantization", "--duration", "0.03", "--out", dir / "sim"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  BackgroundProcess plant(HEHPA_EMU_PATH, {"run", "--dds", "--dds-domain", Domain(0), "--mode", "lockstep",
+                                           "--duration", "0.03", "--out", dir / "dds"});
+  BackgroundProcess controller(HEHPA_CTRL_PATH, {"--dds", "--dds-domain", Domain(0), "--controller", "ftsmc"});
+  const ProcessResult p = plant.Wait(), c = controller.Wait();
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_NE(c.out.find("301 samples answered, 0 incomplete"), std::string::npos) << c.out;
+  // DDS carries doubles holding the CAN signals' quantized values: the same run as over CAN.
+  EXPECT_TRUE(testing::SameCommonColumns(dir / "sim/trace.csv", dir / "dds/trace.csv", 301, 20));
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "dds/summary.json"));
+  EXPECT_EQ(summary["bus"]["rejected_total"], 0);
+  EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
+  EXPECT_EQ(summary["bus"]["controller_link"], "dds:" + Domain(0));
+  EXPECT_EQ(summary["bus"]["dds"]["config"], "built-in loopback configuration");
+}
+
+TEST(DdsCliTest, RealtimeRunWithHehpaCtrl) {
+  // 1 kHz and no spinning: two processes and Cyclone's threads share two CPUs in CI.
+  TempDir dir;
+  const std::vector<std::string> rate = {"--step-us", "1000", "--set", "controller.T_s=0.001"};
+  std::vector<std::string> plant = {"run",        "--dds",       "--dds-domain", Domain(1), "--mode", "realtime",
+                                    "--on-overrun", "warn",      "--spin-us",    "0",       "--duration", "0.2",
+                                    "--disturbance", "off",      "--ros2-names", "--out",   dir / "rt"};
+  std::vector<std::string> controller = {"--dds", "--dds-domain", Domain(1), "--ros2-names"};
+  plant.insert(plant.end(), rate.begin(), rate.end());
+  controller.insert(controller.end(), rate.begin(), rate.end());
+  BackgroundProcess plant_process(HEHPA_EMU_PATH, plant);
+  BackgroundProcess controller_process(HEHPA_CTRL_PATH, controller);
+  const ProcessResult p = plant_process.Wait(), c = controller_process.Wait();
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_EQ(c.exit_code, 0) << c.err;
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "rt/summary.json"));
+  EXPECT_EQ(summary["realtime"]["steps"], 200);
+  EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
+  EXPECT_EQ(summary["bus"]["rejected_total"], 0);
+  EXPECT_EQ(summary["bus"]["dds"]["ros2_names"], true);
+  EXPECT_GT(summary["bus"]["links"]["dds:" + Domain(1)]["received"].get<long>(), 150);  // a command a step
+  EXPECT_EQ(ReadTrace(dir / "rt/trace.csv").rows(), 201u);
+}
+
+TEST(DdsCliTest, AHungControllerIsSeenThroughLivelinessAndThePlantGoesSafe) {
+  // The watchdog and the deadline are out of reach (60 s); the controller is stopped (SIGSTOP) during
+  // a 2 s real-time run: its liveliness lease (0.5 s) lapses and the plant de-energises the valves.
+  TempDir dir;
+  const std::vector<std::string> rate = {"--step-us", "1000", "--set", "controller.T_s=0.001"};
+  std::vector<std::string> plant = {"run",        "--dds",    "--dds-domain", Domain(2), "--mode", "realtime",
+                                    "--on-overrun", "warn",   "--spin-us",    "0",       "--duration", "2",
+                                    "--watchdog-ms", "60000", "--out",        dir / "rt"};
+  std::vector<std::string> controller = {"--dds", "--dds-domain", Domain(2)};
+  plant.insert(plant.end(), rate.begin(), rate.end());
+  controller.insert(controller.end(), rate.begin(), rate.end());
+  BackgroundProcess plant_process(HEHPA_EMU_PATH, plant);
+  BackgroundProcess controller_process(HEHPA_CTRL_PATH, controller);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // discovery, start, some steps
+  ASSERT_EQ(kill(controller_process.pid(), SIGSTOP), 0);
+  const ProcessResult p = plant_process.Wait();
+  kill(controller_process.pid(), SIGKILL);
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "rt/summary.json"));
+  EXPECT_EQ(summary["bus"]["watchdog_trips"], 1);
+  bool liveliness = false;
+  for (const auto& e : summary["events"]) liveliness |= e["what"].get<std::string>().find("liveliness") != std::string::npos;
+  EXPECT_TRUE(liveliness) << summary["events"].dump();
+  const auto trace = ReadTrace(dir / "rt/trace.csv");
+  EXPECT_EQ(trace["u_s"].back(), 0.0);
+  EXPECT_EQ(trace["u_PC"].back(), 0.0);
+}
+
+TEST(DdsCliTest, ConfigurationErrorsNameWhatIsWrong) {
+  TempDir dir;
+  ProcessResult r = RunHehpaEmu({"run", "--dds", "--dds-config", dir / "missing.xml", "--mode", "lockstep", "--out", dir / "x"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("missing.xml"), std::string::npos) << r.err;
+
+  testing::WriteFile(dir / "bad.xml", "<CycloneDDS><Domain><General><NoSuchElement/></General></Domain></CycloneDDS>");
+  r = RunHehpaEmu({"run", "--dds", "--dds-domain", Domain(3), "--dds-config", dir / "bad.xml", "--mode", "lockstep",
+                   "--start-timeout", "1", "--out", dir / "x"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("bad.xml"), std::string::npos) << r.err;
+
+  r = RunHehpaEmu({"run", "--mode", "lockstep", "--out", dir / "x"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--can IFACE, --dds, or both"), std::string::npos) << r.err;
+
+  r = RunHehpaEmu({"run", "--dds", "--controller-on", "can", "--mode", "lockstep", "--out", dir / "x"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--controller-on can"), std::string::npos) << r.err;
+
+  BackgroundProcess both(HEHPA_CTRL_PATH, {"--dds", "--can", "vcan0"});
+  r = both.Wait();
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("one transport"), std::string::npos) << r.err;
+}
+
+TEST(DdsCliTest, NoControllerIsABusPeerErrorNamingTheTransport) {
+  TempDir dir;
+  const ProcessResult r = RunHehpaEmu(
+      {"run", "--dds", "--dds-domain", Domain(4), "--mode", "lockstep", "--start-timeout", "0.5", "--out", dir / "x"});
+  EXPECT_EQ(r.exit_code, 5);
+  EXPECT_NE(r.err.find("dds:" + Domain(4)), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace hehpa

@@ -1,0 +1,278 @@
+#include "link_cases.h"
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "hehpa/apps/controller_node.h"
+#include "hehpa/emulator/signals.h"
+
+namespace hehpa::testing {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::microseconds;
+
+BusDriverOptions Lockstep() {
+  BusDriverOptions o;
+  o.mode = bus::RunMode::kLockstep;
+  o.start_timeout_s = 10;
+  o.lockstep_timeout_s = 10;
+  return o;
+}
+
+bool HasEvent(const SessionResult& result, const std::string& fragment) {
+  for (const auto& e : result.events) {
+    if (e.what.find(fragment) != std::string::npos) return true;
+  }
+  return false;
+}
+
+void Connect(bus::PlantLink& plant, bus::ControllerLink& controller, bus::RunMode mode) {
+  bus::PlantStatus waiting;
+  waiting.mode = mode;
+  waiting.state = bus::PlantRunState::kWaiting;
+  const auto give_up = Clock::now() + std::chrono::seconds(10);
+  bool heard = false;
+  while (Clock::now() < give_up) {
+    plant.SendStatus(waiting);
+    for (const auto& sample : controller.Poll(microseconds(20'000))) heard |= sample.status.state == bus::PlantRunState::kWaiting;
+    plant.Poll(microseconds(0));
+    if (heard && plant.ReadyToStart()) return;
+  }
+  ADD_FAILURE() << "the two ends did not connect within 10 s";
+}
+
+void ScriptedController(bus::ControllerLink& link, std::function<std::optional<ValveInputs>(std::uint32_t)> command,
+                        std::function<std::optional<bus::ControlCommand>(std::uint32_t)> extra, bool tick,
+                        std::function<bool(std::uint32_t)> until) {
+  const auto give_up = Clock::now() + std::chrono::seconds(20);
+  while (Clock::now() < give_up) {
+    for (const auto& sample : link.Poll(microseconds(50'000))) {
+      if (sample.status.state == bus::PlantRunState::kWaiting) {
+        link.SendControl(bus::ControlCommand::kStart);
+        continue;
+      }
+      if (sample.status.state == bus::PlantRunState::kStopped) return;
+      const std::uint32_t k = sample.status.step;
+      if (until && until(k)) return;
+      if (const auto u = command(k)) link.SendCommand(*u);
+      if (extra) {
+        if (const auto c = extra(k)) link.SendControl(*c);
+      }
+      if (tick) link.SendTick(k);
+    }
+  }
+}
+
+std::function<void(bus::ControllerLink&)> ControllerFallingSilentAfter(std::uint32_t last) {
+  return [last](bus::ControllerLink& link) {
+    ScriptedController(
+        link, [last](std::uint32_t k) -> std::optional<ValveInputs> {
+          if (k <= last) return ValveInputs{1.0, 5.0};
+          return std::nullopt;
+        },
+        nullptr, /*tick=*/false);
+  };
+}
+
+BusRun RunAgainst(LinkPair links, const std::function<void(bus::ControllerLink&)>& controller_body, double duration_s,
+                  BusDriverOptions options) {
+  ParameterSet set = ReferenceParameters();
+  set.scenario.t_end = duration_s;
+  SessionConfig config;
+  config.duration_s = duration_s;
+  config.realtime = options.mode == bus::RunMode::kRealtime;
+  config.on_overrun = OverrunPolicy::kWarn;
+  const SinusoidProfile profile(set.scenario);
+  std::unique_ptr<bus::ControllerLink> controller_link = std::move(links.controller);
+  std::thread controller([&] {
+    controller_body(*controller_link);
+    controller_link.reset();  // the controller is gone
+  });
+  BusRun run;
+  run.links = std::move(links);
+  run.driver = std::make_unique<BusValveDriver>(*run.links.plant, options);
+  run.result = RunSession(set, config, profile, *run.driver, {&run.rows});
+  controller.join();
+  return run;
+}
+
+namespace {
+
+PlantMeasurement SomeMeasurement() {
+  PlantMeasurement y;
+  y.a_P = 6.123456;
+  y.v_P = 0.0512345;
+  y.x_P = 0.001234567;
+  y.p_B = 45.123456e5;
+  y.p_S = 99.98765e5;
+  y.x_SV = 1.23456789e-5;
+  y.dx_SV = -0.0123456;
+  y.x_PC = -1.80351e-4;
+  y.dx_PC = 2.5e-5;
+  return y;
+}
+
+TEST_P(LinkProtocolTest, SensorsArriveAsTheBusQuantizerPredicts) {
+  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 250e-6);
+  Connect(*links.plant, *links.controller, bus::RunMode::kLockstep);
+  const PlantMeasurement y = SomeMeasurement();
+  links.plant->SendMeasurement(42, y);
+  bus::PlantStatus status;
+  status.step = 42;
+  status.mode = bus::RunMode::kLockstep;
+  status.state = bus::PlantRunState::kRunning;
+  links.plant->SendStatus(status);
+  std::vector<bus::ControllerSample> samples;
+  for (int i = 0; i < 100 && samples.empty(); ++i) samples = links.controller->Poll(microseconds(50'000));
+  ASSERT_EQ(samples.size(), 1u);
+  EXPECT_TRUE(samples[0].complete);
+  EXPECT_EQ(samples[0].status.step, 42u);
+  EXPECT_EQ(samples[0].status.mode, bus::RunMode::kLockstep);
+  const PlantMeasurement q = bus::BusQuantizer().Measurement(y);
+  const PlantMeasurement& r = samples[0].measurement;
+  for (std::size_t i = 0; i < kSensorChannelNames.size(); ++i) {
+    const auto field = SensorChannelField(i);
+    EXPECT_EQ(r.*field, q.*field) << kSensorChannelNames[i];                                   // bit for bit
+    EXPECT_NEAR(r.*field, y.*field, 1e-4 * std::abs(y.*field) + 1e-9) << kSensorChannelNames[i];  // and close
+  }
+  EXPECT_NEAR(r.x_P, y.x_P, 5e-9);  // 10 nm resolution
+  EXPECT_EQ(links.controller->rejections().total(), 0u);
+}
+
+TEST_P(LinkProtocolTest, CommandsTicksAndControlReachThePlant) {
+  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 250e-6);
+  Connect(*links.plant, *links.controller, bus::RunMode::kLockstep);
+  links.controller->SendControl(bus::ControlCommand::kStart);
+  links.controller->SendCommand({1.234567, 5.0});
+  links.controller->SendCommand({-2.5, 4.0});
+  links.controller->SendTick(7);
+  bus::PlantInbox received;
+  for (int i = 0; i < 100 && received.ticks.empty(); ++i) {
+    bus::PlantInbox more = links.plant->Poll(microseconds(50'000));
+    if (more.command) received.command = more.command;
+    received.ticks.insert(received.ticks.end(), more.ticks.begin(), more.ticks.end());
+    received.controls.insert(received.controls.end(), more.controls.begin(), more.controls.end());
+  }
+  ASSERT_TRUE(received.command);
+  EXPECT_EQ(received.command->u_s, bus::BusQuantizer().Command({-2.5, 4.0}).u_s);  // the latest one
+  EXPECT_NEAR(received.command->u_PC, 4.0, 1e-6);
+  ASSERT_EQ(received.ticks.size(), 1u);
+  EXPECT_EQ(received.ticks[0], 7u);
+  ASSERT_EQ(received.controls.size(), 1u);
+  EXPECT_EQ(received.controls[0], bus::ControlCommand::kStart);
+  EXPECT_EQ(links.plant->rejections().total(), 0u);
+}
+
+TEST_P(LinkProtocolTest, LockstepIsIdenticalToSimWithBusQuantization) {
+  ParameterSet set = ReferenceParameters();
+  set.scenario.t_end = 0.03;
+  SessionConfig config;
+  config.duration_s = set.scenario.t_end;
+  const SinusoidProfile profile(set.scenario);
+
+  // In-process, with the codec's scaling applied to sensors and commands.
+  InProcessControllerDriver in_process(ControllerKind::kFtsmc, set, config.step_ns);
+  BusQuantizingDriver quantized(in_process);
+  Rows expected;
+  RunSession(set, config, profile, quantized, {&expected});
+
+  // Over the transport: the plant here, the controller node on another thread.
+  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 250e-6);
+  ControllerNodeResult node;
+  std::thread controller(
+      [&] { node = RunControllerNode(*links.controller, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10}); });
+  BusValveDriver driver(*links.plant, Lockstep());
+  Rows actual;
+  const SessionResult result = RunSession(set, config, profile, driver, {&actual});
+  controller.join();
+
+  EXPECT_TRUE(result.stop_reason.empty()) << result.stop_reason;
+  EXPECT_TRUE(node.plant_stopped) << node.error;
+  EXPECT_EQ(node.incomplete_samples, 0u);
+  EXPECT_EQ(driver.rejections().total(), 0u);
+  EXPECT_EQ(driver.watchdog_trips(), 0u);
+  ASSERT_EQ(actual.rows.size(), expected.rows.size());
+  for (std::size_t k = 0; k < actual.rows.size(); ++k) {
+    ASSERT_EQ(actual.rows[k].x, expected.rows[k].x) << "state differs at row " << k;
+    ASSERT_EQ(actual.rows[k].valves.u_s, expected.rows[k].valves.u_s) << k;
+    ASSERT_EQ(actual.rows[k].valves.u_PC, expected.rows[k].valves.u_PC) << k;
+  }
+}
+
+TEST_P(LinkProtocolTest, WatchdogTripsAfterTwoAndAHalfPeriodsWithoutCommandAndOnlyResetClearsIt) {
+  // Commands at every step except 10..14; a reset at step 20. Lockstep counts virtual time: the last
+  // command came with step 9, so at step 12 it is 300 us old (> 250 us): safe state from step 12.
+  const BusRun run = RunAgainst(
+      GetParam().make(bus::RunMode::kLockstep, 250e-6),
+      [](bus::ControllerLink& link) {
+        ScriptedController(
+            link, [](std::uint32_t k) -> std::optional<ValveInputs> {
+              if (k >= 10 && k < 15) return std::nullopt;
+              return ValveInputs{1.0, 5.0};
+            },
+            [](std::uint32_t k) -> std::optional<bus::ControlCommand> {
+              if (k == 20) return bus::ControlCommand::kReset;
+              return std::nullopt;
+            });
+      },
+      0.004);
+  const auto u_s = [&](std::size_t k) { return run.rows.rows.at(k).valves.u_s; };
+  EXPECT_NEAR(u_s(11), 1.0, 1e-5);  // 200 us without a command: still held
+  EXPECT_EQ(u_s(12), 0.0);          // tripped: de-energised
+  EXPECT_EQ(run.rows.rows[12].valves.u_PC, 0.0);
+  EXPECT_EQ(u_s(16), 0.0);          // commands are back, but the plant stays safe...
+  EXPECT_EQ(u_s(19), 0.0);
+  EXPECT_NEAR(u_s(20), 1.0, 1e-5);  // ...until the reset
+  EXPECT_EQ(run.driver->watchdog_trips(), 1u);
+  EXPECT_TRUE(HasEvent(run.result, "watchdog"));
+  EXPECT_TRUE(HasEvent(run.result, "reset"));
+}
+
+TEST_P(LinkProtocolTest, StopMessageEndsTheRun) {
+  const BusRun run = RunAgainst(
+      GetParam().make(bus::RunMode::kLockstep, 250e-6),
+      [](bus::ControllerLink& link) {
+        ScriptedController(
+            link, [](std::uint32_t) { return std::optional<ValveInputs>(ValveInputs{0, 5}); },
+            [](std::uint32_t k) -> std::optional<bus::ControlCommand> {
+              if (k == 30) return bus::ControlCommand::kStop;
+              return std::nullopt;
+            });
+      },
+      0.1);
+  EXPECT_EQ(run.rows.rows.size(), 31u);  // rows 0..30: the stop came with sample 30
+  EXPECT_FALSE(run.result.stop_reason.empty());
+}
+
+TEST_P(LinkProtocolTest, NoStartWithinTheTimeoutIsABusPeerError) {
+  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 250e-6);  // a controller that never answers
+  BusDriverOptions options = Lockstep();
+  options.start_timeout_s = 0.3;
+  BusValveDriver driver(*links.plant, options);
+  EXPECT_THROW(driver.BeforeRun(), BusPeerError);
+}
+
+TEST_P(LinkProtocolTest, RealtimeWatchdogTripsWhenTheControllerFallsSilent) {
+  // Realtime: the controller answers the first 100 samples, then nothing. The plant must de-energise
+  // within a few steps of the 250 us timeout (wall clock; generous bound).
+  BusDriverOptions options;
+  options.mode = bus::RunMode::kRealtime;
+  const BusRun run =
+      RunAgainst(GetParam().make(bus::RunMode::kRealtime, options.watchdog_s), ControllerFallingSilentAfter(99), 0.05, options);
+  ASSERT_EQ(run.rows.rows.size(), 501u);
+  EXPECT_EQ(run.driver->watchdog_trips(), 1u);
+  std::size_t tripped_at = 0;
+  for (const TraceRow& row : run.rows.rows) {
+    if (row.k > 100 && row.valves.u_s == 0.0) {
+      tripped_at = static_cast<std::size_t>(row.k);
+      break;
+    }
+  }
+  EXPECT_GE(tripped_at, 100u);  // never while commands still flow (the last answers sample 99)
+  EXPECT_LE(tripped_at, 200u);  // and within 10 ms once they stop
+  EXPECT_TRUE(HasEvent(run.result, "watchdog"));
+}
+
+}  // namespace
+}  // namespace hehpa::testing

@@ -1,0 +1,72 @@
+#pragma once
+// The protocol's behaviour, written once against the PlantLink / ControllerLink ports and run over
+// every transport: protocol_test instantiates it on the in-memory CAN bus, dds_test on DDS. Same
+// lockstep proof, watchdog, reset, stop and start rules whatever carries the samples.
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hehpa/apps/bus_driver.h"
+#include "hehpa/apps/session.h"
+#include "hehpa/io_bridge/links.h"
+
+namespace hehpa::testing {
+
+/// Both ends of one transport, and whatever they run on.
+struct LinkPair {
+  std::shared_ptr<void> medium;  ///< the bus the links use (destroyed last)
+  std::unique_ptr<bus::PlantLink> plant;
+  std::unique_ptr<bus::ControllerLink> controller;
+};
+
+struct Transport {
+  std::string name;
+  /// Both ends for a plant in `mode` whose command watchdog is `watchdog_s`.
+  std::function<LinkPair(bus::RunMode mode, double watchdog_s)> make;
+};
+
+inline std::string TransportName(const ::testing::TestParamInfo<Transport>& info) { return info.param.name; }
+inline void PrintTo(const Transport& transport, std::ostream* out) { *out << transport.name; }
+
+struct Rows final : TraceSink {
+  std::vector<TraceRow> rows;
+  void Append(const TraceRow& row) override { rows.push_back(row); }
+};
+
+BusDriverOptions Lockstep();
+bool HasEvent(const SessionResult& result, const std::string& fragment);
+
+/// Lets both ends find each other (DDS discovery) the way a run does: the plant announces
+/// Status(waiting) until the controller hears it and the plant side is ready. Fails the test on a
+/// timeout.
+void Connect(bus::PlantLink& plant, bus::ControllerLink& controller, bus::RunMode mode);
+
+/// A controller that answers every sample with `command(k)` (nullopt: none) and a tick, sends
+/// `extra(k)` control messages, and ends when the plant stops, or when `until(k)` says so.
+void ScriptedController(bus::ControllerLink& link, std::function<std::optional<ValveInputs>(std::uint32_t)> command,
+                        std::function<std::optional<bus::ControlCommand>(std::uint32_t)> extra = nullptr,
+                        bool tick = true, std::function<bool(std::uint32_t)> until = nullptr);
+
+/// A realtime controller that commands {1 V, 5 V} up to sample `last`, then falls silent (no ticks).
+std::function<void(bus::ControllerLink&)> ControllerFallingSilentAfter(std::uint32_t last);
+
+struct BusRun {
+  LinkPair links;  ///< the plant's end, which the driver uses
+  Rows rows;
+  SessionResult result;
+  std::unique_ptr<BusValveDriver> driver;
+};
+
+/// A run of `duration_s` against `controller_body` on its own thread; the controller link is
+/// destroyed when the body returns (a controller that goes away).
+BusRun RunAgainst(LinkPair links, const std::function<void(bus::ControllerLink&)>& controller_body, double duration_s,
+                  BusDriverOptions options = Lockstep());
+
+class LinkProtocolTest : public ::testing::TestWithParam<Transport> {};
+
+}  // namespace hehpa::testing
