@@ -45,12 +45,14 @@ TEST(DdsCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
 }
 
 TEST(DdsCliTest, RealtimeRunWithHehpaCtrl) {
-  // 1 kHz and no spinning: two processes and Cyclone's threads share two CPUs in CI.
+  // 1 kHz, no spinning, and a watchdog of 50 ms: two processes and Cyclone's threads share two CPUs in
+  // CI, where a process can be off the CPU for a few ms. The protocol is tested here, not the watchdog.
   TempDir dir;
   const std::vector<std::string> rate = {"--step-us", "1000", "--set", "controller.T_s=0.001"};
   std::vector<std::string> plant = {"run",        "--dds",       "--dds-domain", Domain(1), "--mode", "realtime",
                                     "--on-overrun", "warn",      "--spin-us",    "0",       "--duration", "0.2",
-                                    "--disturbance", "off",      "--ros2-names", "--out",   dir / "rt"};
+                                    "--disturbance", "off",      "--ros2-names", "--watchdog-ms", "50",
+                                    "--out",        dir / "rt"};
   std::vector<std::string> controller = {"--dds", "--dds-domain", Domain(1), "--ros2-names"};
   plant.insert(plant.end(), rate.begin(), rate.end());
   controller.insert(controller.end(), rate.begin(), rate.end());

@@ -255,9 +255,10 @@ TEST_P(LinkProtocolTest, NoStartWithinTheTimeoutIsABusPeerError) {
 
 TEST_P(LinkProtocolTest, RealtimeWatchdogTripsWhenTheControllerFallsSilent) {
   // Realtime: the controller answers the first 100 samples, then nothing. The plant must de-energise
-  // within a few steps of the 250 us timeout (wall clock; generous bound).
+  // within a few steps of the watchdog period (wall clock; generous bound).
   BusDriverOptions options;
   options.mode = bus::RunMode::kRealtime;
+  options.watchdog_s = GetParam().realtime_watchdog_s;
   const BusRun run =
       RunAgainst(GetParam().make(bus::RunMode::kRealtime, options.watchdog_s), ControllerFallingSilentAfter(99), 0.05, options);
   ASSERT_EQ(run.rows.rows.size(), 501u);

@@ -28,6 +28,9 @@ struct Transport {
   std::string name;
   /// Both ends for a plant in `mode` whose command watchdog is `watchdog_s`.
   std::function<LinkPair(bus::RunMode mode, double watchdog_s)> make;
+  /// The watchdog of the realtime cases: a few round trips of this transport, so that a scheduling
+  /// hiccup of the test machine does not trip it while commands still flow.
+  double realtime_watchdog_s = 250e-6;
 };
 
 inline std::string TransportName(const ::testing::TestParamInfo<Transport>& info) { return info.param.name; }
