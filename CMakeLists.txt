@@ -26,9 +26,10 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(CycloneDDS 0.10 REQUIRED)
 
-# Dependencies point inward: apps -> {controller_ref, profiles, io_bridge} -> emulator.
+# Dependencies point inward: apps -> {controller_ref, profiles, io_bridge, fault_injection} -> emulator.
 add_subdirectory(emulator)
 add_subdirectory(io_bridge)
+add_subdirectory(fault_injection)
 add_subdirectory(profiles)
 add_subdirectory(controller_ref)
 add_subdirectory(apps)

@@ -16,7 +16,8 @@ add_library(hehpa_apps
 add_library(hehpa::apps ALIAS hehpa_apps)
 target_include_directories(hehpa_apps PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 find_package(Threads REQUIRED)
-target_link_libraries(hehpa_apps PUBLIC hehpa::controller_ref hehpa::profiles hehpa::io_bridge Threads::Threads
+target_link_libraries(hehpa_apps PUBLIC hehpa::controller_ref hehpa::profiles hehpa::io_bridge hehpa::fault_injection
+                                 Threads::Threads
                                  PRIVATE CLI11::CLI11)
 
 # hehpa-emu is static: it starts in a third of the time of a dynamic executable that loads Cyclone

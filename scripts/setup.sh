@@ -7,6 +7,7 @@ packages=(
   cmake ninja-build g++ pkg-config          # build
   libeigen3-dev libsundials-dev             # plant model and CVODE
   nlohmann-json3-dev libcli11-dev           # parameter files, command line
+  libyaml-cpp-dev                           # fault scenarios and campaign specs
   libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
   python3 python3-matplotlib                # --plots
   cyclonedds-dev cyclonedds-tools           # DDS transport (C API, idlc, ddsperf)

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@
 #include "hehpa/apps/trace.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
+#include "hehpa/fault_injection/scenario.h"
 #include "hehpa/io_bridge/bus_load.h"
 #include "hehpa/io_bridge/dbc.h"
 #include "hehpa/io_bridge/idl.h"
@@ -44,6 +46,7 @@ struct RunOptions {
   std::string profile = "sine";
   std::string disturbance = "on";
   std::string out_dir;
+  std::string scenario_file;
   std::string trace = "full";
   std::string on_overrun = "halt";
   int spin_us = 30;
@@ -54,12 +57,19 @@ struct RunOptions {
     command.add_option("--disturbance", disturbance, "composite disturbance Phi_D: on or off")
         ->check(CLI::IsMember({"on", "off"}));
     command.add_option("--out", out_dir, "output directory (trace.csv, summary.json, plots/)")->required();
+    command.add_option("--scenario", scenario_file, "fault scenario (YAML): disturbances, drifts, sensor and bus faults");
     command.add_option("--trace", trace, "full: write trace.csv; off: summary only (long real-time runs)")
         ->check(CLI::IsMember({"full", "off"}));
     command.add_option("--on-overrun", on_overrun, "real time: halt at the first missed deadline, or warn")
         ->check(CLI::IsMember({"halt", "warn"}));
     command.add_option("--spin-us", spin_us, "real time: sleep until this long before each deadline, then spin")
         ->check(CLI::Range(0, 1000000));
+  }
+
+  /// The scenario of --scenario (validated up front), if any.
+  std::optional<faults::Scenario> LoadScenario() const {
+    if (scenario_file.empty()) return std::nullopt;
+    return faults::LoadScenario(scenario_file);
   }
 
   SessionConfig Session(const ParameterSet& set, bool realtime) const {
@@ -95,6 +105,11 @@ RunOutputs RunInto(const RunOptions& options, const ParameterSet& set, const Ses
   RunDescription description{options.profile, controller, config.disturbance, config.duration_s, config.step_s(),
                              options.parameters.params_file, options.parameters.overrides};
   RunOutputs outputs{SummarizeRun(description, set, metrics, result)};
+  if (config.scenario != nullptr) {
+    outputs.summary["run"]["scenario"] = {{"file", options.scenario_file},
+                                          {"seed", config.scenario->seed},
+                                          {"faults", config.scenario->faults.size()}};
+  }
   const std::string trace_note = writer ? "the trace up to there is in " + (dir / "trace.csv").string() : "";
   if (result.realtime_environment && !result.realtime_environment->notice.empty()) {
     std::cerr << "hehpa-emu: real time: " << result.realtime_environment->notice << "\n";
@@ -146,7 +161,9 @@ int RunSim(const SimOptions& options) {
   fs::create_directories(out_dir, error);
   if (error) throw ConfigError("--out '" + options.run.out_dir + "': cannot create the directory: " + error.message());
 
-  const SessionConfig config = options.run.Session(set, options.mode == "realtime");
+  const std::optional<faults::Scenario> scenario = options.run.LoadScenario();
+  SessionConfig config = options.run.Session(set, options.mode == "realtime");
+  if (scenario) config.scenario = &*scenario;
   const std::vector<std::string> controllers =
       options.compare ? std::vector<std::string>{"ftsmc", "smc"} : std::vector<std::string>{options.controller};
   std::vector<std::pair<std::string, json>> summaries;
@@ -225,6 +242,7 @@ int RunBus(const BusRunOptions& options) {
   const ParameterSet set = options.run.parameters.Load();
   StepCount(set.scenario.t_end, options.run.parameters.step_ns());
   const std::unique_ptr<AccelerationProfile> profile = MakeAccelerationProfile(options.run.profile, set.scenario);
+  const std::optional<faults::Scenario> scenario = options.run.LoadScenario();
   WarnAboutBusLoad(options);
   BusDriverOptions driver_options;
   driver_options.mode = options.mode == "realtime" ? bus::RunMode::kRealtime : bus::RunMode::kLockstep;
@@ -266,7 +284,8 @@ int RunBus(const BusRunOptions& options) {
   bus::PlantLink& link = links.size() == 1 ? *links.front() : static_cast<bus::PlantLink&>(group);
 
   BusValveDriver driver(link, driver_options);
-  const SessionConfig config = options.run.Session(set, driver_options.mode == bus::RunMode::kRealtime);
+  SessionConfig config = options.run.Session(set, driver_options.mode == bus::RunMode::kRealtime);
+  if (scenario) config.scenario = &*scenario;
   const fs::path dir(options.run.out_dir);
   RunOutputs outputs = RunInto(options.run, set, config, "bus", *profile, driver, /*controller_internal_columns=*/false, dir);
 

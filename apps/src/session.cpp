@@ -5,6 +5,7 @@
 
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
+#include "hehpa/fault_injection/injector.h"
 
 namespace hehpa {
 namespace {
@@ -65,6 +66,12 @@ SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& co
                        InitialState(parameters.plant, parameters.scenario));
   if (config.disturbance) runtime.AddForce(std::make_shared<TrapezoidDisturbance>(parameters.scenario));
   SensorBank sensors(parameters.sensors);
+  std::unique_ptr<faults::FaultInjector> injector;
+  if (config.scenario != nullptr) {
+    injector = std::make_unique<faults::FaultInjector>(*config.scenario, parameters, config.step_ns);
+    injector->Attach(runtime);
+  }
+  PlantMeasurement delivered;  // the last reading of each channel that reached the controller
   SessionResult result;
   std::optional<RealtimePacer> pacer;
   if (config.realtime) {
@@ -84,6 +91,7 @@ SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& co
   };
   for (std::int64_t k = 0;; ++k) {
     if (pacer) pacer->WaitForStep(k);
+    if (injector) injector->BeginStep(k, runtime);
     row.k = k;
     row.t = runtime.time();
     row.x = runtime.state();
@@ -91,6 +99,21 @@ SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& co
     row.Phi_D = runtime.DisturbanceForceAt(row.t);
     row.reference = profile.At(row.t);
     row.measurement = sensors.Read(k, IdealMeasurement(row.x, row.outputs));
+    if (injector) {
+      row.faults = injector->active_mask();
+      if (k == 0) delivered = row.measurement;
+      const std::uint32_t dropped = injector->ApplySensorFaults(k, row.measurement);
+      for (std::size_t i = 0; i < kSensorChannelNames.size(); ++i) {
+        double PlantMeasurement::*field = SensorChannelField(i);
+        if (dropped & (std::uint32_t{1} << i)) {
+          row.measurement.*field = delivered.*field;
+        } else {
+          delivered.*field = row.measurement.*field;
+        }
+      }
+      driver.SetDroppedChannels(dropped);
+      for (faults::FaultEvent& e : injector->TakeEvents()) result.events.push_back({e.t, e.step, std::move(e.text)});
+    }
     row.valves = driver.Drive(k, row.t, row.measurement, row.reference, row.targets);
     runtime.SetValveInputs(row.valves);
     for (TraceSink* sink : sinks) sink->Append(row);

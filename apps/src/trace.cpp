@@ -43,6 +43,17 @@ constexpr TraceColumn kColumns[] = {
     {"q_A", "m^3/s", [](const TraceRow& r) { return r.outputs.q_A; }},
     {"q_B", "m^3/s", [](const TraceRow& r) { return r.outputs.q_B; }},
     {"q_PC", "m^3/s", [](const TraceRow& r) { return r.outputs.q_PC; }},
+    // What the sensors reported (the controller's view; equal to the truth when the sensors are ideal
+    // and no sensor fault acts).
+    {"a_P_meas", "m/s^2", [](const TraceRow& r) { return r.measurement.a_P; }},
+    {"v_P_meas", "m/s", [](const TraceRow& r) { return r.measurement.v_P; }},
+    {"x_P_meas", "m", [](const TraceRow& r) { return r.measurement.x_P; }},
+    {"p_B_meas", "Pa", [](const TraceRow& r) { return r.measurement.p_B; }},
+    {"p_S_meas", "Pa", [](const TraceRow& r) { return r.measurement.p_S; }},
+    {"x_SV_meas", "m", [](const TraceRow& r) { return r.measurement.x_SV; }},
+    {"x_PC_meas", "m", [](const TraceRow& r) { return r.measurement.x_PC; }},
+    // Bit i: the scenario's fault i acts over this step (--scenario; 0 without).
+    {"faults", "-", [](const TraceRow& r) { return static_cast<double>(r.faults); }},
 };
 
 constexpr std::size_t kFlushBytes = 1 << 16;

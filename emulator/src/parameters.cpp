@@ -532,6 +532,37 @@ void ApplyParameterOverride(ParameterSet& set, std::string_view assignment) {
   AssignByKey(set, *e, JsonFromText(e->info.kind, text, origin, "'" + Qualified(*e) + "'"), origin);
 }
 
+namespace {
+const SchemaEntry& RealEntry(std::string_view key, const std::string& origin) {
+  std::string_view bare = key;
+  if (const auto dot = key.find('.'); dot != std::string_view::npos) bare = key.substr(dot + 1);
+  const SchemaEntry* e = GetSchema().Find(bare);
+  if (e == nullptr || (bare != key && e->info.section != key.substr(0, key.find('.')))) {
+    throw ConfigError(origin + ": unknown parameter '" + std::string(key) + "'");
+  }
+  if (e->info.kind != ParameterInfo::Kind::kReal) {
+    throw ConfigError(origin + ": parameter '" + Qualified(*e) + "' is not a real number and cannot be faulted");
+  }
+  return *e;
+}
+}  // namespace
+
+double& RealParameter(ParameterSet& set, std::string_view key, const std::string& origin) {
+  const SchemaEntry& e = RealEntry(key, origin);
+  double* found = nullptr;
+  VisitParameters(set, [&](const char*, const char* name, auto& field) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(field)>, double>) {
+      if (e.info.key == name) found = &field;
+    }
+  });
+  return *found;  // RealEntry found a real key, and the binding covers every key
+}
+
+void SetRealParameter(ParameterSet& set, std::string_view key, double value, const std::string& origin) {
+  const SchemaEntry& e = RealEntry(key, origin);
+  AssignJson(RealParameter(set, key, origin), json(value), e, origin);
+}
+
 void ValidateParameterSet(const ParameterSet& set) {
   const auto require = [](bool ok, const std::string& message) {
     if (!ok) throw ConfigError("parameters: " + message);

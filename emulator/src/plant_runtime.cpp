@@ -26,6 +26,8 @@ void PlantRuntime::AddForce(std::shared_ptr<const ExternalForce> force) {
   integrator_.Reinitialize(time(), state());
 }
 
+void PlantRuntime::Reinitialize() { integrator_.Reinitialize(time(), state()); }
+
 PlantOutputs PlantRuntime::Outputs() const {
   const double t = time();
   return model().Outputs(t, state(), PlantInputs{valves_, DisturbanceForceAt(t)});

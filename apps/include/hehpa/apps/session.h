@@ -14,6 +14,7 @@
 #include "hehpa/emulator/plant_runtime.h"
 #include "hehpa/emulator/realtime.h"
 #include "hehpa/emulator/sensors.h"
+#include "hehpa/fault_injection/scenario.h"
 #include "hehpa/io_bridge/protocol.h"
 #include "hehpa/profiles/profiles.h"
 
@@ -42,6 +43,7 @@ struct TraceRow {
   double Phi_D = 0;
   ReferenceSample reference;
   ControllerTargets targets;
+  std::uint64_t faults = 0;  ///< bit i: the scenario's fault i acts over this step
 };
 
 class TraceSink {
@@ -63,6 +65,9 @@ class ValveDriver {
   virtual std::string stop_reason() const { return {}; }
   /// Events since the last call.
   virtual std::vector<SessionEvent> TakeEvents() { return {}; }
+  /// The sensor channels that deliver nothing at this step (bit i: kSensorChannelNames[i]), set
+  /// before Drive: a bus driver sends no frame of them; `measurement` holds their last delivered value.
+  virtual void SetDroppedChannels(std::uint32_t /*channels*/) {}
   /// Step k missed its real-time deadline (a bus driver flags it in Status and counts it).
   virtual void NoteOverrun(std::int64_t /*k*/) {}
   /// After the last step.
@@ -122,6 +127,7 @@ struct SessionConfig {
   bool realtime = false;  ///< pace the steps by the wall clock
   std::int64_t spin_ns = 0;  ///< realtime: spin this long before each deadline instead of sleeping
   OverrunPolicy on_overrun = OverrunPolicy::kHalt;
+  const faults::Scenario* scenario = nullptr;  ///< faults to inject, if any (must outlive the run)
   double step_s() const { return static_cast<double>(step_ns) / 1e9; }
 };
 

@@ -220,6 +220,14 @@ void ApplyParameterFile(ParameterSet& set, const std::string& path);
 /// Applies one "key=value" override (key alone or "section.key"). Throws ConfigError.
 void ApplyParameterOverride(ParameterSet& set, std::string_view assignment);
 
+/// The real-valued parameter `key` ("mu_d0" or "plant.mu_d0") of `set`, for faults that change it at
+/// run time. Throws ConfigError, naming `origin`, if no real-valued parameter has that key.
+double& RealParameter(ParameterSet& set, std::string_view key, const std::string& origin);
+
+/// Assigns `value` to the real-valued parameter `key`, with the checks of a parameter file (finite,
+/// within the schema's range). Throws ConfigError naming `origin`, the key and the value.
+void SetRealParameter(ParameterSet& set, std::string_view key, double value, const std::string& origin);
+
 /// Checks the constraints between keys (ranges of single keys are checked on assignment).
 /// Throws ConfigError naming both keys and values.
 void ValidateParameterSet(const ParameterSet& set);

@@ -55,6 +55,9 @@ class PlantRuntime {
   /// Replaces the plant parameters from t_k on. The solver is reinitialized at t_k.
   void SetPlantParameters(const PlantParameters& plant) { integrator_.SetPlantParameters(plant); }
 
+  /// Restarts the solver at t_k: a force source changed discontinuously at this step boundary.
+  void Reinitialize();
+
   /// Phi_D(t) [N].
   double DisturbanceForceAt(double t) const { return forces_.ForceAt(t); }
   /// Derived outputs at t_k with the current inputs.

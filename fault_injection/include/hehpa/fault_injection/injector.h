@@ -1,0 +1,85 @@
+#pragma once
+// Applies a scenario to one run, at step boundaries, from around the plant runtime: the plant model
+// stays pure, and the injector only uses the runtime's seams (parameters, forces, reinitialization)
+// and post-processes the sensor readings.
+//
+// Physics of the drift faults:
+//   viscosity: mu_visc follows the fault; with eta_mode constant the loss fraction follows Blasius,
+//     (1 - eta_H) = (1 - eta_H0) (mu_visc / mu_visc0)^0.25; with eta_mode blasius the model's pipe
+//     loss uses mu_visc directly.
+//   pad wear: the plant's mu_d0 (and optionally V_B) change; the controller keeps its nominal copy.
+
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "hehpa/emulator/parameters.h"
+#include "hehpa/emulator/plant_runtime.h"
+#include "hehpa/emulator/signals.h"
+#include "hehpa/fault_injection/scenario.h"
+
+namespace hehpa::faults {
+
+/// At most this many faults per scenario: the trace's `faults` column is a bit mask held in a double.
+inline constexpr std::size_t kMaxFaults = 52;
+
+struct FaultEvent {
+  std::int64_t step = 0;
+  double t = 0;
+  std::string text;  ///< "start faults[0] (disturbance half_sine)"
+};
+
+/// The first and last step of a fault: it acts at steps start <= k < end.
+struct StepWindow {
+  std::int64_t start = 0;
+  std::int64_t end = 0;
+  bool Contains(std::int64_t k) const { return k >= start && k < end; }
+};
+StepWindow ToSteps(const Fault& fault, std::int64_t step_ns);
+
+/// Independent random streams from one seed (splitmix64).
+std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream);
+
+class FaultInjector {
+ public:
+  /// Binds the scenario to a run: times to steps, random pulses drawn from the seed. Throws
+  /// ConfigError if the scenario has too many faults or a target the plant's parameters reject.
+  FaultInjector(const Scenario& scenario, const ParameterSet& nominal, std::int64_t step_ns);
+  ~FaultInjector();
+  FaultInjector(const FaultInjector&) = delete;
+  FaultInjector& operator=(const FaultInjector&) = delete;
+
+  /// Adds the disturbance faults to the runtime's Phi_D; once, before step 0.
+  void Attach(PlantRuntime& runtime);
+  /// At t_k, before the state is measured: the plant parameters of step k and the forces acting over
+  /// [t_k, t_k+1); the solver is reinitialized where something jumps.
+  void BeginStep(std::int64_t k, PlantRuntime& runtime);
+  /// The sensor faults of step k on `reading`. Returns the channels not delivered (bit i: channel i
+  /// of kSensorChannelNames).
+  std::uint32_t ApplySensorFaults(std::int64_t k, PlantMeasurement& reading);
+  /// Bit i: fault i acts at the step of the last BeginStep.
+  std::uint64_t active_mask() const { return active_mask_; }
+  std::vector<FaultEvent> TakeEvents();
+  /// The plant parameters in force at the last BeginStep.
+  const PlantParameters& plant() const { return current_.plant; }
+  const Scenario& scenario() const { return scenario_; }
+
+ private:
+  struct Track;
+  struct SensorState;
+  class Force;
+  Scenario scenario_;
+  ParameterSet nominal_, current_;
+  std::int64_t step_ns_;
+  std::vector<StepWindow> windows_;
+  std::vector<Track> tracks_;
+  std::vector<double> track_levels_;
+  std::vector<SensorState> sensors_;
+  std::shared_ptr<Force> force_;
+  std::uint64_t active_mask_ = 0;
+  std::vector<FaultEvent> events_;
+};
+
+}  // namespace hehpa::faults

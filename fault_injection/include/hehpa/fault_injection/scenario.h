@@ -1,0 +1,133 @@
+#pragma once
+// A fault scenario: timed faults on the plant, its sensors and its bus, and one seed for everything
+// random in them. Loaded from YAML and validated like the parameters: an unknown key, a wrong type,
+// a wrong unit or a value out of range is rejected with the fault, the key and the value named.
+//
+//   seed: 7
+//   faults:
+//     - kind: disturbance          # Phi_D of eq. 1
+//       shape: half_sine           # trapezoid | pulse | half_sine | train | random | step
+//       start: 30 ms               # a number is SI; a string carries its unit ("30 ms", "2 bar")
+//       duration: 10 ms            # or end:; neither: until the end of the run
+//       amplitude: 400 N
+//     - kind: pad_wear             # mu_d0 of the plant only: the controller keeps its nominal
+//       shape: ramp
+//       start: 0
+//       ramp: 50 ms
+//       mu_d: 0.3
+//
+// Times are rounded to the I/O step: faults act at step boundaries.
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace hehpa::faults {
+
+inline constexpr double kForever = std::numeric_limits<double>::infinity();
+
+/// How a value moves from its nominal to its faulted level.
+enum class Shape { kStep, kRamp, kTrapezoid, kPulse, kHalfSine, kTrain, kRandom };
+
+/// A force added to Phi_D [N].
+struct DisturbanceFault {
+  Shape shape = Shape::kTrapezoid;  ///< trapezoid, pulse, half_sine, train, random, step
+  double amplitude_N = 0;           ///< peak force (random: the largest)
+  double amplitude_min_N = 0;       ///< random: the smallest pulse
+  double rise_s = 0;                ///< trapezoid/train/random edges (0: rectangular)
+  double width_s = 0;               ///< train/random: each pulse's length
+  double period_s = 0;              ///< train: pulse to pulse
+  int count = 1;                    ///< random: pulses in the window
+};
+
+/// Any real plant parameter, stepped or ramped to `value` (or to nominal x `factor`).
+struct ParameterFault {
+  std::string key;  ///< a key of the plant section ("beta_E", "plant.V_B")
+  Shape shape = Shape::kStep;  ///< step or ramp
+  double value = 0;            ///< target, in the parameter's unit
+  bool relative = false;       ///< `value` is a factor on the nominal
+  double ramp_s = 0;           ///< ramp: time to reach the target
+};
+
+/// Oil viscosity drift: mu_visc follows the target or a temperature ramp through Andrade's law
+/// mu(T) = mu_ref exp(B (1/T - 1/T_ref)); the pipe loss follows it (see FaultInjector).
+struct ViscosityFault {
+  Shape shape = Shape::kRamp;
+  double ramp_s = 0;
+  double mu_visc = 0;            ///< target [Pa s] (0: from the temperature)
+  bool by_temperature = false;
+  double temperature_from_C = 40, temperature_to_C = 40;
+  double reference_temperature_C = 40;  ///< where mu_visc has its nominal value
+  double andrade_B_K = 3466;            ///< ISO VG32 mineral oil: 32 cSt at 40 degC, 5.4 cSt at 100 degC
+};
+
+/// Brake-pad wear and fade: the plant's mu_d0 falls to `mu_d`; the chamber's volume may grow.
+struct PadWearFault {
+  Shape shape = Shape::kRamp;
+  double ramp_s = 0;
+  double mu_d = 0;            ///< the worn friction coefficient [-]
+  double volume_factor = 1;   ///< V_B grows by this factor [-]
+};
+
+enum class SensorFaultMode { kBias, kDrift, kScale, kStuck, kNoise, kSpikes, kDropout };
+
+/// What a sensor reports goes wrong (after the sensor model of the parameters).
+struct SensorFault {
+  int channel = 0;  ///< index into kSensorChannelNames
+  SensorFaultMode mode = SensorFaultMode::kBias;
+  double value = 0;        ///< bias: offset; stuck: the reading (NaN: the reading at the onset)
+  double rate = 0;         ///< drift: offset per second
+  double factor = 1;       ///< scale: reading x factor
+  double sigma = 0;        ///< noise: standard deviation added
+  double amplitude = 0;    ///< spikes: size (random sign)
+  double probability = 0;  ///< spikes: per step
+};
+
+/// The messages a bus fault can hit (what the plant sends, what it receives).
+enum class BusMessage { kSensors, kStatus, kCommand, kAll };
+enum class BusFaultMode { kDrop, kDelay, kDuplicate, kReorder, kCorrupt, kErrorFrames, kBusOff };
+
+/// A fault of the transport, on CAN and DDS alike (error frames and bus-off: CAN only).
+struct BusFault {
+  BusMessage message = BusMessage::kAll;
+  BusFaultMode mode = BusFaultMode::kDrop;
+  double probability = 1;  ///< drop/duplicate/reorder/corrupt: per message
+  int burst = 1;           ///< drop: messages lost in a row once a drop starts
+  double delay_s = 0;      ///< delay: fixed part
+  double jitter_s = 0;     ///< delay: uniform extra in [0, jitter]
+  double rate_hz = 0;      ///< error frames: how often
+};
+
+struct Fault {
+  std::string name;  ///< "faults[2]" unless named
+  double start_s = 0;
+  double end_s = kForever;
+  std::variant<DisturbanceFault, ParameterFault, ViscosityFault, PadWearFault, SensorFault, BusFault> what;
+  std::string Kind() const;
+};
+
+struct Scenario {
+  std::uint64_t seed = 1;
+  std::vector<Fault> faults;
+  std::string origin;  ///< file name, for messages
+  bool HasBusFaults() const;
+};
+
+/// Parses and validates a scenario; `origin` names it in errors. Throws ConfigError.
+Scenario ParseScenario(const std::string& yaml_text, const std::string& origin);
+/// Reads and parses a file. Throws ConfigError (unreadable file, invalid content).
+Scenario LoadScenario(const std::string& path);
+
+/// A value with a unit, as scenario files write it: a bare number is SI; "30 ms", "2 bar",
+/// "0.5 bar/s" carry theirs, which must measure `si_unit` ("s", "N", "Pa", "m", "Pa s", "Pa/s",
+/// "-"). Returns the SI value or throws ConfigError naming `where`.
+double ParseQuantity(const std::string& text, const std::string& si_unit, const std::string& where);
+
+std::string_view ToString(Shape shape);
+std::string_view ToString(SensorFaultMode mode);
+std::string_view ToString(BusMessage message);
+std::string_view ToString(BusFaultMode mode);
+
+}  // namespace hehpa::faults

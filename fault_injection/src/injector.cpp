@@ -1,0 +1,291 @@
+#include "hehpa/fault_injection/injector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
+#include "hehpa/emulator/sensors.h"
+
+namespace hehpa::faults {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
+
+std::int64_t StepAt(double t_s, std::int64_t step_ns) {
+  if (!std::isfinite(t_s)) return kNever;
+  return std::llround(t_s * 1e9 / static_cast<double>(step_ns));
+}
+
+// Uniform in [0, 1) from the top 53 bits: the same numbers on every platform.
+double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+double Gaussian(std::mt19937_64& rng) {
+  const double u1 = Uniform(rng), u2 = Uniform(rng);
+  return std::sqrt(-2.0 * std::log(1.0 - u1)) * std::cos(2.0 * kPi * u2);
+}
+
+// One pulse of force, acting over the steps [start, end).
+struct Pulse {
+  StepWindow steps;
+  double t0 = 0, t1 = 0;  // the pulse's times [s] (t1 infinite for a step)
+  double amplitude = 0;
+  double rise = 0;  // 0: rectangular
+  bool half_sine = false;
+  double At(double t) const {
+    t = std::clamp(t, t0, t1);
+    if (half_sine) return amplitude * std::sin(kPi * (t - t0) / (t1 - t0));
+    if (rise <= 0) return amplitude;
+    return amplitude * std::clamp(std::min(t - t0, t1 - t) / rise, 0.0, 1.0);
+  }
+  // Jumps where it starts or ends (a rectangle, a step), so the solver restarts there.
+  bool Discontinuous() const { return rise <= 0 && !half_sine; }
+};
+
+std::string Describe(const Fault& f) {
+  std::string text = f.name + " (" + f.Kind();
+  std::visit(
+      [&](const auto& what) {
+        using T = std::decay_t<decltype(what)>;
+        if constexpr (std::is_same_v<T, DisturbanceFault>) {
+          text += " " + std::string(ToString(what.shape)) + " " + FormatNumber(what.amplitude_N) + " N";
+        } else if constexpr (std::is_same_v<T, ParameterFault>) {
+          text += " " + what.key + (what.relative ? " x" : " -> ") + FormatNumber(what.value);
+        } else if constexpr (std::is_same_v<T, ViscosityFault>) {
+          text += what.by_temperature ? " to " + FormatNumber(what.temperature_to_C) + " degC"
+                                      : " mu_visc -> " + FormatNumber(what.mu_visc) + " Pa s";
+        } else if constexpr (std::is_same_v<T, PadWearFault>) {
+          text += " mu_d0 -> " + FormatNumber(what.mu_d);
+        } else if constexpr (std::is_same_v<T, SensorFault>) {
+          text += " " + std::string(kSensorChannelNames[static_cast<std::size_t>(what.channel)]) + " " +
+                  std::string(ToString(what.mode));
+        } else {
+          text += " " + std::string(ToString(what.message)) + " " + std::string(ToString(what.mode));
+        }
+      },
+      f.what);
+  return text + ")";
+}
+
+}  // namespace
+
+StepWindow ToSteps(const Fault& fault, std::int64_t step_ns) {
+  StepWindow w{StepAt(fault.start_s, step_ns), StepAt(fault.end_s, step_ns)};
+  if (w.end <= w.start) w.end = w.start + 1;  // shorter than a step: it acts for one step
+  return w;
+}
+
+std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream) {
+  std::uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (stream + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+// A parameter change: `apply` writes the level (0 nominal .. 1 fully faulted) into the parameters.
+struct FaultInjector::Track {
+  StepWindow steps;
+  std::int64_t ramp_steps = 0;  // 0: a step
+  std::function<void(PlantParameters&, double level)> apply;
+  double LevelAt(std::int64_t k) const {
+    if (!steps.Contains(k)) return -1;  // inactive: nominal
+    if (ramp_steps <= 0) return 1;
+    return std::min(1.0, static_cast<double>(k - steps.start) / static_cast<double>(ramp_steps));
+  }
+};
+
+struct FaultInjector::SensorState {
+  std::size_t fault = 0;
+  SensorFault spec;
+  StepWindow steps;
+  std::mt19937_64 rng;
+  double stuck = std::numeric_limits<double>::quiet_NaN();
+};
+
+class FaultInjector::Force final : public ExternalForce {
+ public:
+  std::vector<Pulse> pulses;
+  std::int64_t step = 0;  // set between steps, read inside the integration of that step
+  double ForceAt(double t) const override {
+    double total = 0;
+    for (const Pulse& p : pulses) {
+      if (p.steps.Contains(step)) total += p.At(t);
+    }
+    return total;
+  }
+  bool JumpsAt(std::int64_t k) const {
+    for (const Pulse& p : pulses) {
+      if (p.Discontinuous() && (p.steps.start == k || p.steps.end == k)) return true;
+    }
+    return false;
+  }
+};
+
+FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nominal, std::int64_t step_ns)
+    : scenario_(scenario), nominal_(nominal), current_(nominal), step_ns_(step_ns), force_(std::make_shared<Force>()) {
+  if (scenario_.faults.size() > kMaxFaults) {
+    throw ConfigError(scenario_.origin + ": " + std::to_string(scenario_.faults.size()) + " faults; at most " +
+                      std::to_string(kMaxFaults) + " per scenario");
+  }
+  const double step_s = static_cast<double>(step_ns) / 1e9;
+  const auto steps_of = [&](double seconds) { return StepAt(seconds, step_ns); };
+  const auto time_of = [&](std::int64_t k) { return k == kNever ? kForever : TimeOfStep(k, step_ns); };
+  const PlantParameters p0 = nominal.plant;
+  for (std::size_t i = 0; i < scenario_.faults.size(); ++i) {
+    const Fault& f = scenario_.faults[i];
+    const StepWindow w = ToSteps(f, step_ns);
+    windows_.push_back(w);
+    const std::string where = scenario_.origin + ": " + f.name;
+    if (const auto* d = std::get_if<DisturbanceFault>(&f.what)) {
+      const auto add = [&](StepWindow pw, double amplitude, double rise, bool half_sine) {
+        if (pw.end <= pw.start) pw.end = pw.start + 1;
+        force_->pulses.push_back({pw, time_of(pw.start), time_of(pw.end), amplitude, rise, half_sine});
+      };
+      switch (d->shape) {
+        case Shape::kStep: add({w.start, w.end}, d->amplitude_N, 0, false); break;
+        case Shape::kPulse: add(w, d->amplitude_N, 0, false); break;
+        case Shape::kTrapezoid: add(w, d->amplitude_N, d->rise_s, false); break;
+        case Shape::kHalfSine: add(w, d->amplitude_N, 0, true); break;
+        case Shape::kTrain: {
+          for (double t = f.start_s; t < f.end_s - 0.5 * step_s; t += d->period_s) {
+            add({steps_of(t), std::min(steps_of(t + d->width_s), w.end)}, d->amplitude_N, d->rise_s, false);
+          }
+          break;
+        }
+        case Shape::kRandom: {
+          std::mt19937_64 rng(StreamSeed(scenario_.seed, i));
+          for (int n = 0; n < d->count; ++n) {
+            const double t = f.start_s + Uniform(rng) * (f.end_s - f.start_s - d->width_s);
+            const double amplitude = d->amplitude_min_N + Uniform(rng) * (d->amplitude_N - d->amplitude_min_N);
+            add({steps_of(t), std::min(steps_of(t + d->width_s), w.end)}, amplitude, d->rise_s, false);
+          }
+          break;
+        }
+        case Shape::kRamp: break;  // not a disturbance shape (rejected on load)
+      }
+    } else if (const auto* pf = std::get_if<ParameterFault>(&f.what)) {
+      double& field = RealParameter(current_, "plant." + pf->key, where);
+      const double start_value = RealParameter(nominal_, "plant." + pf->key, where);
+      const double target = pf->relative ? start_value * pf->value : pf->value;
+      // The target must be a value the parameter may take; a linear ramp then stays inside its range.
+      ParameterSet probe = nominal_;
+      SetRealParameter(probe, "plant." + pf->key, target, where);
+      double* field_ptr = &field;
+      tracks_.push_back({w, steps_of(pf->ramp_s), [field_ptr, start_value, target](PlantParameters&, double level) {
+                           *field_ptr = start_value + (target - start_value) * level;
+                         }});
+    } else if (const auto* v = std::get_if<ViscosityFault>(&f.what)) {
+      const ViscosityFault spec = *v;
+      const auto viscosity_at = [spec, p0](double level) {
+        if (!spec.by_temperature) return p0.mu_visc + (spec.mu_visc - p0.mu_visc) * level;
+        const double celsius = spec.temperature_from_C + (spec.temperature_to_C - spec.temperature_from_C) * level;
+        return p0.mu_visc * std::exp(spec.andrade_B_K * (1.0 / (celsius + 273.15) - 1.0 / (spec.reference_temperature_C + 273.15)));
+      };
+      for (double level : {0.0, 1.0}) {
+        ParameterSet probe = nominal_;
+        SetRealParameter(probe, "plant.mu_visc", viscosity_at(level), where + ": viscosity");
+      }
+      tracks_.push_back({w, steps_of(spec.ramp_s), [viscosity_at, p0](PlantParameters& p, double level) {
+                           p.mu_visc = viscosity_at(level);
+                           // Blasius: the loss is proportional to mu^(1/4) at the same flow.
+                           const double loss = (1.0 - p0.eta_H) * std::pow(p.mu_visc / p0.mu_visc, 0.25);
+                           p.eta_H = std::clamp(1.0 - loss, 0.05, 1.0);
+                         }});
+    } else if (const auto* pw = std::get_if<PadWearFault>(&f.what)) {
+      const PadWearFault spec = *pw;
+      ParameterSet probe = nominal_;
+      SetRealParameter(probe, "plant.mu_d0", spec.mu_d, where + ": mu_d");
+      SetRealParameter(probe, "plant.V_B", p0.V_B * spec.volume_factor, where + ": volume_factor");
+      tracks_.push_back({w, steps_of(spec.ramp_s), [spec, p0](PlantParameters& p, double level) {
+                           p.mu_d0 = p0.mu_d0 + (spec.mu_d - p0.mu_d0) * level;
+                           p.V_B = p0.V_B * (1.0 + (spec.volume_factor - 1.0) * level);
+                         }});
+    } else if (const auto* s = std::get_if<SensorFault>(&f.what)) {
+      SensorState state;
+      state.fault = i;
+      state.spec = *s;
+      state.steps = w;
+      state.rng.seed(StreamSeed(scenario_.seed, i));
+      sensors_.push_back(std::move(state));
+    }
+  }
+  track_levels_.assign(tracks_.size(), -1);
+}
+
+FaultInjector::~FaultInjector() = default;
+
+void FaultInjector::Attach(PlantRuntime& runtime) {
+  if (!force_->pulses.empty()) runtime.AddForce(force_);
+}
+
+void FaultInjector::BeginStep(std::int64_t k, PlantRuntime& runtime) {
+  // Window starts and ends, for the log and the trace's faults column.
+  std::uint64_t mask = 0;
+  for (std::size_t i = 0; i < windows_.size(); ++i) {
+    if (windows_[i].Contains(k)) mask |= std::uint64_t{1} << i;
+  }
+  const double t = TimeOfStep(k, step_ns_);
+  for (std::size_t i = 0; i < windows_.size(); ++i) {
+    const std::uint64_t bit = std::uint64_t{1} << i;
+    if ((mask & bit) != (active_mask_ & bit) || (k == 0 && (mask & bit))) {
+      events_.push_back({k, t, std::string(mask & bit ? "fault start: " : "fault end: ") + Describe(scenario_.faults[i])});
+    }
+  }
+  active_mask_ = mask;
+
+  // Parameters: recomputed from the nominal set whenever a track's level moves.
+  bool changed = false;
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    const double level = tracks_[i].LevelAt(k);
+    if (level != track_levels_[i]) changed = true;
+    track_levels_[i] = level;
+  }
+  if (changed) {
+    current_.plant = nominal_.plant;
+    for (std::size_t i = 0; i < tracks_.size(); ++i) {
+      if (track_levels_[i] >= 0) tracks_[i].apply(current_.plant, track_levels_[i]);
+    }
+    runtime.SetPlantParameters(current_.plant);  // reinitializes the solver at t_k
+  } else if (force_->JumpsAt(k)) {
+    runtime.Reinitialize();
+  }
+  force_->step = k;
+}
+
+std::uint32_t FaultInjector::ApplySensorFaults(std::int64_t k, PlantMeasurement& reading) {
+  std::uint32_t dropped = 0;
+  const double t = TimeOfStep(k, step_ns_);
+  for (SensorState& s : sensors_) {
+    if (!s.steps.Contains(k)) continue;
+    double& value = reading.*SensorChannelField(static_cast<std::size_t>(s.spec.channel));
+    const double onset_t = TimeOfStep(s.steps.start, step_ns_);
+    switch (s.spec.mode) {
+      case SensorFaultMode::kBias: value += s.spec.value; break;
+      case SensorFaultMode::kDrift: value += s.spec.rate * (t - onset_t); break;
+      case SensorFaultMode::kScale: value *= s.spec.factor; break;
+      case SensorFaultMode::kStuck:
+        if (k == s.steps.start) s.stuck = std::isnan(s.spec.value) ? value : s.spec.value;
+        value = s.stuck;
+        break;
+      case SensorFaultMode::kNoise: value += s.spec.sigma * Gaussian(s.rng); break;
+      case SensorFaultMode::kSpikes: {
+        const double u = Uniform(s.rng), sign = Uniform(s.rng) < 0.5 ? -1.0 : 1.0;
+        if (u < s.spec.probability) value += sign * s.spec.amplitude;
+        break;
+      }
+      case SensorFaultMode::kDropout: dropped |= std::uint32_t{1} << s.spec.channel; break;
+    }
+  }
+  return dropped;
+}
+
+std::vector<FaultEvent> FaultInjector::TakeEvents() {
+  std::vector<FaultEvent> out;
+  out.swap(events_);
+  return out;
+}
+
+}  // namespace hehpa::faults

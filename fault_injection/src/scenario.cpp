@@ -1,0 +1,463 @@
+#include "hehpa/fault_injection/scenario.h"
+
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cstring>
+#include <optional>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <utility>
+
+#include <yaml-cpp/yaml.h>
+
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
+#include "hehpa/emulator/parameters.h"
+
+namespace hehpa::faults {
+namespace {
+
+// The fallback of a required key.
+constexpr double kNoValueForRequired() { return std::numeric_limits<double>::quiet_NaN(); }
+
+template <class E>
+struct Names;
+template <>
+struct Names<Shape> {
+  static constexpr std::pair<Shape, std::string_view> kNames[] = {
+      {Shape::kStep, "step"},          {Shape::kRamp, "ramp"},   {Shape::kTrapezoid, "trapezoid"},
+      {Shape::kPulse, "pulse"},        {Shape::kHalfSine, "half_sine"}, {Shape::kTrain, "train"},
+      {Shape::kRandom, "random"}};
+};
+template <>
+struct Names<SensorFaultMode> {
+  static constexpr std::pair<SensorFaultMode, std::string_view> kNames[] = {
+      {SensorFaultMode::kBias, "bias"},   {SensorFaultMode::kDrift, "drift"},   {SensorFaultMode::kScale, "scale"},
+      {SensorFaultMode::kStuck, "stuck"}, {SensorFaultMode::kNoise, "noise"},   {SensorFaultMode::kSpikes, "spikes"},
+      {SensorFaultMode::kDropout, "dropout"}};
+};
+template <>
+struct Names<BusMessage> {
+  static constexpr std::pair<BusMessage, std::string_view> kNames[] = {
+      {BusMessage::kSensors, "sensors"}, {BusMessage::kStatus, "status"}, {BusMessage::kCommand, "command"},
+      {BusMessage::kAll, "all"}};
+};
+template <>
+struct Names<BusFaultMode> {
+  static constexpr std::pair<BusFaultMode, std::string_view> kNames[] = {
+      {BusFaultMode::kDrop, "drop"},         {BusFaultMode::kDelay, "delay"},   {BusFaultMode::kDuplicate, "duplicate"},
+      {BusFaultMode::kReorder, "reorder"},   {BusFaultMode::kCorrupt, "corrupt"},
+      {BusFaultMode::kErrorFrames, "error_frames"}, {BusFaultMode::kBusOff, "bus_off"}};
+};
+
+template <class E>
+std::string_view NameOf(E value) {
+  for (const auto& [e, name] : Names<E>::kNames) {
+    if (e == value) return name;
+  }
+  return "?";
+}
+
+// Units a scenario may write, by the SI unit they measure, with their factor to it.
+const std::map<std::string, std::pair<std::string, double>>& UnitTable() {
+  static const std::map<std::string, std::pair<std::string, double>> table = {
+      {"s", {"s", 1}},          {"ms", {"s", 1e-3}},       {"us", {"s", 1e-6}},
+      {"N", {"N", 1}},          {"kN", {"N", 1e3}},
+      {"Pa", {"Pa", 1}},        {"kPa", {"Pa", 1e3}},      {"MPa", {"Pa", 1e6}},   {"bar", {"Pa", 1e5}},
+      {"m", {"m", 1}},          {"mm", {"m", 1e-3}},       {"um", {"m", 1e-6}},
+      {"m/s", {"m/s", 1}},      {"mm/s", {"m/s", 1e-3}},
+      {"m/s^2", {"m/s^2", 1}},  {"g", {"m/s^2", 9.80665}},  {"m/s^3", {"m/s^3", 1}},
+      {"Pa s", {"Pa s", 1}},    {"mPa s", {"Pa s", 1e-3}}, {"cP", {"Pa s", 1e-3}},
+      {"m^3", {"m^3", 1}},      {"cm^3", {"m^3", 1e-6}},
+      {"Hz", {"Hz", 1}},        {"kHz", {"Hz", 1e3}},
+      {"degC", {"degC", 1}},    {"-", {"-", 1}},
+  };
+  return table;
+}
+
+std::optional<double> ParseNumberText(std::string_view text) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  double value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || text.empty()) return std::nullopt;
+  return value;
+}
+
+std::string Trim(std::string s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.erase(s.begin());
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
+  return s;
+}
+
+// Reads the keys of one YAML map, remembering which were read so the rest can be named as unknown.
+class MapReader {
+ public:
+  MapReader(const YAML::Node& node, std::string where) : node_(node), where_(std::move(where)) {
+    if (!node_.IsMap()) Fail("expects a map of keys");
+  }
+  [[noreturn]] void Fail(const std::string& message) const {
+    const auto mark = node_.Mark();
+    throw ConfigError(where_ + (mark.line >= 0 ? " (line " + std::to_string(mark.line + 1) + ")" : "") + ": " + message);
+  }
+  bool Has(const std::string& key) {
+    known_.insert(key);
+    return static_cast<bool>(node_[key]);
+  }
+  std::string Scalar(const std::string& key) {
+    const YAML::Node value = node_[key];
+    known_.insert(key);
+    if (!value.IsScalar()) Fail("'" + key + "' expects a value, got " + (value.IsMap() ? "a map" : "a list"));
+    return value.Scalar();
+  }
+  // A quantity in `unit`, in [lo, hi] (open ends where asked); `fallback` if absent (NaN: required).
+  double Quantity(const std::string& key, const std::string& unit, double fallback, double lo, double hi,
+                  bool lo_open = false) {
+    if (!Has(key)) {
+      if (std::isnan(fallback)) Fail("'" + key + "' is required");
+      return fallback;
+    }
+    const std::string text = Scalar(key);
+    const double value = ParseQuantity(text, unit, where_ + ": '" + key + "'");
+    if (!(lo_open ? value > lo : value >= lo) || !(value <= hi)) {
+      Fail("'" + key + "' = " + text + " is out of range " + (lo_open ? "(" : "[") + FormatNumber(lo) + ", " +
+           FormatNumber(hi) + "]" + (unit == "-" ? "" : " " + unit));
+    }
+    return value;
+  }
+  long long Integer(const std::string& key, long long fallback, long long lo, long long hi) {
+    if (!Has(key)) return fallback;
+    const std::string text = Scalar(key);
+    long long value = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (ec != std::errc() || end != text.data() + text.size() || text.empty()) {
+      Fail("'" + key + "' expects an integer, got '" + text + "'");
+    }
+    if (value < lo || value > hi) {
+      Fail("'" + key + "' = " + text + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    }
+    return value;
+  }
+  template <class E>
+  E Choice(const std::string& key, std::optional<E> fallback, std::initializer_list<E> allowed) {
+    if (!Has(key)) {
+      if (!fallback) Fail("'" + key + "' is required");
+      return *fallback;
+    }
+    const std::string text = Scalar(key);
+    std::string list;
+    for (E e : allowed) {
+      if (text == NameOf(e)) return e;
+      list += (list.empty() ? "" : ", ") + std::string(NameOf(e));
+    }
+    Fail("'" + key + "' = '" + text + "' is not one of: " + list);
+  }
+  void RejectUnknownKeys() const {
+    for (const auto& entry : node_) {
+      const std::string key = entry.first.Scalar();
+      if (!known_.count(key)) Fail("unknown key '" + key + "'");
+    }
+  }
+
+ private:
+  const YAML::Node& node_;
+  std::string where_;
+  std::set<std::string> known_;
+};
+
+Shape ReadShape(MapReader& r, std::optional<Shape> fallback, std::initializer_list<Shape> allowed) {
+  return r.Choice<Shape>("shape", fallback, allowed);
+}
+
+double ReadRamp(MapReader& r, Shape shape, const Fault& f) {
+  if (shape != Shape::kRamp) {
+    if (r.Has("ramp")) r.Fail("'ramp' applies to shape ramp only");
+    return 0;
+  }
+  const double ramp = r.Quantity("ramp", "s", f.end_s - f.start_s, 0, 1e6, /*lo_open=*/true);
+  if (!std::isfinite(ramp)) r.Fail("shape ramp needs 'ramp' (its length) or an end");
+  return ramp;
+}
+
+DisturbanceFault ReadDisturbance(MapReader& r, const Fault& f) {
+  DisturbanceFault d;
+  d.shape = ReadShape(r, Shape::kTrapezoid,
+                      {Shape::kTrapezoid, Shape::kPulse, Shape::kHalfSine, Shape::kTrain, Shape::kRandom, Shape::kStep});
+  d.amplitude_N = r.Quantity("amplitude", "N", kNoValueForRequired(), -1e6, 1e6);
+  const bool windowed = d.shape != Shape::kStep;
+  if (windowed && !std::isfinite(f.end_s)) r.Fail("shape " + std::string(NameOf(d.shape)) + " needs 'duration' or 'end'");
+  const double window = f.end_s - f.start_s;
+  if (d.shape == Shape::kTrapezoid || d.shape == Shape::kTrain || d.shape == Shape::kRandom) {
+    d.rise_s = r.Quantity("rise", "s", 0, 0, 1e6);
+  }
+  if (d.shape == Shape::kTrain || d.shape == Shape::kRandom) {
+    d.width_s = r.Quantity("width", "s", kNoValueForRequired(), 0, 1e6, true);
+    if (d.width_s > window) r.Fail("'width' = " + FormatNumber(d.width_s) + " s is longer than the window");
+  }
+  if (d.shape == Shape::kTrain) {
+    d.period_s = r.Quantity("period", "s", kNoValueForRequired(), 0, 1e6, true);
+    if (d.period_s < d.width_s) r.Fail("'period' must not be shorter than 'width'");
+  }
+  if (d.shape == Shape::kRandom) {
+    d.count = static_cast<int>(r.Integer("count", 1, 1, 10000));
+    d.amplitude_min_N = r.Quantity("amplitude_min", "N", 0, -1e6, 1e6);
+  }
+  const double edge_room = d.shape == Shape::kTrapezoid ? window : d.width_s;
+  if (2 * d.rise_s > edge_room + 1e-15) r.Fail("'rise' = " + FormatNumber(d.rise_s) + " s: two edges do not fit the pulse");
+  return d;
+}
+
+ParameterFault ReadParameter(MapReader& r, const Fault& f) {
+  ParameterFault p;
+  p.key = r.Scalar("key");
+  if (p.key.rfind("plant.", 0) != 0 && p.key.find('.') != std::string::npos) {
+    r.Fail("'key' = '" + p.key + "': only plant parameters can be faulted");
+  }
+  if (p.key.rfind("plant.", 0) == 0) p.key = p.key.substr(6);
+  ParameterSet probe = ReferenceParameters();
+  try {
+    RealParameter(probe, "plant." + p.key, "'key'");
+  } catch (const ConfigError& e) {
+    r.Fail(e.what());
+  }
+  p.shape = ReadShape(r, Shape::kStep, {Shape::kStep, Shape::kRamp});
+  p.ramp_s = ReadRamp(r, p.shape, f);
+  const bool has_value = r.Has("value"), has_factor = r.Has("factor");
+  if (has_value == has_factor) r.Fail("give exactly one of 'value' and 'factor'");
+  if (has_factor) {
+    p.relative = true;
+    p.value = r.Quantity("factor", "-", 1, 0, 1e6);
+  } else {
+    const auto& schema = ParameterSchema();
+    std::string unit = "-";
+    for (const auto& info : schema) {
+      if (info.section == "plant" && info.key == p.key) unit = info.unit;
+    }
+    const std::string text = r.Scalar("value");
+    p.value = ParseQuantity(text, UnitTable().count(unit) ? unit : "-", "'value'");
+    try {
+      SetRealParameter(probe, "plant." + p.key, p.value, "'value'");  // within the parameter's own range
+    } catch (const ConfigError& e) {
+      r.Fail(e.what());
+    }
+  }
+  return p;
+}
+
+ViscosityFault ReadViscosity(MapReader& r, const Fault& f) {
+  ViscosityFault v;
+  v.shape = ReadShape(r, Shape::kRamp, {Shape::kStep, Shape::kRamp});
+  v.ramp_s = ReadRamp(r, v.shape, f);
+  const bool by_value = r.Has("mu_visc"), by_temperature = r.Has("temperature_to");
+  if (by_value == by_temperature) r.Fail("give exactly one of 'mu_visc' (the target) and 'temperature_to'");
+  if (by_value) {
+    v.mu_visc = r.Quantity("mu_visc", "Pa s", 0, 0, 10, true);
+  } else {
+    v.by_temperature = true;
+    v.temperature_to_C = r.Quantity("temperature_to", "degC", 0, -40, 150);
+    v.temperature_from_C = r.Quantity("temperature_from", "degC", 40, -40, 150);
+    v.reference_temperature_C = r.Quantity("reference_temperature", "degC", 40, -40, 150);
+    v.andrade_B_K = r.Quantity("andrade_B", "-", 3466, 0, 1e5, true);
+  }
+  return v;
+}
+
+PadWearFault ReadPadWear(MapReader& r, const Fault& f) {
+  PadWearFault w;
+  w.shape = ReadShape(r, Shape::kRamp, {Shape::kStep, Shape::kRamp});
+  w.ramp_s = ReadRamp(r, w.shape, f);
+  w.mu_d = r.Quantity("mu_d", "-", kNoValueForRequired(), 0, 2);
+  w.volume_factor = r.Quantity("volume_factor", "-", 1, 1, 10);
+  return w;
+}
+
+const std::map<std::string, std::string>& ChannelUnits() {
+  static const std::map<std::string, std::string> units = {
+      {"a_P", "m/s^2"}, {"v_P", "m/s"}, {"x_P", "m"}, {"p_B", "Pa"}, {"p_S", "Pa"},
+      {"x_SV", "m"},    {"dx_SV", "m/s"}, {"x_PC", "m"}, {"dx_PC", "m/s"}};
+  return units;
+}
+
+// The unit of a signal's rate of change: "Pa/s", "m/s", "m/s^2", "m/s^3".
+std::string DriftUnit(const std::string& unit) {
+  if (unit == "m") return "m/s";
+  if (unit == "m/s") return "m/s^2";
+  if (unit == "m/s^2") return "m/s^3";
+  return unit + "/s";
+}
+
+SensorFault ReadSensor(MapReader& r) {
+  SensorFault s;
+  const std::string signal = r.Scalar("signal");
+  std::string list;
+  s.channel = -1;
+  for (std::size_t i = 0; i < kSensorChannelNames.size(); ++i) {
+    if (signal == kSensorChannelNames[i]) s.channel = static_cast<int>(i);
+    list += (list.empty() ? "" : ", ") + std::string(kSensorChannelNames[i]);
+  }
+  if (s.channel < 0) r.Fail("'signal' = '" + signal + "' is not one of: " + list);
+  const std::string unit = ChannelUnits().at(signal);
+  s.mode = r.Choice<SensorFaultMode>("mode", std::nullopt,
+                                     {SensorFaultMode::kBias, SensorFaultMode::kDrift, SensorFaultMode::kScale,
+                                      SensorFaultMode::kStuck, SensorFaultMode::kNoise, SensorFaultMode::kSpikes,
+                                      SensorFaultMode::kDropout});
+  constexpr double kBig = 1e12;
+  switch (s.mode) {
+    case SensorFaultMode::kBias: s.value = r.Quantity("value", unit, kNoValueForRequired(), -kBig, kBig); break;
+    case SensorFaultMode::kDrift: s.rate = r.Quantity("rate", DriftUnit(unit), kNoValueForRequired(), -kBig, kBig); break;
+    case SensorFaultMode::kScale: s.factor = r.Quantity("factor", "-", kNoValueForRequired(), -1e3, 1e3); break;
+    case SensorFaultMode::kStuck: s.value = r.Quantity("value", unit, std::numeric_limits<double>::infinity(), -kBig, kBig);
+      if (std::isinf(s.value)) s.value = std::numeric_limits<double>::quiet_NaN();
+      break;
+    case SensorFaultMode::kNoise: s.sigma = r.Quantity("sigma", unit, kNoValueForRequired(), 0, kBig, true); break;
+    case SensorFaultMode::kSpikes:
+      s.amplitude = r.Quantity("amplitude", unit, kNoValueForRequired(), 0, kBig, true);
+      s.probability = r.Quantity("probability", "-", kNoValueForRequired(), 0, 1, true);
+      break;
+    case SensorFaultMode::kDropout: break;
+  }
+  return s;
+}
+
+BusFault ReadBus(MapReader& r) {
+  BusFault b;
+  b.message = r.Choice<BusMessage>("message", BusMessage::kAll,
+                                   {BusMessage::kSensors, BusMessage::kStatus, BusMessage::kCommand, BusMessage::kAll});
+  b.mode = r.Choice<BusFaultMode>("mode", std::nullopt,
+                                  {BusFaultMode::kDrop, BusFaultMode::kDelay, BusFaultMode::kDuplicate,
+                                   BusFaultMode::kReorder, BusFaultMode::kCorrupt, BusFaultMode::kErrorFrames,
+                                   BusFaultMode::kBusOff});
+  switch (b.mode) {
+    case BusFaultMode::kDrop:
+      b.probability = r.Quantity("probability", "-", 1, 0, 1, true);
+      b.burst = static_cast<int>(r.Integer("burst", 1, 1, 1000000));
+      break;
+    case BusFaultMode::kDuplicate:
+    case BusFaultMode::kReorder:
+    case BusFaultMode::kCorrupt: b.probability = r.Quantity("probability", "-", 1, 0, 1, true); break;
+    case BusFaultMode::kDelay:
+      b.delay_s = r.Quantity("delay", "s", 0, 0, 10);
+      b.jitter_s = r.Quantity("jitter", "s", 0, 0, 10);
+      if (b.delay_s == 0 && b.jitter_s == 0) r.Fail("mode delay needs 'delay' or 'jitter'");
+      break;
+    case BusFaultMode::kErrorFrames: b.rate_hz = r.Quantity("rate", "Hz", kNoValueForRequired(), 0, 1e5, true); break;
+    case BusFaultMode::kBusOff: break;
+  }
+  return b;
+}
+
+}  // namespace
+
+std::string Fault::Kind() const {
+  static constexpr const char* kKinds[] = {"disturbance", "parameter", "viscosity", "pad_wear", "sensor", "bus"};
+  return kKinds[what.index()];
+}
+
+bool Scenario::HasBusFaults() const {
+  for (const Fault& f : faults) {
+    if (std::holds_alternative<BusFault>(f.what)) return true;
+  }
+  return false;
+}
+
+double ParseQuantity(const std::string& raw, const std::string& si_unit, const std::string& where) {
+  const std::string text = Trim(raw);
+  if (text == "nan" || text == "NaN" || text == ".nan" || text == ".NaN" || text == "inf" || text == ".inf" ||
+      text == "-.inf") {
+    throw ConfigError(where + " = " + text + " is not finite");
+  }
+  std::size_t split = 0;
+  while (split < text.size() && !std::isspace(static_cast<unsigned char>(text[split]))) ++split;
+  const auto number = ParseNumberText(std::string_view(text).substr(0, split));
+  if (!number) throw ConfigError(where + " expects a number with an optional unit, got '" + text + "'");
+  if (!std::isfinite(*number)) throw ConfigError(where + " = " + text + " is not finite");
+  std::string unit = Trim(text.substr(split));
+  if (unit.empty()) return *number;
+  const auto& table = UnitTable();
+  auto it = table.find(unit);
+  if (it == table.end() || it->second.first != si_unit) {
+    // "bar/s": a rate of a tabled unit.
+    const bool rate = unit.size() > 2 && unit.compare(unit.size() - 2, 2, "/s") == 0;
+    it = rate ? table.find(unit.substr(0, unit.size() - 2)) : table.end();
+    if (it == table.end() || it->second.first + "/s" != si_unit) {
+      throw ConfigError(where + " = '" + text + "': unit '" + unit + "' does not measure " +
+                        (si_unit == "-" ? std::string("a plain number") : si_unit));
+    }
+  }
+  const double value = *number * it->second.second;
+  if (!std::isfinite(value)) throw ConfigError(where + " = " + text + " is not finite");
+  return value;
+}
+
+Scenario ParseScenario(const std::string& yaml_text, const std::string& origin) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(origin + ": not valid YAML: " + e.what());
+  }
+  Scenario scenario;
+  scenario.origin = origin;
+  if (!root || root.IsNull()) throw ConfigError(origin + ": empty scenario (expects 'seed' and 'faults')");
+  MapReader top(root, origin);
+  scenario.seed = static_cast<std::uint64_t>(top.Integer("seed", 1, 0, std::numeric_limits<long long>::max()));
+  if (top.Has("faults")) {
+    const YAML::Node list = root["faults"];
+    if (!list.IsSequence() && !list.IsNull()) top.Fail("'faults' expects a list");
+    for (std::size_t i = 0; list.IsSequence() && i < list.size(); ++i) {
+      const YAML::Node node = list[i];
+      std::string where = origin + ": faults[" + std::to_string(i) + "]";
+      MapReader r(node, where);
+      Fault f;
+      f.name = r.Has("name") ? r.Scalar("name") : "faults[" + std::to_string(i) + "]";
+      const std::string kind = r.Scalar("kind");
+      where += " (" + kind + ")";
+      MapReader reader(node, where);
+      reader.Has("name");
+      reader.Has("kind");
+      f.start_s = reader.Quantity("start", "s", 0, 0, 1e6);
+      const bool has_end = reader.Has("end"), has_duration = reader.Has("duration");
+      if (has_end && has_duration) reader.Fail("give 'end' or 'duration', not both");
+      if (has_end) f.end_s = reader.Quantity("end", "s", 0, f.start_s, 1e6, true);
+      if (has_duration) f.end_s = f.start_s + reader.Quantity("duration", "s", 0, 0, 1e6, true);
+      if (f.end_s <= f.start_s) reader.Fail("the fault ends before it starts");
+      if (kind == "disturbance") {
+        f.what = ReadDisturbance(reader, f);
+      } else if (kind == "parameter") {
+        f.what = ReadParameter(reader, f);
+      } else if (kind == "viscosity") {
+        f.what = ReadViscosity(reader, f);
+      } else if (kind == "pad_wear") {
+        f.what = ReadPadWear(reader, f);
+      } else if (kind == "sensor") {
+        f.what = ReadSensor(reader);
+      } else if (kind == "bus") {
+        f.what = ReadBus(reader);
+      } else {
+        r.Fail("'kind' = '" + kind + "' is not one of: disturbance, parameter, viscosity, pad_wear, sensor, bus");
+      }
+      reader.RejectUnknownKeys();
+      scenario.faults.push_back(std::move(f));
+    }
+  }
+  top.RejectUnknownKeys();
+  return scenario;
+}
+
+Scenario LoadScenario(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError("scenario file '" + path + "': cannot be read: " + std::strerror(errno));
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseScenario(text.str(), "scenario '" + path + "'");
+}
+
+std::string_view ToString(Shape shape) { return NameOf(shape); }
+std::string_view ToString(SensorFaultMode mode) { return NameOf(mode); }
+std::string_view ToString(BusMessage message) { return NameOf(message); }
+std::string_view ToString(BusFaultMode mode) { return NameOf(mode); }
+
+}  // namespace hehpa::faults

@@ -1,0 +1,397 @@
+// Faults: each kind moves the run the way the physics says, only inside its window; scenarios are
+// validated on load and reproducible from their seed.
+#include <gtest/gtest.h>
+#include <gmock/gmock.h>
+
+#include <cmath>
+#include <optional>
+#include <nlohmann/json.hpp>
+
+#include "hehpa/apps/session.h"
+#include "hehpa/emulator/errors.h"
+#include "hehpa/fault_injection/injector.h"
+#include "hehpa/fault_injection/scenario.h"
+#include "test_support.h"
+
+namespace hehpa {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Rows final : TraceSink {
+  std::vector<TraceRow> rows;
+  void Append(const TraceRow& row) override { rows.push_back(row); }
+};
+
+struct FaultRun {
+  Rows rows;
+  SessionResult result;
+};
+
+// A 0.1 s closed-loop FTSMC run on the sine without the built-in disturbance, with the scenario.
+FaultRun RunWithFaults(const std::string& yaml, const ParameterSet& set = ReferenceParameters()) {
+  std::optional<faults::Scenario> scenario;
+  if (!yaml.empty()) scenario = faults::ParseScenario(yaml, "test");
+  FaultRun run;
+  SessionConfig config;
+  config.duration_s = set.scenario.t_end;
+  config.disturbance = false;
+  if (scenario) config.scenario = &*scenario;
+  const SinusoidProfile profile(set.scenario);
+  InProcessControllerDriver driver(ControllerKind::kFtsmc, set, config.step_ns);
+  run.result = RunSession(set, config, profile, driver, {&run.rows});
+  EXPECT_FALSE(run.result.solver_failed);
+  return run;
+}
+
+const FaultRun& Baseline() {
+  static const FaultRun run = RunWithFaults("");
+  return run;
+}
+
+// The rows before step `k` are bit for bit those of the run without faults.
+void ExpectUntouchedBefore(const FaultRun& run, std::int64_t k) {
+  ASSERT_GE(run.rows.rows.size(), static_cast<std::size_t>(k));
+  for (std::int64_t i = 0; i < k; ++i) {
+    const TraceRow& a = run.rows.rows[static_cast<std::size_t>(i)];
+    const TraceRow& b = Baseline().rows.rows[static_cast<std::size_t>(i)];
+    ASSERT_EQ(a.x, b.x) << "state at step " << i;
+    ASSERT_EQ(a.valves.u_s, b.valves.u_s) << "u_s at step " << i;
+    ASSERT_EQ(a.measurement.p_B, b.measurement.p_B) << "p_B reading at step " << i;
+    ASSERT_EQ(a.faults, 0u) << "step " << i;
+  }
+}
+
+TEST(ScenarioTest, ReadsQuantitiesWithTheirUnits) {
+  const faults::Scenario s = faults::ParseScenario(R"(
+seed: 42
+faults:
+  - kind: disturbance
+    shape: trapezoid
+    start: 30 ms
+    duration: 0.02
+    rise: 2000 us
+    amplitude: 0.4 kN
+  - kind: sensor
+    signal: p_B
+    mode: drift
+    rate: 2 bar/s
+)", "test");
+  EXPECT_EQ(s.seed, 42u);
+  ASSERT_EQ(s.faults.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.faults[0].start_s, 0.03);
+  EXPECT_DOUBLE_EQ(s.faults[0].end_s, 0.05);
+  const auto& d = std::get<faults::DisturbanceFault>(s.faults[0].what);
+  EXPECT_DOUBLE_EQ(d.rise_s, 0.002);
+  EXPECT_DOUBLE_EQ(d.amplitude_N, 400);
+  EXPECT_EQ(s.faults[1].end_s, faults::kForever);
+  EXPECT_DOUBLE_EQ(std::get<faults::SensorFault>(s.faults[1].what).rate, 2e5);
+}
+
+TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
+  const auto error_of = [](const std::string& yaml) -> std::string {
+    try {
+      faults::ParseScenario(yaml, "s.yaml");
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "accepted";
+  };
+  const std::string header = "faults:\n  - kind: disturbance\n    shape: pulse\n    duration: 10 ms\n";
+  EXPECT_THAT(error_of(header + "    amplitude: 3 bar\n"), HasSubstr("'amplitude' = '3 bar': unit 'bar' does not measure N"));
+  EXPECT_THAT(error_of(header + "    amplitude: 100\n    amplitud: 3\n"), HasSubstr("unknown key 'amplitud'"));
+  EXPECT_THAT(error_of(header + "    amplitude: lots\n"), HasSubstr("'amplitude' expects a number"));
+  EXPECT_THAT(error_of(header + "    amplitude: .nan\n"), HasSubstr("is not finite"));
+  EXPECT_THAT(error_of(header + "    amplitude: 2e7\n"), HasSubstr("'amplitude' = 2e7 is out of range"));
+  EXPECT_THAT(error_of(header), HasSubstr("'amplitude' is required"));
+  EXPECT_THAT(error_of(header + "    amplitude: 1\n    start: -1\n"), HasSubstr("'start' = -1 is out of range"));
+  EXPECT_THAT(error_of("faults:\n  - kind: earthquake\n"), HasSubstr("'kind' = 'earthquake' is not one of"));
+  EXPECT_THAT(error_of("faults:\n  - kind: parameter\n    key: m_Q\n    value: 1\n"), HasSubstr("unknown parameter 'plant.m_Q'"));
+  EXPECT_THAT(error_of("faults:\n  - kind: parameter\n    key: beta_E\n    value: -5\n"),
+              HasSubstr("'plant.beta_E' = -5 is out of range"));
+  EXPECT_THAT(error_of("faults:\n  - kind: parameter\n    key: eta_mode\n    value: 1\n"), HasSubstr("not a real number"));
+  EXPECT_THAT(error_of("faults:\n  - kind: sensor\n    signal: p_X\n    mode: bias\n    value: 1\n"),
+              HasSubstr("'signal' = 'p_X' is not one of"));
+  EXPECT_THAT(error_of("faults:\n  - kind: pad_wear\n    mu_d: 0.3\n"), HasSubstr("needs 'ramp'"));
+  EXPECT_THAT(error_of("seed: -3\n"), HasSubstr("'seed' = -3 is out of range"));
+  EXPECT_THAT(error_of("faults: [1, 2\n"), HasSubstr("not valid YAML"));
+  EXPECT_THAT(error_of("fault: []\n"), HasSubstr("unknown key 'fault'"));
+  EXPECT_THAT(error_of(header + "    amplitude: 1\n    bogus: 1\n"), HasSubstr("s.yaml: faults[0] (disturbance) (line 2)"));
+}
+
+TEST(ScenarioTest, UnreadableFileIsNamed) {
+  try {
+    faults::LoadScenario("/nonexistent/s.yaml");
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'/nonexistent/s.yaml': cannot be read"));
+  }
+}
+
+TEST(DisturbanceFaultTest, TrapezoidActsOnlyInsideItsWindowAndPushesThePistonBack) {
+  const FaultRun run = RunWithFaults(R"(
+faults:
+  - kind: disturbance
+    shape: trapezoid
+    start: 40 ms
+    duration: 20 ms
+    rise: 5 ms
+    amplitude: 300 N
+)");
+  ExpectUntouchedBefore(run, 400);
+  const auto& rows = run.rows.rows;
+  // Phi_D is the trapezoid: up over 5 ms, 300 N held, down over 5 ms, zero after.
+  EXPECT_NEAR(rows[425].Phi_D, 150.0, 1e-9);
+  EXPECT_DOUBLE_EQ(rows[500].Phi_D, 300.0);
+  EXPECT_DOUBLE_EQ(rows[600].Phi_D, 0.0);
+  EXPECT_EQ(rows[500].faults, 1u);
+  EXPECT_EQ(rows[600].faults, 0u);
+  // Eq. 1: Phi_D decelerates the piston; at the onset the controller has not caught up yet.
+  EXPECT_LT(rows[430].outputs.a_P, Baseline().rows.rows[430].outputs.a_P);
+}
+
+TEST(DisturbanceFaultTest, RandomPulsesFollowTheSeed) {
+  const std::string yaml = R"(
+faults:
+  - kind: disturbance
+    shape: random
+    start: 10 ms
+    end: 90 ms
+    width: 3 ms
+    count: 5
+    amplitude: 400 N
+    amplitude_min: 100 N
+)";
+  const FaultRun a = RunWithFaults("seed: 3\n" + yaml), b = RunWithFaults("seed: 3\n" + yaml), c = RunWithFaults("seed: 4\n" + yaml);
+  ASSERT_EQ(a.rows.rows.size(), b.rows.rows.size());
+  bool differs_from_c = false;
+  double peak = 0;
+  for (std::size_t i = 0; i < a.rows.rows.size(); ++i) {
+    ASSERT_EQ(a.rows.rows[i].x, b.rows.rows[i].x) << "step " << i;
+    ASSERT_EQ(a.rows.rows[i].Phi_D, b.rows.rows[i].Phi_D);
+    differs_from_c |= a.rows.rows[i].Phi_D != c.rows.rows[i].Phi_D;
+    peak = std::max(peak, a.rows.rows[i].Phi_D);
+    if (i < 100 || i >= 900) {
+      ASSERT_EQ(a.rows.rows[i].Phi_D, 0.0) << "outside the window, step " << i;
+    }
+  }
+  EXPECT_TRUE(differs_from_c);
+  EXPECT_GE(peak, 100.0);
+  EXPECT_LE(peak, 800.0);  // two pulses may overlap
+}
+
+TEST(DisturbanceFaultTest, TrainRepeatsItsPulse) {
+  const FaultRun run = RunWithFaults(R"(
+faults:
+  - kind: disturbance
+    shape: train
+    start: 20 ms
+    end: 60 ms
+    period: 10 ms
+    width: 2 ms
+    amplitude: 200 N
+)");
+  int onsets = 0;
+  for (std::size_t i = 1; i < run.rows.rows.size(); ++i) {
+    if (run.rows.rows[i].Phi_D > 0 && run.rows.rows[i - 1].Phi_D == 0) ++onsets;
+  }
+  EXPECT_EQ(onsets, 4);
+  EXPECT_EQ(run.rows.rows[210].Phi_D, 200.0);
+  EXPECT_EQ(run.rows.rows[230].Phi_D, 0.0);
+}
+
+TEST(PadWearFaultTest, WornPadsNeedMoreBrakePressureOnlyAfterTheOnset) {
+  const FaultRun run = RunWithFaults(R"(
+faults:
+  - kind: pad_wear
+    shape: step
+    start: 30 ms
+    mu_d: 0.3
+)");
+  ExpectUntouchedBefore(run, 300);
+  // The same deceleration with a third less friction: the controller raises p_B (eq. 1 balance
+  // mu_d0 p_B, with mu_d0 0.45 -> 0.3 on the plant only).
+  double base = 0, worn = 0;
+  for (std::size_t i = 600; i < 1000; ++i) {
+    base += Baseline().rows.rows[i].x[kBrakeChamberPressure];
+    worn += run.rows.rows[i].x[kBrakeChamberPressure];
+  }
+  EXPECT_GT(worn, 1.2 * base);
+}
+
+TEST(PadWearFaultTest, RampMovesThePlantsCoefficientAndVolume) {
+  const ParameterSet set = ReferenceParameters();
+  const faults::Scenario s = faults::ParseScenario(
+      "faults:\n  - kind: pad_wear\n    start: 10 ms\n    ramp: 10 ms\n    mu_d: 0.25\n    volume_factor: 1.2\n", "t");
+  faults::FaultInjector injector(s, set, 100'000);
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  injector.BeginStep(150, runtime);
+  EXPECT_DOUBLE_EQ(injector.plant().mu_d0, set.plant.mu_d0 + 0.5 * (0.25 - set.plant.mu_d0));
+  EXPECT_DOUBLE_EQ(injector.plant().V_B, set.plant.V_B * 1.1);
+  injector.BeginStep(900, runtime);
+  EXPECT_DOUBLE_EQ(injector.plant().mu_d0, 0.25);
+  EXPECT_DOUBLE_EQ(runtime.model().parameters().mu_d0, 0.25);
+}
+
+TEST(ViscosityFaultTest, ThickerOilLosesMorePressureOnTheWayToTheValve) {
+  const ParameterSet set = ReferenceParameters();
+  const faults::Scenario s = faults::ParseScenario(
+      "faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n    duration: 50 ms\n    mu_visc: 0.384\n", "t");
+  faults::FaultInjector injector(s, set, 100'000);
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  injector.BeginStep(300, runtime);
+  // 16 x the viscosity: Blasius doubles the loss fraction, (1 - eta_H) ~ mu^0.25.
+  EXPECT_NEAR(1.0 - injector.plant().eta_H, 2.0 * (1.0 - set.plant.eta_H), 1e-12);
+  injector.BeginStep(800, runtime);
+  EXPECT_EQ(injector.plant().eta_H, set.plant.eta_H);  // the window ended
+
+  const FaultRun run = RunWithFaults(std::string("faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n") +
+                           "    duration: 50 ms\n    mu_visc: 0.384\n");
+  ExpectUntouchedBefore(run, 200);
+  const TraceRow& inside = run.rows.rows[400];
+  EXPECT_NEAR(inside.outputs.p_P / inside.x[kSupplyPressure], 1.0 - 2.0 * (1.0 - set.plant.eta_H), 1e-9);
+  const TraceRow& after = run.rows.rows[800];
+  EXPECT_NEAR(after.outputs.p_P / after.x[kSupplyPressure], set.plant.eta_H, 1e-12);
+}
+
+TEST(ViscosityFaultTest, BlasiusModeFeelsTheViscosityDirectly) {
+  ParameterSet set = ReferenceParameters();
+  set.plant.eta_mode = EtaMode::kBlasius;
+  const FaultRun thin = RunWithFaults("", set);
+  const FaultRun thick = RunWithFaults("faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n    mu_visc: 0.384\n", set);
+  const TraceRow& a = thin.rows.rows[500];
+  const TraceRow& b = thick.rows.rows[500];
+  // The pipe loss p_S - p_P is larger with the thicker oil.
+  EXPECT_GT(b.x[kSupplyPressure] - b.outputs.p_P, a.x[kSupplyPressure] - a.outputs.p_P);
+}
+
+TEST(ViscosityFaultTest, TemperatureFollowsAndradesLaw) {
+  const ParameterSet set = ReferenceParameters();
+  const faults::Scenario s = faults::ParseScenario(
+      "faults:\n  - kind: viscosity\n    start: 0\n    ramp: 10 ms\n    temperature_to: 100 degC\n", "t");
+  faults::FaultInjector injector(s, set, 100'000);
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  injector.BeginStep(200, runtime);
+  // ISO VG32: 32 cSt at 40 degC falls to about 5.4 cSt at 100 degC.
+  EXPECT_NEAR(injector.plant().mu_visc / set.plant.mu_visc, 5.4 / 32, 0.01);
+}
+
+TEST(ParameterFaultTest, AnyPlantParameterRampsAndRevertsAtTheEnd) {
+  const ParameterSet set = ReferenceParameters();
+  const faults::Scenario s = faults::ParseScenario(
+      "faults:\n  - kind: parameter\n    key: plant.beta_E\n    shape: ramp\n    factor: 0.5\n    start: 10 ms\n"
+      "    ramp: 20 ms\n    end: 50 ms\n",
+      "t");
+  faults::FaultInjector injector(s, set, 100'000);
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  injector.BeginStep(99, runtime);
+  EXPECT_EQ(injector.plant().beta_E, set.plant.beta_E);
+  injector.BeginStep(200, runtime);
+  EXPECT_DOUBLE_EQ(injector.plant().beta_E, 0.75 * set.plant.beta_E);
+  injector.BeginStep(400, runtime);
+  EXPECT_DOUBLE_EQ(injector.plant().beta_E, 0.5 * set.plant.beta_E);
+  injector.BeginStep(500, runtime);
+  EXPECT_EQ(injector.plant().beta_E, set.plant.beta_E);
+  EXPECT_EQ(injector.active_mask(), 0u);
+}
+
+TEST(ParameterFaultTest, LowerSupplyPressureTargetLowersTheSupply) {
+  // The supply loop holds p_S at p_ST; a lower setpoint on the plant side (the controller keeps its
+  // nominal) is a mismatch the plant feels: here, a leaking supply modelled as a smaller orifice.
+  const FaultRun run = RunWithFaults("faults:\n  - kind: parameter\n    key: A_F\n    factor: 0.3\n    start: 20 ms\n");
+  ExpectUntouchedBefore(run, 200);
+  EXPECT_LT(run.rows.rows[900].x[kSupplyPressure], Baseline().rows.rows[900].x[kSupplyPressure]);
+}
+
+TEST(SensorFaultTest, EachModeChangesTheReadingOnlyInsideItsWindow) {
+  const FaultRun run = RunWithFaults(R"(
+seed: 5
+faults:
+  - {kind: sensor, signal: p_B, mode: bias, start: 10 ms, duration: 10 ms, value: 1 bar}
+  - {kind: sensor, signal: x_P, mode: scale, start: 10 ms, duration: 10 ms, factor: 2}
+  - {kind: sensor, signal: v_P, mode: drift, start: 10 ms, duration: 10 ms, rate: 1 m/s^2}
+  - {kind: sensor, signal: p_S, mode: stuck, start: 10 ms, duration: 10 ms}
+  - {kind: sensor, signal: x_SV, mode: dropout, start: 10 ms, duration: 10 ms}
+  - {kind: sensor, signal: a_P, mode: noise, start: 30 ms, duration: 10 ms, sigma: 1}
+  - {kind: sensor, signal: x_PC, mode: spikes, start: 50 ms, duration: 10 ms, amplitude: 1 mm, probability: 0.2}
+)");
+  ExpectUntouchedBefore(run, 100);
+  const auto& rows = run.rows.rows;
+  const auto reading_error = [&](std::size_t k, double PlantMeasurement::*field, int state) {
+    return rows[k].measurement.*field - rows[k].x[state];
+  };
+  for (std::size_t k = 100; k < 200; ++k) {
+    ASSERT_NEAR(reading_error(k, &PlantMeasurement::p_B, kBrakeChamberPressure), 1e5, 1e-6) << k;
+    ASSERT_DOUBLE_EQ(rows[k].measurement.x_P, 2 * rows[k].x[kPistonPosition]) << k;
+    ASSERT_NEAR(reading_error(k, &PlantMeasurement::v_P, kPistonVelocity), (static_cast<double>(k) - 100) * 1e-4, 1e-12);
+    ASSERT_EQ(rows[k].measurement.p_S, rows[100].x[kSupplyPressure]) << "stuck at the reading of the onset";
+    ASSERT_EQ(rows[k].measurement.x_SV, rows[99].measurement.x_SV) << "dropout holds the last delivered reading";
+    ASSERT_EQ(rows[k].faults, 0b11111u);
+  }
+  for (std::size_t k = 200; k < 300; ++k) {
+    ASSERT_EQ(rows[k].measurement.p_B, rows[k].x[kBrakeChamberPressure]) << k;
+    ASSERT_EQ(rows[k].measurement.x_SV, rows[k].x[kServoSpoolPosition]) << k;
+    ASSERT_EQ(rows[k].measurement.a_P, rows[k].outputs.a_P) << k;
+  }
+  double noise_sq = 0;
+  for (std::size_t k = 300; k < 400; ++k) noise_sq += std::pow(rows[k].measurement.a_P - rows[k].outputs.a_P, 2);
+  EXPECT_NEAR(std::sqrt(noise_sq / 100), 1.0, 0.3);
+  int spikes = 0;
+  for (std::size_t k = 500; k < 600; ++k) {
+    const double e = rows[k].measurement.x_PC - rows[k].x[kPressureControlSpoolPosition];
+    if (e != 0) {
+      ++spikes;
+      ASSERT_NEAR(std::abs(e), 1e-3, 1e-12);
+    }
+  }
+  EXPECT_GT(spikes, 5);
+  EXPECT_LT(spikes, 40);
+}
+
+TEST(FaultLogTest, StartsAndEndsAreEvents) {
+  const FaultRun run = RunWithFaults(
+      "faults:\n  - {name: kick, kind: disturbance, shape: pulse, start: 20 ms, duration: 5 ms, amplitude: 100}\n");
+  std::vector<std::string> texts;
+  for (const SessionEvent& e : run.result.events) texts.push_back(std::to_string(e.step) + " " + e.what);
+  EXPECT_THAT(texts, ::testing::ElementsAre(HasSubstr("200 fault start: kick (disturbance pulse 100 N)"),
+                                            HasSubstr("250 fault end: kick")));
+}
+
+TEST(FaultCliTest, SameScenarioAndSeedGiveAByteIdenticalTrace) {
+  testing::TempDir dir;
+  const std::string scenario = dir / "s.yaml";
+  testing::WriteFile(scenario, R"(
+seed: 11
+faults:
+  - {kind: disturbance, shape: random, start: 10 ms, end: 90 ms, width: 4 ms, count: 4, amplitude: 300}
+  - {kind: sensor, signal: a_P, mode: noise, start: 0, sigma: 0.2}
+)");
+  for (const char* out : {"a", "b"}) {
+    const auto r = testing::RunHehpaEmu({"sim", "--scenario", scenario, "--out", dir / out});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  const std::string a = testing::ReadFile(dir / "a/trace.csv");
+  EXPECT_FALSE(a.empty());
+  EXPECT_EQ(a, testing::ReadFile(dir / "b/trace.csv"));
+  const auto summary = nlohmann::json::parse(testing::ReadFile(dir / "a/summary.json"));
+  EXPECT_EQ(summary["run"]["scenario"]["seed"], 11);
+}
+
+TEST(FaultCliTest, BadScenarioExitsTwoBeforeRunning) {
+  testing::TempDir dir;
+  testing::WriteFile(dir / "s.yaml", "faults:\n  - {kind: pad_wear, shape: step, mu_d: 7}\n");
+  const auto r = testing::RunHehpaEmu({"sim", "--scenario", dir / "s.yaml", "--out", dir / "out"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("'mu_d' = 7 is out of range [0, 2]"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out/trace.csv"));
+}
+
+TEST(FaultCliTest, ShippedScenariosLoad) {
+  for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/scenarios"))) {
+    if (entry.path().extension() != ".yaml") continue;
+    EXPECT_NO_THROW(faults::LoadScenario(entry.path().string())) << entry.path();
+  }
+}
+
+}  // namespace
+}  // namespace hehpa
