@@ -1,6 +1,8 @@
 # hehpa_apps: runs, traces, summaries, plots and the command line; hehpa-emu is a thin main over it.
 hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/plot_trace_script.cpp"
                  "${CMAKE_CURRENT_SOURCE_DIR}/plot/plot_trace.py" PlotTraceScript)
+hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/plot_campaign_script.cpp"
+                 "${CMAKE_CURRENT_SOURCE_DIR}/plot/plot_campaign.py" PlotCampaignScript)
 
 add_library(hehpa_apps
   src/session.cpp
@@ -12,7 +14,9 @@ add_library(hehpa_apps
   src/cli_common.cpp
   src/cli.cpp
   src/ctrl_cli.cpp
-  "${CMAKE_CURRENT_BINARY_DIR}/plot_trace_script.cpp")
+  src/campaign.cpp
+  "${CMAKE_CURRENT_BINARY_DIR}/plot_trace_script.cpp"
+  "${CMAKE_CURRENT_BINARY_DIR}/plot_campaign_script.cpp")
 add_library(hehpa::apps ALIAS hehpa_apps)
 target_include_directories(hehpa_apps PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 find_package(Threads REQUIRED)

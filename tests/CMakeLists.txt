@@ -30,6 +30,7 @@ hehpa_add_test(idl_test hehpa::io_bridge)
 hehpa_add_test(sensors_test hehpa::emulator)
 hehpa_add_test(async_sink_test hehpa::apps)
 hehpa_add_test(fault_injection_test hehpa::apps)
+hehpa_add_test(campaign_test hehpa::apps)
 # On a real kernel CAN stack: vcan0 must exist (scripts/vcan-tests.sh provides it, in UML if need be).
 hehpa_add_test(socketcan_test hehpa::io_bridge LABELS vcan)
 hehpa_add_test(vcan_cli_test nlohmann_json::nlohmann_json LABELS vcan)

@@ -18,6 +18,7 @@
 #include "cli_common.h"
 #include "hehpa/apps/async_sink.h"
 #include "hehpa/apps/bus_driver.h"
+#include "hehpa/apps/campaign.h"
 #include "hehpa/apps/plots.h"
 #include "hehpa/apps/session.h"
 #include "hehpa/apps/trace.h"
@@ -511,6 +512,31 @@ int RunHehpaEmu(int argc, char** argv) {
   idl_command->add_option("--ros2-dir", ros2_dir,
                           "also write the ROS 2 message files (io_bridge/ros2/hehpa/msg/*.msg) into this folder");
 
+  CampaignOptions campaign;
+  bool campaign_no_plots = false;
+  CLI::App* campaign_command = app.add_subcommand(
+      "campaign", "run a fault campaign: every run of SPEC.yaml on N worker processes, results and a report in OUT");
+  campaign_command->add_option("spec", campaign.spec_path, "campaign spec (YAML)")->required();
+  campaign_command->add_option("--out", campaign.out_dir, "output directory (results.jsonl, report.html, ...)")->required();
+  campaign_command->add_option("--jobs,-j", campaign.jobs, "worker processes")->check(CLI::Range(1, 4096));
+  campaign_command->add_flag("--resume", campaign.resume, "run exactly the runs OUT/results.jsonl has no line for");
+  campaign_command->add_option("--shard", campaign.shard, "I/N: only the I-th (from 0) of N disjoint slices");
+  campaign_command->add_option("--replay", campaign.replay, "run only this run, with its trace and plots, into OUT")
+      ->check(CLI::NonNegativeNumber);
+  campaign_command->add_option("--run-timeout", campaign.run_timeout_s, "seconds before a run is killed as hung")
+      ->check(CLI::PositiveNumber);
+  campaign_command->add_option("--worst", campaign.worst, "worst runs replayed with traces for the report")
+      ->check(CLI::Range(0, 100));
+  campaign_command->add_flag("--no-plots", campaign_no_plots, "no PNGs in the report (no python3 needed)");
+
+  std::string merge_out;
+  std::vector<std::string> merge_inputs;
+  bool merge_no_plots = false;
+  CLI::App* merge_command = app.add_subcommand("merge", "join the results of a campaign's shards and report");
+  merge_command->add_option("shards", merge_inputs, "the shards' --out folders")->required();
+  merge_command->add_option("--out", merge_out, "output directory")->required();
+  merge_command->add_flag("--no-plots", merge_no_plots, "no PNGs in the report");
+
   int exit_code = 0;
   if (cli::ParseCommandLine(app, argc, argv, "hehpa-emu", exit_code)) return exit_code;
 
@@ -526,6 +552,11 @@ int RunHehpaEmu(int argc, char** argv) {
       return kExitSuccess;
     }
     if (*idl_command) return RunIdl(ros2_dir);
+    if (*campaign_command) {
+      campaign.plots = !campaign_no_plots;
+      return RunCampaign(campaign);
+    }
+    if (*merge_command) return RunCampaignMerge(merge_out, merge_inputs, !merge_no_plots);
   } catch (const ConfigError& e) {
     std::cerr << "hehpa-emu: " << e.what() << "\n";
     return kExitUsageError;

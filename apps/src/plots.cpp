@@ -14,7 +14,8 @@ extern char** environ;
 
 namespace hehpa {
 namespace embedded {
-std::string_view PlotTraceScript();  // generated from apps/plot/plot_trace.py
+std::string_view PlotTraceScript();     // generated from apps/plot/plot_trace.py
+std::string_view PlotCampaignScript();  // generated from apps/plot/plot_campaign.py
 }  // namespace embedded
 
 namespace {
@@ -27,12 +28,11 @@ std::string PythonInterpreter() {
   return "python3";
 }
 
-}  // namespace
-
-void RenderPlots(const std::string& out_dir, const std::vector<std::pair<std::string, std::string>>& traces) {
+// Runs `script` on Debian's python3 with `script_args`, the script fed on stdin.
+void RunPlotScript(std::string_view script, const std::vector<std::string>& script_args) {
   const std::string python = PythonInterpreter();
-  std::vector<std::string> args = {python, "-", out_dir};
-  for (const auto& [label, path] : traces) args.push_back(label + "=" + path);
+  std::vector<std::string> args = {python, "-"};
+  args.insert(args.end(), script_args.begin(), script_args.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -51,7 +51,6 @@ void RenderPlots(const std::string& out_dir, const std::vector<std::pair<std::st
     close(script_pipe[1]);
     throw PlotError("cannot start " + python + ": " + std::strerror(spawn_error));
   }
-  const std::string_view script = embedded::PlotTraceScript();
   std::size_t written = 0;
   while (written < script.size()) {
     const ssize_t n = write(script_pipe[1], script.data() + written, script.size() - written);
@@ -71,4 +70,22 @@ void RenderPlots(const std::string& out_dir, const std::vector<std::pair<std::st
   }
 }
 
+}  // namespace
+
+void RenderPlots(const std::string& out_dir, const std::vector<std::pair<std::string, std::string>>& traces) {
+  std::vector<std::string> args = {out_dir};
+  for (const auto& [label, path] : traces) args.push_back(label + "=" + path);
+  RunPlotScript(embedded::PlotTraceScript(), args);
+}
+
+void RenderCampaignPlots(const std::string& out_dir, const std::string& results_path,
+                         const std::vector<std::string>& plane_axes,
+                         const std::vector<std::pair<std::string, std::string>>& worst_traces) {
+  std::vector<std::string> args = {out_dir, results_path, plane_axes.size() > 0 ? plane_axes[0] : "",
+                                   plane_axes.size() > 1 ? plane_axes[1] : ""};
+  for (const auto& [label, path] : worst_traces) args.push_back(label + "=" + path);
+  RunPlotScript(embedded::PlotCampaignScript(), args);
+}
+
 }  // namespace hehpa
+

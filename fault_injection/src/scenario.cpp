@@ -14,6 +14,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "yaml_reader.h"
+
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/emulator/parameters.h"
@@ -21,8 +23,7 @@
 namespace hehpa::faults {
 namespace {
 
-// The fallback of a required key.
-constexpr double kNoValueForRequired() { return std::numeric_limits<double>::quiet_NaN(); }
+constexpr double kNoValueForRequired() { return detail::kRequired(); }
 
 template <class E>
 struct Names;
@@ -79,97 +80,27 @@ const std::map<std::string, std::pair<std::string, double>>& UnitTable() {
   return table;
 }
 
-std::optional<double> ParseNumberText(std::string_view text) {
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  double value = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || end != text.data() + text.size() || text.empty()) return std::nullopt;
-  return value;
+using detail::MapReader;
+using detail::ParseNumberText;
+using detail::Trim;
+
+template <class E>
+E Choice(MapReader& r, const std::string& key, std::optional<E> fallback, std::initializer_list<E> allowed) {
+  if (!r.Has(key)) {
+    if (!fallback) r.Fail("'" + key + "' is required");
+    return *fallback;
+  }
+  const std::string text = r.Scalar(key);
+  std::string list;
+  for (E e : allowed) {
+    if (text == NameOf(e)) return e;
+    list += (list.empty() ? "" : ", ") + std::string(NameOf(e));
+  }
+  r.Fail("'" + key + "' = '" + text + "' is not one of: " + list);
 }
-
-std::string Trim(std::string s) {
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.erase(s.begin());
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
-  return s;
-}
-
-// Reads the keys of one YAML map, remembering which were read so the rest can be named as unknown.
-class MapReader {
- public:
-  MapReader(const YAML::Node& node, std::string where) : node_(node), where_(std::move(where)) {
-    if (!node_.IsMap()) Fail("expects a map of keys");
-  }
-  [[noreturn]] void Fail(const std::string& message) const {
-    const auto mark = node_.Mark();
-    throw ConfigError(where_ + (mark.line >= 0 ? " (line " + std::to_string(mark.line + 1) + ")" : "") + ": " + message);
-  }
-  bool Has(const std::string& key) {
-    known_.insert(key);
-    return static_cast<bool>(node_[key]);
-  }
-  std::string Scalar(const std::string& key) {
-    const YAML::Node value = node_[key];
-    known_.insert(key);
-    if (!value.IsScalar()) Fail("'" + key + "' expects a value, got " + (value.IsMap() ? "a map" : "a list"));
-    return value.Scalar();
-  }
-  // A quantity in `unit`, in [lo, hi] (open ends where asked); `fallback` if absent (NaN: required).
-  double Quantity(const std::string& key, const std::string& unit, double fallback, double lo, double hi,
-                  bool lo_open = false) {
-    if (!Has(key)) {
-      if (std::isnan(fallback)) Fail("'" + key + "' is required");
-      return fallback;
-    }
-    const std::string text = Scalar(key);
-    const double value = ParseQuantity(text, unit, where_ + ": '" + key + "'");
-    if (!(lo_open ? value > lo : value >= lo) || !(value <= hi)) {
-      Fail("'" + key + "' = " + text + " is out of range " + (lo_open ? "(" : "[") + FormatNumber(lo) + ", " +
-           FormatNumber(hi) + "]" + (unit == "-" ? "" : " " + unit));
-    }
-    return value;
-  }
-  long long Integer(const std::string& key, long long fallback, long long lo, long long hi) {
-    if (!Has(key)) return fallback;
-    const std::string text = Scalar(key);
-    long long value = 0;
-    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (ec != std::errc() || end != text.data() + text.size() || text.empty()) {
-      Fail("'" + key + "' expects an integer, got '" + text + "'");
-    }
-    if (value < lo || value > hi) {
-      Fail("'" + key + "' = " + text + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    }
-    return value;
-  }
-  template <class E>
-  E Choice(const std::string& key, std::optional<E> fallback, std::initializer_list<E> allowed) {
-    if (!Has(key)) {
-      if (!fallback) Fail("'" + key + "' is required");
-      return *fallback;
-    }
-    const std::string text = Scalar(key);
-    std::string list;
-    for (E e : allowed) {
-      if (text == NameOf(e)) return e;
-      list += (list.empty() ? "" : ", ") + std::string(NameOf(e));
-    }
-    Fail("'" + key + "' = '" + text + "' is not one of: " + list);
-  }
-  void RejectUnknownKeys() const {
-    for (const auto& entry : node_) {
-      const std::string key = entry.first.Scalar();
-      if (!known_.count(key)) Fail("unknown key '" + key + "'");
-    }
-  }
-
- private:
-  const YAML::Node& node_;
-  std::string where_;
-  std::set<std::string> known_;
-};
 
 Shape ReadShape(MapReader& r, std::optional<Shape> fallback, std::initializer_list<Shape> allowed) {
-  return r.Choice<Shape>("shape", fallback, allowed);
+  return Choice<Shape>(r, "shape", fallback, allowed);
 }
 
 double ReadRamp(MapReader& r, Shape shape, const Fault& f) {
@@ -300,7 +231,7 @@ SensorFault ReadSensor(MapReader& r) {
   }
   if (s.channel < 0) r.Fail("'signal' = '" + signal + "' is not one of: " + list);
   const std::string unit = ChannelUnits().at(signal);
-  s.mode = r.Choice<SensorFaultMode>("mode", std::nullopt,
+  s.mode = Choice<SensorFaultMode>(r, "mode", std::nullopt,
                                      {SensorFaultMode::kBias, SensorFaultMode::kDrift, SensorFaultMode::kScale,
                                       SensorFaultMode::kStuck, SensorFaultMode::kNoise, SensorFaultMode::kSpikes,
                                       SensorFaultMode::kDropout});
@@ -324,9 +255,9 @@ SensorFault ReadSensor(MapReader& r) {
 
 BusFault ReadBus(MapReader& r) {
   BusFault b;
-  b.message = r.Choice<BusMessage>("message", BusMessage::kAll,
+  b.message = Choice<BusMessage>(r, "message", BusMessage::kAll,
                                    {BusMessage::kSensors, BusMessage::kStatus, BusMessage::kCommand, BusMessage::kAll});
-  b.mode = r.Choice<BusFaultMode>("mode", std::nullopt,
+  b.mode = Choice<BusFaultMode>(r, "mode", std::nullopt,
                                   {BusFaultMode::kDrop, BusFaultMode::kDelay, BusFaultMode::kDuplicate,
                                    BusFaultMode::kReorder, BusFaultMode::kCorrupt, BusFaultMode::kErrorFrames,
                                    BusFaultMode::kBusOff});

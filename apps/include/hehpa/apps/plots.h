@@ -17,4 +17,11 @@ class PlotError : public std::runtime_error {
 /// Draws `traces` (label, trace.csv path) into out_dir/*.png. Throws PlotError.
 void RenderPlots(const std::string& out_dir, const std::vector<std::pair<std::string, std::string>>& traces);
 
+/// A campaign report's plots into out_dir: verdicts.png (each run's verdict over the first two
+/// numeric axes, or over the run index) and worst-runs.png (acceleration and brake pressure of the
+/// worst runs' traces). Throws PlotError.
+void RenderCampaignPlots(const std::string& out_dir, const std::string& results_path,
+                         const std::vector<std::string>& plane_axes,
+                         const std::vector<std::pair<std::string, std::string>>& worst_traces);
+
 }  // namespace hehpa

@@ -1,0 +1,126 @@
+#pragma once
+// Reading YAML maps key by key with the checks scenario and campaign files share: every key known,
+// every value of the right type, unit and range, errors naming the file, the item, the line, the key
+// and the value.
+
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <set>
+#include <string>
+#include <string_view>
+
+#include <yaml-cpp/yaml.h>
+
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
+#include "hehpa/fault_injection/scenario.h"
+
+namespace hehpa::faults::detail {
+
+// The fallback of a required key.
+constexpr double kRequired() { return std::numeric_limits<double>::quiet_NaN(); }
+
+inline std::optional<double> ParseNumberText(std::string_view text) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  double value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || text.empty()) return std::nullopt;
+  return value;
+}
+
+inline std::string Trim(std::string s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.erase(s.begin());
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
+  return s;
+}
+
+// Reads the keys of one YAML map, remembering which were read so the rest can be named as unknown.
+class MapReader {
+ public:
+  MapReader(const YAML::Node& node, std::string where) : node_(node), where_(std::move(where)) {
+    if (!node_.IsMap()) Fail("expects a map of keys");
+  }
+  [[noreturn]] void Fail(const std::string& message) const {
+    const auto mark = node_.Mark();
+    throw ConfigError(where_ + (mark.line >= 0 ? " (line " + std::to_string(mark.line + 1) + ")" : "") + ": " + message);
+  }
+  bool Has(const std::string& key) {
+    known_.insert(key);
+    return static_cast<bool>(node_[key]);
+  }
+  std::string Scalar(const std::string& key) {
+    const YAML::Node value = node_[key];
+    known_.insert(key);
+    if (!value.IsScalar()) Fail("'" + key + "' expects a value, got " + (value.IsMap() ? "a map" : "a list"));
+    return value.Scalar();
+  }
+  // A quantity in `unit`, in [lo, hi] (open ends where asked); `fallback` if absent (NaN: required).
+  double Quantity(const std::string& key, const std::string& unit, double fallback, double lo, double hi,
+                  bool lo_open = false) {
+    if (!Has(key)) {
+      if (std::isnan(fallback)) Fail("'" + key + "' is required");
+      return fallback;
+    }
+    const std::string text = Scalar(key);
+    const double value = ParseQuantity(text, unit, where_ + ": '" + key + "'");
+    if (!(lo_open ? value > lo : value >= lo) || !(value <= hi)) {
+      Fail("'" + key + "' = " + text + " is out of range " + (lo_open ? "(" : "[") + FormatNumber(lo) + ", " +
+           FormatNumber(hi) + "]" + (unit == "-" ? "" : " " + unit));
+    }
+    return value;
+  }
+  long long Integer(const std::string& key, long long fallback, long long lo, long long hi) {
+    if (!Has(key)) return fallback;
+    const std::string text = Scalar(key);
+    long long value = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (ec != std::errc() || end != text.data() + text.size() || text.empty()) {
+      Fail("'" + key + "' expects an integer, got '" + text + "'");
+    }
+    if (value < lo || value > hi) {
+      Fail("'" + key + "' = " + text + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    }
+    return value;
+  }
+  const YAML::Node& node() const { return node_; }
+  const std::string& where() const { return where_; }
+  /// A sub-node that is read by other means; marked as known.
+  YAML::Node Child(const std::string& key) {
+    known_.insert(key);
+    return node_[key];
+  }
+  std::string Choice(const std::string& key, const std::string& fallback, std::initializer_list<const char*> allowed) {
+    if (!Has(key)) return fallback;
+    const std::string text = Scalar(key);
+    std::string list;
+    for (const char* a : allowed) {
+      if (text == a) return text;
+      list += (list.empty() ? "" : ", ") + std::string(a);
+    }
+    Fail("'" + key + "' = '" + text + "' is not one of: " + list);
+  }
+  bool Boolean(const std::string& key, bool fallback) {
+    if (!Has(key)) return fallback;
+    const std::string text = Scalar(key);
+    if (text == "true" || text == "on" || text == "yes") return true;
+    if (text == "false" || text == "off" || text == "no") return false;
+    Fail("'" + key + "' expects true or false, got '" + text + "'");
+  }
+  void RejectUnknownKeys() const {
+    for (const auto& entry : node_) {
+      const std::string key = entry.first.Scalar();
+      if (!known_.count(key)) Fail("unknown key '" + key + "'");
+    }
+  }
+
+ private:
+  const YAML::Node node_;  // a handle: copies share the document
+  std::string where_;
+  std::set<std::string> known_;
+};
+
+
+}  // namespace hehpa::faults::detail

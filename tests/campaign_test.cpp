@@ -1,0 +1,240 @@
+// Fault campaigns: spec expansion and validation, and the runner's promises: every run once, whole
+// lines after a kill -9, --resume without loss or repeat, shards that add up to the whole campaign,
+// a crashing run recorded as failed.
+#include <gtest/gtest.h>
+#include <gmock/gmock.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <map>
+#include <set>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "hehpa/apps/campaign.h"
+#include "hehpa/emulator/errors.h"
+#include "hehpa/fault_injection/campaign.h"
+#include "hehpa/fault_injection/scenario.h"
+#include "test_support.h"
+
+namespace hehpa {
+namespace {
+
+using ::testing::HasSubstr;
+using json = nlohmann::ordered_json;
+
+const char* kGridSpec = R"(
+name: grid
+faults:
+  - {kind: pad_wear, shape: ramp, start: 20 ms, ramp: 20 ms, mu_d: 0.3}
+vary:
+  axes:
+    - {path: "faults[0].mu_d", values: [0.2, 0.3, 0.4]}
+    - {path: "faults[0].ramp", range: [10 ms, 30 ms], steps: 3}
+    - {path: controller, values: [ftsmc, smc]}
+acceptance:
+  settle_after: 20 ms
+  a_error_max: 4 m/s^2
+)";
+
+std::string ErrorOf(const std::string& yaml) {
+  try {
+    faults::ParseCampaignSpec(yaml, "c.yaml", "");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(CampaignSpecTest, GridCrossesTheAxesLastFastest) {
+  const faults::CampaignSpec spec = faults::ParseCampaignSpec(kGridSpec, "c.yaml", "");
+  ASSERT_EQ(faults::RunCount(spec), 18);
+  const faults::CampaignRun run = faults::MaterializeRun(spec, 7);
+  // Index 7: mu_d digit 7 / 6 = 1, ramp digit (7 / 2) % 3 = 0, controller 7 % 2 = 1.
+  EXPECT_EQ(run.values[0].second, "0.3");
+  EXPECT_EQ(run.values[1].second, "10 ms");
+  EXPECT_EQ(run.controller, "smc");
+  const faults::Scenario scenario = faults::ParseScenario(run.scenario_yaml, "run 7");
+  EXPECT_DOUBLE_EQ(std::get<faults::PadWearFault>(scenario.faults[0].what).ramp_s, 0.01);
+  std::set<std::vector<std::pair<std::string, std::string>>> distinct;
+  for (std::int64_t i = 0; i < 18; ++i) distinct.insert(faults::MaterializeRun(spec, i).values);
+  EXPECT_EQ(distinct.size(), 18u);
+}
+
+TEST(CampaignSpecTest, RandomSamplingIsSeededPerRun) {
+  const std::string yaml = R"(
+faults: [{kind: disturbance, shape: pulse, start: 30 ms, duration: 5 ms, amplitude: 100}]
+vary:
+  mode: random
+  samples: 50
+  seed: 9
+  axes:
+    - {path: "faults[0].amplitude", range: [100 N, 500 N]}
+    - {path: seed, values: [1, 2, 3]}
+)";
+  const faults::CampaignSpec a = faults::ParseCampaignSpec(yaml, "a", ""), b = faults::ParseCampaignSpec(yaml, "b", "");
+  EXPECT_EQ(faults::RunCount(a), 50);
+  for (std::int64_t i = 0; i < 50; ++i) {
+    const auto ra = faults::MaterializeRun(a, i), rb = faults::MaterializeRun(b, i);
+    EXPECT_EQ(ra.scenario_yaml, rb.scenario_yaml);
+    const double amplitude = std::stod(ra.values[0].second);
+    EXPECT_GE(amplitude, 100);
+    EXPECT_LE(amplitude, 500);
+  }
+  EXPECT_NE(faults::MaterializeRun(a, 0).values, faults::MaterializeRun(a, 1).values);
+}
+
+TEST(CampaignSpecTest, RejectsBadSpecsNamingTheKeyAndValue) {
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: \"faults[0].mu_d\", values: [0.1]}\n"),
+              HasSubstr("the scenario has no fault 0"));
+  EXPECT_THAT(ErrorOf(std::string(kGridSpec) + "bogus: 1\n"), HasSubstr("unknown key 'bogus'"));
+  EXPECT_THAT(ErrorOf("faults: [{kind: pad_wear, shape: step, mu_d: 0.3}]\nvary:\n  axes:\n"
+                      "    - {path: \"faults[0].mu_d\", values: [0.2, 9]}\n"),
+              HasSubstr("'mu_d' = 9 is out of range [0, 2]"));
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: weather, values: [rain]}\n"), HasSubstr("'path' = 'weather' is not one of"));
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: controller, values: [pid]}\n"), HasSubstr("controller = 'pid' is not one of"));
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: set.plant.m_P, values: [-1]}\n"), HasSubstr("'plant.m_P' = -1 is out of range"));
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: seed, range: [1, 5]}\n"), HasSubstr("needs 'steps'"));
+  EXPECT_THAT(ErrorOf("vary:\n  mode: random\n  axes:\n    - {path: seed, values: [1]}\n"), HasSubstr("needs 'samples'"));
+  EXPECT_THAT(ErrorOf("acceptance:\n  a_error_max: 3 bar\n"), HasSubstr("unit 'bar' does not measure m/s^2"));
+  EXPECT_THAT(ErrorOf("scenario: /nonexistent.yaml\n"), HasSubstr("'/nonexistent.yaml': cannot be read"));
+  EXPECT_THROW(faults::ParseShard("3/3"), ConfigError);
+  EXPECT_THROW(faults::ParseShard("1"), ConfigError);
+  EXPECT_EQ(faults::ParseShard("2/5").index, 2);
+}
+
+// The results of a directory, keyed by run, without the wall time (the only figure that is not
+// deterministic).
+std::map<std::int64_t, json> ResultsByRun(const std::string& dir) {
+  std::map<std::int64_t, json> out;
+  for (json line : ReadCampaignResults(dir + "/results.jsonl", false)) {
+    line.erase("wall_ms");
+    const std::int64_t run = line["run"].get<std::int64_t>();
+    EXPECT_TRUE(out.emplace(run, line).second) << "run " << run << " twice in " << dir;
+  }
+  return out;
+}
+
+class CampaignCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    spec_ = dir_ / "grid.yaml";
+    testing::WriteFile(spec_, kGridSpec);
+  }
+  testing::TempDir dir_;
+  std::string spec_;
+};
+
+TEST_F(CampaignCliTest, EveryRunOnceWithAReportThatReplaysTheFailures) {
+  const auto r = testing::RunHehpaEmu({"campaign", spec_, "--jobs", "2", "--out", dir_ / "all", "--no-plots"});
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 6) << r.err;
+  const auto results = ResultsByRun(dir_ / "all");
+  ASSERT_EQ(results.size(), 18u);
+  EXPECT_EQ(results.begin()->first, 0);
+  EXPECT_EQ(results.rbegin()->first, 17);
+  std::size_t failing = 0;
+  for (const auto& [run, line] : results) {
+    failing += line["verdict"] != "pass";
+    EXPECT_EQ(line["figures"]["rows"], 1001);
+  }
+  // mu_d 0.2 drives the brake into saturation: some runs fail, and their replay is printed.
+  ASSERT_GT(failing, 0u);
+  EXPECT_EQ(r.exit_code, 6);
+  EXPECT_THAT(r.out, HasSubstr("--replay 0 --out"));
+  EXPECT_THAT(testing::ReadFile(dir_ / "all/report.html"), HasSubstr("--replay 0"));
+
+  // The replay of run 0 reproduces its figures exactly.
+  const auto replay = testing::RunHehpaEmu({"campaign", spec_, "--replay", "0", "--out", dir_ / "replay", "--no-plots"});
+  ASSERT_EQ(replay.exit_code, 6) << replay.err;
+  json replayed = json::parse(testing::ReadFile(dir_ / "replay/result.json"));
+  replayed.erase("wall_ms");
+  EXPECT_EQ(replayed, results.at(0));
+  EXPECT_EQ(testing::ReadTrace(dir_ / "replay/trace.csv").rows(), 1001u);
+}
+
+TEST_F(CampaignCliTest, ShardsAddUpToTheWholeCampaignRunForRun) {
+  ASSERT_EQ(testing::RunHehpaEmu({"campaign", spec_, "-j", "2", "--out", dir_ / "all", "--no-plots"}).exit_code, 6);
+  std::vector<std::string> merge = {"merge", "--out", dir_ / "merged", "--no-plots"};
+  for (int i = 0; i < 3; ++i) {
+    const std::string out = dir_ / ("shard" + std::to_string(i));
+    const auto r = testing::RunHehpaEmu({"campaign", spec_, "--shard", std::to_string(i) + "/3", "-j", "1", "--out", out,
+                                         "--no-plots"});
+    ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 6) << r.err;
+    EXPECT_EQ(ResultsByRun(out).size(), 6u);
+    merge.push_back(out);
+  }
+  const auto r = testing::RunHehpaEmu(merge);
+  ASSERT_EQ(r.exit_code, 6) << r.err;
+  EXPECT_EQ(ResultsByRun(dir_ / "merged"), ResultsByRun(dir_ / "all"));
+  EXPECT_THAT(r.out, HasSubstr("18 of 18 runs"));
+}
+
+TEST_F(CampaignCliTest, ResumeAfterKillNineRunsEachMissingRunExactlyOnce) {
+  // Long enough runs that the kill lands in the middle: 0.5 s of plant time each.
+  testing::WriteFile(spec_, std::string(kGridSpec) + "duration: 0.5 s\n");
+  const std::string out = dir_ / "killed";
+  {
+    testing::BackgroundProcess campaign(HEHPA_EMU_PATH, {"campaign", spec_, "-j", "2", "--out", out, "--no-plots"});
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < deadline) {
+      const std::string text = testing::ReadFile(out + "/results.jsonl");
+      if (std::count(text.begin(), text.end(), '\n') >= 4) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    ASSERT_EQ(kill(campaign.pid(), SIGKILL), 0);
+    campaign.Wait();
+  }
+  const std::size_t before = ReadCampaignResults(out + "/results.jsonl", false).size();
+  ASSERT_GE(before, 4u);
+  ASSERT_LT(before, 18u) << "the campaign finished before the kill; make the runs longer";
+  // A kill in mid-write leaves at most a torn last line: make one, as the worst case.
+  {
+    std::FILE* f = std::fopen((out + "/results.jsonl").c_str(), "a");
+    std::fputs("{\"run\":17,\"values\":{\"faults[0].mu", f);
+    std::fclose(f);
+  }
+  const auto resumed = testing::RunHehpaEmu({"campaign", spec_, "-j", "2", "--out", out, "--resume", "--no-plots"});
+  ASSERT_TRUE(resumed.exit_code == 0 || resumed.exit_code == 6) << resumed.err;
+  EXPECT_THAT(resumed.err, HasSubstr("resuming: " + std::to_string(before) + " runs already done"));
+  const auto results = ResultsByRun(out);  // fails on any run seen twice
+  EXPECT_EQ(results.size(), 18u);
+  // Without --resume, a folder with results is not overwritten.
+  const auto again = testing::RunHehpaEmu({"campaign", spec_, "--out", out, "--no-plots"});
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_THAT(again.err, HasSubstr("already holds campaign results"));
+}
+
+TEST_F(CampaignCliTest, ACrashingRunIsRecordedAsFailedAndTheRestCarryOn) {
+  setenv("HEHPA_CAMPAIGN_CRASH_RUN", "4", 1);
+  const auto r = testing::RunHehpaEmu({"campaign", spec_, "-j", "2", "--out", dir_ / "c", "--no-plots"});
+  unsetenv("HEHPA_CAMPAIGN_CRASH_RUN");
+  EXPECT_EQ(r.exit_code, 6) << r.err;
+  const auto results = ResultsByRun(dir_ / "c");
+  ASSERT_EQ(results.size(), 18u);
+  EXPECT_EQ(results.at(4)["verdict"], "crashed");
+  EXPECT_THAT(results.at(4)["message"].get<std::string>(), HasSubstr("signal 6"));
+  EXPECT_EQ(results.at(4)["values"]["controller"], "ftsmc");  // described from the spec
+  EXPECT_EQ(results.at(5)["figures"]["rows"], 1001);
+}
+
+TEST_F(CampaignCliTest, BadSpecExitsTwoBeforeRunning) {
+  testing::WriteFile(spec_, "vary:\n  axes:\n    - {path: controller, values: [pid]}\n");
+  const auto r = testing::RunHehpaEmu({"campaign", spec_, "--out", dir_ / "x"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("controller = 'pid'"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "x/results.jsonl"));
+}
+
+TEST(CampaignShippedTest, ShippedCampaignsLoad) {
+  for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/campaigns"))) {
+    if (entry.path().extension() != ".yaml") continue;
+    EXPECT_NO_THROW(faults::LoadCampaignSpec(entry.path().string())) << entry.path();
+  }
+}
+
+}  // namespace
+}  // namespace hehpa
