@@ -19,6 +19,7 @@ add_library(hehpa_io_bridge
   src/socketcan.cpp
   src/can_log.cpp
   src/bus_load.cpp
+  src/bus_faults.cpp
   src/dds_options.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/bus_schema_json.cpp"
   "${CMAKE_CURRENT_BINARY_DIR}/dds_loopback_config.cpp")

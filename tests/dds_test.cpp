@@ -46,7 +46,12 @@ LinkPair DdsLinks(bus::RunMode mode, double watchdog_s) {
 }
 
 // A DDS round trip is ~0.1 ms at the median and ~1 ms at worst on a loaded 2-CPU machine.
-INSTANTIATE_TEST_SUITE_P(Dds, LinkProtocolTest, ::testing::Values(Transport{"dds", DdsLinks, 3e-3}), TransportName);
+INSTANTIATE_TEST_SUITE_P(Dds, LinkProtocolTest,
+                         ::testing::Values(Transport{"dds", DdsLinks, 3e-3,
+                                                     [](LinkPair& links, bus::BusFaultGate& gate) {
+                                                       links.plant->SetFaultGate(&gate);
+                                                     }}),
+                         TransportName);
 
 std::uint64_t Counter(const bus::LinkCounters& counters, const std::string& key) {
   for (const auto& [k, v] : counters) {

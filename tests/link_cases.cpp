@@ -1,5 +1,7 @@
 #include "link_cases.h"
 
+#include <map>
+
 #include <chrono>
 #include <cmath>
 #include <thread>
@@ -273,6 +275,48 @@ TEST_P(LinkProtocolTest, RealtimeWatchdogTripsWhenTheControllerFallsSilent) {
   EXPECT_GE(tripped_at, 100u);  // never while commands still flow (the last answers sample 99)
   EXPECT_LE(tripped_at, 200u);  // and within 10 ms once they stop
   EXPECT_TRUE(HasEvent(run.result, "watchdog"));
+}
+
+TEST_P(LinkProtocolTest, BusFaultsHitTheirMessagesOnlyInTheirWindow) {
+  // Lockstep, 40 steps. Sensors corrupted at steps 5-9, Status sent twice at 12-14, commands lost on
+  // their way in at 20-29 (with a watchdog long enough not to trip: the plant holds the last command).
+  bus::BusFaultGate gate(
+      {{bus::FaultedMessage::kSensors, bus::BusFaultKind::kCorrupt, 5, 10},
+       {bus::FaultedMessage::kStatus, bus::BusFaultKind::kDuplicate, 12, 15},
+       {bus::FaultedMessage::kCommand, bus::BusFaultKind::kDrop, 20, 30}},
+      /*seed=*/1, 100'000);
+  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 1.0);
+  GetParam().add_faults(links, gate);
+  BusDriverOptions options = Lockstep();
+  options.watchdog_s = 1.0;
+  options.fault_gate = &gate;
+  bus::RejectionCounts seen_by_controller;
+  const BusRun run = RunAgainst(
+      std::move(links),
+      [&](bus::ControllerLink& link) {
+        ScriptedController(link, [](std::uint32_t k) { return std::optional<ValveInputs>({0.01 * k, 5.0}); });
+        seen_by_controller = link.rejections();
+      },
+      0.004, options);
+  ASSERT_FALSE(run.result.solver_failed);
+  ASSERT_EQ(run.rows.rows.size(), 41u);
+  for (const TraceRow& row : run.rows.rows) {
+    const double expected = row.k >= 20 && row.k < 30 ? 0.19 : 0.01 * static_cast<double>(row.k);
+    // The first command after the gap skips alive counters: CAN's E2E check rejects it and follows
+    // the new sequence from the next one; DDS counts the skip and takes it.
+    if (row.k == 30 && std::abs(row.valves.u_s - 0.19) < 1e-4) continue;
+    EXPECT_NEAR(row.valves.u_s, expected, 1e-4) << "step " << row.k;
+  }
+  // Corrupted samples fail the receiver's check (CAN: the CRC; DDS: the value check), repeated
+  // Status its counter check.
+  EXPECT_GE(seen_by_controller[bus::RejectReason::kBadCrc] + seen_by_controller[bus::RejectReason::kOutOfRange], 5u);
+  EXPECT_GE(seen_by_controller[bus::RejectReason::kBadCounter], 3u);
+  std::map<std::string, std::uint64_t> counters;
+  for (const auto& [key, value] : gate.counters()) counters[key] = value;
+  EXPECT_EQ(counters["fault_dropped"], 10u);
+  EXPECT_EQ(counters["fault_duplicated"], 3u);
+  EXPECT_GE(counters["fault_corrupted"], 5u);
+  EXPECT_EQ(run.driver->watchdog_trips(), 0u);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 
 #include "hehpa/apps/bus_driver.h"
 #include "hehpa/apps/session.h"
+#include "hehpa/io_bridge/bus_faults.h"
 #include "hehpa/io_bridge/links.h"
 
 namespace hehpa::testing {
@@ -31,6 +32,8 @@ struct Transport {
   /// The watchdog of the realtime cases: a few round trips of this transport, so that a scheduling
   /// hiccup of the test machine does not trip it while commands still flow.
   double realtime_watchdog_s = 250e-6;
+  /// Puts `gate` on the plant's end of `links`, where a run puts a scenario's bus faults.
+  std::function<void(LinkPair& links, bus::BusFaultGate& gate)> add_faults;
 };
 
 inline std::string TransportName(const ::testing::TestParamInfo<Transport>& info) { return info.param.name; }

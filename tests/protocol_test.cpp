@@ -34,7 +34,17 @@ LinkPair LoopbackCanLinks(bus::RunMode /*mode*/, double /*watchdog_s*/) {
   return links;
 }
 
-INSTANTIATE_TEST_SUITE_P(Can, LinkProtocolTest, ::testing::Values(Transport{"loopback_can", LoopbackCanLinks}),
+// The bus faults at the frame level, under the protocol: a CanController behind the gate.
+void AddCanFaults(LinkPair& links, bus::BusFaultGate& gate) {
+  auto medium = std::static_pointer_cast<CanMedium>(links.medium);
+  links.plant.reset();  // its handlers live in the controller it was built on: both go
+  medium->plant_can = bus::WithBusFaults(medium->bus.Attach("plant"), gate);
+  medium->plant_can->Start();
+  links.plant = std::make_unique<bus::CanPlantLink>(*medium->plant_can);
+}
+
+INSTANTIATE_TEST_SUITE_P(Can, LinkProtocolTest,
+                         ::testing::Values(Transport{"loopback_can", LoopbackCanLinks, 250e-6, AddCanFaults}),
                          TransportName);
 
 TEST(ProtocolTest, ARejectedCommandIsNeverApplied) {

@@ -55,6 +55,37 @@ TEST(VcanCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
   EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
 }
 
+TEST(VcanCliTest, ScenarioBusFaultsHitTheFramesAndTheWatchdogCatchesTheCommandLoss) {
+  // profiles/scenarios/bus-faults.yaml on vcan0, lockstep: corrupted sensor frames (bad CRC at the
+  // controller), repeated Status frames (bad counter), 1 ms without commands (the watchdog trips),
+  // error frames on the bus.
+  TempDir dir;
+  const BusPair run = RunPlantAndController(
+      {"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.04", "--scenario",
+       testing::SourcePath("profiles/scenarios/bus-faults.yaml"), "--out", dir / "bus"},
+      {"--can", kInterface, "--controller", "ftsmc"});
+  ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
+  ASSERT_EQ(run.controller.exit_code, 0) << run.controller.err;
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "bus/summary.json"));
+  EXPECT_GE(summary["bus"]["watchdog_trips"].get<int>(), 1);
+  EXPECT_EQ(summary["bus"]["faults"]["fault_dropped"], 10);  // 1 ms of commands at 100 us
+  EXPECT_EQ(summary["bus"]["faults"]["fault_duplicated"], 30);  // Status over 3 ms
+  EXPECT_EQ(summary["bus"]["faults"]["fault_error_frames"], 5);
+  EXPECT_GT(summary["bus"]["faults"]["fault_corrupted"].get<int>(), 0);
+  // What the controller saw: the broken CRCs and the repeated counters.
+  const auto count = [&](const std::string& reason) {
+    const auto at = run.controller.out.find(reason + "=");
+    return at == std::string::npos ? -1 : std::stoi(run.controller.out.substr(at + reason.size() + 1));
+  };
+  EXPECT_GT(count("bad_crc"), 0) << run.controller.out;
+  EXPECT_GE(count("bad_counter"), 30) << run.controller.out;
+  // The fault windows are in the trace's faults column.
+  const auto trace = ReadTrace(dir / "bus/trace.csv");
+  EXPECT_EQ(trace["faults"][60], 1.0);   // 6 ms: sensor-corruption
+  EXPECT_EQ(trace["faults"][205], 4.0);  // 20.5 ms: command-loss
+  EXPECT_EQ(trace["faults"][350], 0.0);
+}
+
 TEST(VcanCliTest, ControllerOnCanWhileAnotherNodeWatchesOnDds) {
   // Both transports at once: hehpa-ctrl on vcan0 controls the plant, a second hehpa-ctrl on DDS only
   // listens (what it sends on the monitoring side is ignored). The run is the CAN run, unchanged.

@@ -1,6 +1,9 @@
 #include "hehpa/apps/bus_driver.h"
 
+#include <cmath>
+
 #include "hehpa/emulator/number_format.h"
+#include "hehpa/emulator/sensors.h"
 
 namespace hehpa {
 namespace {
@@ -83,13 +86,23 @@ void BusValveDriver::Handle(const bus::PlantInbox& received, std::int64_t k, dou
 }
 
 void BusValveDriver::Publish(std::int64_t k, const PlantMeasurement& measurement) {
-  link_.SendMeasurement(static_cast<std::uint32_t>(k), measurement);
+  if (dropped_channels_ == 0) {
+    link_.SendMeasurement(static_cast<std::uint32_t>(k), measurement);
+  } else {
+    // A sensor dropout: no frame carrying the channel goes out (the links send no frame with a NaN).
+    PlantMeasurement y = measurement;
+    for (std::size_t i = 0; i < kSensorChannelNames.size(); ++i) {
+      if (dropped_channels_ & (std::uint32_t{1} << i)) y.*SensorChannelField(i) = std::nan("");
+    }
+    link_.SendMeasurement(static_cast<std::uint32_t>(k), y);
+  }
   bus::PlantStatus status;
   status.step = static_cast<std::uint32_t>(k);
   status.mode = options_.mode;
   status.state = safe_ ? bus::PlantRunState::kSafe : bus::PlantRunState::kRunning;
   status.watchdog_tripped = watchdog_tripped_;
   status.overrun = overran_;
+  status.fault_active = faults_active_ || (options_.fault_gate != nullptr && options_.fault_gate->active());
   overran_ = false;
   link_.SendStatus(status);
   if (k % kDiagnosticsEverySteps == 0) link_.SendDiagnostics(overruns_);
@@ -98,6 +111,7 @@ void BusValveDriver::Publish(std::int64_t k, const PlantMeasurement& measurement
 ValveInputs BusValveDriver::Drive(std::int64_t k, double t, const PlantMeasurement& measurement,
                                   const ReferenceSample& /*reference*/, ControllerTargets& targets) {
   targets = NoTargets();
+  if (options_.fault_gate != nullptr) options_.fault_gate->BeginStep(k);
   if (options_.mode == bus::RunMode::kRealtime) {
     // The watchdog counts from the first step: the pacer's lead-in lies between the start and it, and
     // the first command can only answer sample 0.

@@ -458,6 +458,9 @@ json ExecuteCampaignRun(const faults::CampaignSpec& spec, const faults::Campaign
   if (spec.duration_s) set.scenario.t_end = *spec.duration_s;
   ValidateParameterSet(set);
   const faults::Scenario scenario = faults::ParseScenario(run.scenario_yaml, spec.origin + ": run " + std::to_string(run.index));
+  if (scenario.HasBusFaults()) {
+    throw ConfigError(spec.origin + ": bus faults need a transport; campaign runs are in-process (use run --scenario)");
+  }
   SessionConfig config;
   config.step_ns = static_cast<std::int64_t>(spec.step_us) * 1000;
   config.duration_s = set.scenario.t_end;

@@ -24,7 +24,9 @@
 #include "hehpa/apps/trace.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
+#include "hehpa/fault_injection/injector.h"
 #include "hehpa/fault_injection/scenario.h"
+#include "hehpa/io_bridge/bus_faults.h"
 #include "hehpa/io_bridge/bus_load.h"
 #include "hehpa/io_bridge/dbc.h"
 #include "hehpa/io_bridge/idl.h"
@@ -163,6 +165,9 @@ int RunSim(const SimOptions& options) {
   if (error) throw ConfigError("--out '" + options.run.out_dir + "': cannot create the directory: " + error.message());
 
   const std::optional<faults::Scenario> scenario = options.run.LoadScenario();
+  if (scenario && scenario->HasBusFaults()) {
+    throw ConfigError(scenario->origin + ": bus faults act on a transport: give this scenario to `run` (sim has no bus)");
+  }
   SessionConfig config = options.run.Session(set, options.mode == "realtime");
   if (scenario) config.scenario = &*scenario;
   const std::vector<std::string> controllers =
@@ -206,6 +211,32 @@ int RunSim(const SimOptions& options) {
 }
 
 // ----- run (the plant as a bus node) -----
+
+// The scenario's bus faults as the transport's gate rules (the enumerations list the same things in
+// the same order: the scenario's for files, the transport's for the gate).
+static_assert(static_cast<int>(faults::BusMessage::kAll) == static_cast<int>(bus::FaultedMessage::kAll));
+static_assert(static_cast<int>(faults::BusFaultMode::kBusOff) == static_cast<int>(bus::BusFaultKind::kBusOff));
+static_assert(static_cast<int>(faults::BusFaultMode::kErrorFrames) == static_cast<int>(bus::BusFaultKind::kErrorFrames));
+std::vector<bus::BusFaultRule> BusFaultRules(const faults::Scenario& scenario, std::int64_t step_ns) {
+  std::vector<bus::BusFaultRule> rules;
+  for (const faults::Fault& f : scenario.faults) {
+    const auto* b = std::get_if<faults::BusFault>(&f.what);
+    if (b == nullptr) continue;
+    const faults::StepWindow w = faults::ToSteps(f, step_ns);
+    bus::BusFaultRule r;
+    r.message = static_cast<bus::FaultedMessage>(b->message);
+    r.kind = static_cast<bus::BusFaultKind>(b->mode);
+    r.start_step = w.start;
+    r.end_step = w.end;
+    r.probability = b->probability;
+    r.burst = b->burst;
+    r.delay_ns = static_cast<std::int64_t>(std::llround(b->delay_s * 1e9));
+    r.jitter_ns = static_cast<std::int64_t>(std::llround(b->jitter_s * 1e9));
+    r.rate_hz = b->rate_hz;
+    rules.push_back(r);
+  }
+  return rules;
+}
 
 struct BusRunOptions {
   RunOptions run;
@@ -257,6 +288,20 @@ int RunBus(const BusRunOptions& options) {
   driver_options.start_timeout_s = options.start_timeout_s;
   driver_options.lockstep_timeout_s = options.lockstep_timeout_s;
 
+  // A scenario's bus faults act on the link that carries the controller: on CAN at the frame level
+  // (under the protocol, so CRC and counters see them), on DDS at the sample level.
+  std::unique_ptr<bus::BusFaultGate> fault_gate;
+  if (scenario && scenario->HasBusFaults()) {
+    for (const faults::Fault& f : scenario->faults) {
+      const auto* b = std::get_if<faults::BusFault>(&f.what);
+      if (b && b->mode == faults::BusFaultMode::kErrorFrames && controller_on != "can") {
+        throw ConfigError(scenario->origin + ": " + f.name + ": error frames exist on CAN only (--controller-on can)");
+      }
+    }
+    fault_gate = std::make_unique<bus::BusFaultGate>(BusFaultRules(*scenario, driver_options.step_ns),
+                                                     faults::StreamSeed(scenario->seed, 0xB05), driver_options.step_ns);
+    driver_options.fault_gate = fault_gate.get();
+  }
   // The transports: the one that carries the controller first, the other for monitoring.
   std::unique_ptr<bus::CanController> can;
   std::unique_ptr<bus::PlantLink> can_link, dds_link;
@@ -264,6 +309,7 @@ int RunBus(const BusRunOptions& options) {
   try {
     if (with_can) {
       can = options.can.Open();
+      if (fault_gate && controller_on == "can") can = bus::WithBusFaults(std::move(can), *fault_gate);
       can_link = std::make_unique<bus::CanPlantLink>(*can);
     }
     if (options.dds.enabled) {
@@ -283,6 +329,7 @@ int RunBus(const BusRunOptions& options) {
   }
   bus::PlantLinkGroup group(links);
   bus::PlantLink& link = links.size() == 1 ? *links.front() : static_cast<bus::PlantLink&>(group);
+  if (fault_gate && controller_on == "dds") link.SetFaultGate(fault_gate.get());
 
   BusValveDriver driver(link, driver_options);
   SessionConfig config = options.run.Session(set, driver_options.mode == bus::RunMode::kRealtime);
@@ -307,6 +354,11 @@ int RunBus(const BusRunOptions& options) {
                             {"rejected_total", driver.rejections().total()},
                             {"rejected", rejected},
                             {"links", link_counters}};
+  if (fault_gate) {
+    json gate;
+    for (const auto& [key, value] : fault_gate->counters()) gate[key] = value;
+    outputs.summary["bus"]["faults"] = gate;
+  }
   if (with_can) outputs.summary["bus"]["can"] = {{"interface", options.can.interface}, {"can_fd", options.can.fd}};
   if (dds_link) {
     outputs.summary["bus"]["dds"] = {{"domain", dds_options.domain_id},

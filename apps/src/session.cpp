@@ -111,7 +111,7 @@ SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& co
           delivered.*field = row.measurement.*field;
         }
       }
-      driver.SetDroppedChannels(dropped);
+      driver.SetFaultState(row.faults, dropped);
       for (faults::FaultEvent& e : injector->TakeEvents()) result.events.push_back({e.t, e.step, std::move(e.text)});
     }
     row.valves = driver.Drive(k, row.t, row.measurement, row.reference, row.targets);

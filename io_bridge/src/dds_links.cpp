@@ -9,6 +9,7 @@
 #include <mutex>
 
 #include "hehpa.h"  // idlc's C types for io_bridge/hehpa.idl
+#include "hehpa/io_bridge/bus_faults.h"
 #include "hehpa/emulator/number_format.h"
 
 namespace hehpa::bus {
@@ -308,6 +309,30 @@ DdsPlantLink::~DdsPlantLink() = default;
 
 std::string DdsPlantLink::name() const { return "dds:" + std::to_string(options_.domain_id); }
 
+// A sample through the fault gate, if there is one. DDS samples carry no CRC (RTPS checks its own
+// integrity), so a corrupted sample is one whose value check fails at the receiver: a NaN reading,
+// an unknown mode, a NaN command.
+namespace {
+void Corrupt(hehpa_msg_dds__Sensors_& s) { s.x_P = std::nan(""); }
+void Corrupt(hehpa_msg_dds__Status_& s) { s.mode = 0xFF; }
+void Corrupt(hehpa_msg_dds__Diagnostics_& s) { s.counter = s.counter - 1; }
+void Corrupt(hehpa_msg_dds__ValveCommand_& s) { s.u_s = std::nan(""); }
+}  // namespace
+
+template <class T>
+void DdsPlantLink::Emit(int kind, std::int32_t writer, const T& sample) {
+  if (gate_ == nullptr) {
+    dds_->Write(writer, sample);
+    return;
+  }
+  gate_->Submit(static_cast<FaultedMessage>(kind), [this, writer, sample] { dds_->Write(writer, sample); },
+                [this, writer, sample] {
+                  T damaged = sample;
+                  Corrupt(damaged);
+                  dds_->Write(writer, damaged);
+                });
+}
+
 void DdsPlantLink::SendMeasurement(std::uint32_t step, const PlantMeasurement& y) {
   const PlantMeasurement q = quantizer_.Measurement(y);
   hehpa_msg_dds__Sensors_ s{};
@@ -320,7 +345,7 @@ void DdsPlantLink::SendMeasurement(std::uint32_t step, const PlantMeasurement& y
     s.*f.sample = q.*f.measurement;
   }
   s.counter = sensors_counter_++;
-  dds_->Write(dds_->sensors, s);
+  Emit(static_cast<int>(FaultedMessage::kSensors), dds_->sensors, s);
 }
 
 void DdsPlantLink::SendStatus(const PlantStatus& status) {
@@ -332,7 +357,7 @@ void DdsPlantLink::SendStatus(const PlantStatus& status) {
   s.watchdog_tripped = status.watchdog_tripped;
   s.overrun = status.overrun;
   s.fault_active = status.fault_active;
-  dds_->Write(dds_->status, s);
+  Emit(static_cast<int>(FaultedMessage::kStatus), dds_->status, s);
 }
 
 void DdsPlantLink::SendDiagnostics(std::uint64_t overruns) {
@@ -345,7 +370,7 @@ void DdsPlantLink::SendDiagnostics(std::uint64_t overruns) {
   s.rejected_range = saturate(rejections_[RejectReason::kOutOfRange]);
   s.rejected_unknown_id = saturate(rejections_[RejectReason::kUnknownId]);
   s.overruns = saturate(overruns);
-  dds_->Write(dds_->diagnostics, s);
+  Emit(static_cast<int>(FaultedMessage::kStatus), dds_->diagnostics, s);
 }
 
 void DdsPlantLink::Take(PlantInbox& inbox) {
@@ -356,15 +381,29 @@ void DdsPlantLink::Take(PlantInbox& inbox) {
   DdsEntities& d = *dds_;
   const auto now = Clock::now();
 
-  d.TakeAll<hehpa_msg_dds__ValveCommand_>(d.command, [&](const hehpa_msg_dds__ValveCommand_& s) {
-    ++counts_.received;
+  const auto accept_command = [this](const hehpa_msg_dds__ValveCommand_& s) {
     if (!CounterAccepted(last_command_counter_, s.counter, counts_.skipped_counters)) {
       return Reject(rejections_, RejectReason::kBadCounter);
     }
     if (!InRange(u_s, s.u_s) || !InRange(u_PC, s.u_PC)) return Reject(rejections_, RejectReason::kOutOfRange);
-    inbox.command = ValveInputs{s.u_s, s.u_PC};
+    gated_command_ = ValveInputs{s.u_s, s.u_PC};
     fresh_command_ = true;
+  };
+  if (gate_ != nullptr) gate_->Flush();
+  d.TakeAll<hehpa_msg_dds__ValveCommand_>(d.command, [&](const hehpa_msg_dds__ValveCommand_& s) {
+    ++counts_.received;
+    if (gate_ == nullptr) return accept_command(s);
+    gate_->Submit(FaultedMessage::kCommand, [accept_command, s] { accept_command(s); },
+                  [accept_command, s] {
+                    hehpa_msg_dds__ValveCommand_ damaged = s;
+                    Corrupt(damaged);
+                    accept_command(damaged);
+                  });
   });
+  if (gated_command_) {
+    inbox.command = gated_command_;
+    gated_command_.reset();
+  }
   d.TakeAll<hehpa_msg_dds__Control_>(d.control, [&](const hehpa_msg_dds__Control_& s) {
     ++counts_.received;
     if (!CounterAccepted(last_control_counter_, s.counter, counts_.skipped_counters)) {
@@ -429,6 +468,11 @@ PlantInbox DdsPlantLink::Poll(std::chrono::microseconds timeout) {
     if (anything || now >= end) return inbox;
     auto wait = std::chrono::duration_cast<std::chrono::microseconds>(end - now);
     if (!held_ticks_.empty()) wait = std::min(wait, std::chrono::microseconds(1000));
+    if (gate_ != nullptr) {
+      if (const auto due = gate_->NextDue()) {
+        wait = std::clamp(std::chrono::duration_cast<std::chrono::microseconds>(*due - now), std::chrono::microseconds(0), wait);
+      }
+    }
     dds_->Wait(wait);
   }
 }

@@ -20,6 +20,7 @@
 #include <string>
 
 #include "hehpa/apps/session.h"
+#include "hehpa/io_bridge/bus_faults.h"
 #include "hehpa/io_bridge/links.h"
 
 namespace hehpa {
@@ -30,6 +31,7 @@ struct BusDriverOptions {
   double watchdog_s = 250e-6;       ///< 2.5 periods of ValveCommand by default
   double start_timeout_s = 30;      ///< how long to wait for Control(start)
   double lockstep_timeout_s = 10;   ///< how long to wait for a Tick before declaring the controller lost
+  bus::BusFaultGate* fault_gate = nullptr;  ///< a scenario's bus faults (moved to each step), if any
 };
 
 class BusValveDriver final : public ValveDriver {
@@ -47,6 +49,10 @@ class BusValveDriver final : public ValveDriver {
     overran_ = true;
   }
   void AfterRun(std::int64_t last_step) override;
+  void SetFaultState(std::uint64_t active_faults, std::uint32_t dropped_channels) override {
+    faults_active_ = active_faults != 0;
+    dropped_channels_ = dropped_channels;
+  }
 
   const bus::RejectionCounts& rejections() const { return link_.rejections(); }
   std::uint64_t watchdog_trips() const { return watchdog_trips_; }
@@ -68,6 +74,8 @@ class BusValveDriver final : public ValveDriver {
   bool lost_controller_ = false;
   std::uint64_t overruns_ = 0;
   bool overran_ = false;  ///< flag the next Status
+  bool faults_active_ = false;
+  std::uint32_t dropped_channels_ = 0;
   std::string stop_reason_;
   std::vector<SessionEvent> events_;
 };

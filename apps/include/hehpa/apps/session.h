@@ -65,9 +65,10 @@ class ValveDriver {
   virtual std::string stop_reason() const { return {}; }
   /// Events since the last call.
   virtual std::vector<SessionEvent> TakeEvents() { return {}; }
-  /// The sensor channels that deliver nothing at this step (bit i: kSensorChannelNames[i]), set
-  /// before Drive: a bus driver sends no frame of them; `measurement` holds their last delivered value.
-  virtual void SetDroppedChannels(std::uint32_t /*channels*/) {}
+  /// Before Drive, with a scenario: the faults acting at this step (bit i: fault i) and the sensor
+  /// channels that deliver nothing (bit i: kSensorChannelNames[i]; `measurement` holds their last
+  /// delivered value, and a bus driver sends no frame carrying them).
+  virtual void SetFaultState(std::uint64_t /*active_faults*/, std::uint32_t /*dropped_channels*/) {}
   /// Step k missed its real-time deadline (a bus driver flags it in Status and counts it).
   virtual void NoteOverrun(std::int64_t /*k*/) {}
   /// After the last step.

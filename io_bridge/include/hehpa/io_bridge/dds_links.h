@@ -75,10 +75,14 @@ class DdsPlantLink final : public PlantLink {
   std::string Problems() const override;
   const RejectionCounts& rejections() const override { return rejections_; }
   LinkCounters counters() const override;
+  void SetFaultGate(BusFaultGate* gate) override { gate_ = gate; }
 
  private:
   void Take(PlantInbox& inbox);
-
+  template <class T>
+  void Emit(int kind, std::int32_t writer, const T& sample);  // writer: a dds_entity_t
+  BusFaultGate* gate_ = nullptr;
+  std::optional<ValveInputs> gated_command_;  ///< a command the fault gate let through
   DdsOptions options_;
   RunMode mode_;
   BusQuantizer quantizer_;

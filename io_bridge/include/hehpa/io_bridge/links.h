@@ -16,6 +16,8 @@
 
 namespace hehpa::bus {
 
+class BusFaultGate;
+
 /// What reached the plant since its last Poll.
 struct PlantInbox {
   std::optional<ValveInputs> command;  ///< the latest valid command
@@ -46,6 +48,9 @@ class PlantLink {
   virtual std::string Problems() const { return {}; }
   virtual const RejectionCounts& rejections() const = 0;
   virtual LinkCounters counters() const = 0;
+  /// Bus faults of a scenario on this link's samples (DDS); a CAN link gets them from a faulty
+  /// CanController instead (WithBusFaults), at the frame level. The gate must outlive the link.
+  virtual void SetFaultGate(BusFaultGate* /*gate*/) {}
 };
 
 struct ControllerSample {
@@ -125,6 +130,7 @@ class PlantLinkGroup final : public PlantLink {
   }
   PlantInbox Poll(std::chrono::microseconds timeout) override;
   bool ReadyToStart() override { return links_.front()->ReadyToStart(); }
+  void SetFaultGate(BusFaultGate* gate) override { links_.front()->SetFaultGate(gate); }
   std::string Problems() const override { return links_.front()->Problems(); }
   const RejectionCounts& rejections() const override { return links_.front()->rejections(); }
   LinkCounters counters() const override;
