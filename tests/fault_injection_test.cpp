@@ -114,6 +114,10 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
               HasSubstr("'signal' = 'p_X' is not one of"));
   EXPECT_THAT(error_of("faults:\n  - kind: pad_wear\n    mu_d: 0.3\n"), HasSubstr("needs 'ramp'"));
   EXPECT_THAT(error_of("seed: -3\n"), HasSubstr("'seed' = -3 is out of range"));
+  EXPECT_THAT(error_of("faults:\n  - {kind: pad_wear, trigger: bus, start: 1, mu_d: 0.3, shape: step}\n"),
+              HasSubstr("not 'start' or 'end'"));
+  EXPECT_THAT(error_of("faults:\n  - {kind: pad_wear, trigger: radio, mu_d: 0.3, shape: step}\n"),
+              HasSubstr("'trigger' = 'radio' is not one of: time, bus"));
   EXPECT_THAT(error_of("faults: [1, 2\n"), HasSubstr("not valid YAML"));
   EXPECT_THAT(error_of("fault: []\n"), HasSubstr("unknown key 'fault'"));
   EXPECT_THAT(error_of(header + "    amplitude: 1\n    bogus: 1\n"), HasSubstr("s.yaml: faults[0] (disturbance) (line 2)"));
@@ -346,6 +350,55 @@ faults:
   }
   EXPECT_GT(spikes, 5);
   EXPECT_LT(spikes, 40);
+}
+
+TEST(BusTriggeredFaultTest, WaitsForItsCommandThenActsForItsDuration) {
+  const ParameterSet set = ReferenceParameters();
+  const faults::Scenario s = faults::ParseScenario(R"(
+faults:
+  - {kind: pad_wear, trigger: bus, shape: step, duration: 10 ms, mu_d: 0.3}
+  - {kind: disturbance, trigger: bus, shape: half_sine, duration: 4 ms, amplitude: 200 N}
+  - {kind: sensor, signal: p_B, mode: bias, start: 0, value: 1 bar}
+)", "t");
+  faults::FaultInjector injector(s, set, 100'000);
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  injector.Attach(runtime);
+  injector.BeginStep(150, runtime);
+  EXPECT_EQ(injector.plant().mu_d0, set.plant.mu_d0);
+  EXPECT_EQ(injector.active_mask(), 0b100u);
+  ASSERT_TRUE(injector.Trigger(0, true, 200));
+  ASSERT_TRUE(injector.Trigger(1, true, 250));
+  EXPECT_FALSE(injector.Trigger(2, true, 250));  // time-triggered: not for the bus
+  EXPECT_FALSE(injector.Trigger(9, true, 250));
+  injector.BeginStep(200, runtime);
+  EXPECT_EQ(injector.plant().mu_d0, 0.3);
+  EXPECT_EQ(injector.active_mask(), 0b101u);
+  injector.BeginStep(270, runtime);  // the half-sine's middle: 20 steps into 40
+  EXPECT_NEAR(runtime.DisturbanceForceAt(TimeOfStep(270, 100'000)), 200.0, 1e-9);
+  injector.BeginStep(300, runtime);  // 10 ms after its start: the wear ended
+  EXPECT_EQ(injector.plant().mu_d0, set.plant.mu_d0);
+  EXPECT_EQ(injector.active_mask(), 0b100u);
+  std::vector<std::string> texts;
+  for (const auto& e : injector.TakeEvents()) texts.push_back(e.text);
+  EXPECT_THAT(texts, ::testing::Contains(HasSubstr("fault command ignored: the scenario has no bus-triggered fault 2")));
+  EXPECT_THAT(texts, ::testing::Contains(HasSubstr("fault start: faults[0]")));
+  EXPECT_THAT(texts, ::testing::Contains(HasSubstr("fault end: faults[0]")));
+}
+
+TEST(BusTriggeredFaultTest, AStopEndsAnOpenEndedFault) {
+  const ParameterSet set = ReferenceParameters();
+  const faults::Scenario s =
+      faults::ParseScenario("faults:\n  - {kind: parameter, trigger: bus, key: beta_E, factor: 0.5}\n", "t");
+  faults::FaultInjector injector(s, set, 100'000);
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  injector.Trigger(0, true, 10);
+  injector.BeginStep(500, runtime);
+  EXPECT_EQ(injector.plant().beta_E, 0.5 * set.plant.beta_E);
+  injector.Trigger(0, false, 600);
+  injector.BeginStep(599, runtime);
+  EXPECT_EQ(injector.plant().beta_E, 0.5 * set.plant.beta_E);
+  injector.BeginStep(600, runtime);
+  EXPECT_EQ(injector.plant().beta_E, set.plant.beta_E);
 }
 
 TEST(FaultLogTest, StartsAndEndsAreEvents) {

@@ -319,5 +319,18 @@ TEST_P(LinkProtocolTest, BusFaultsHitTheirMessagesOnlyInTheirWindow) {
   EXPECT_EQ(run.driver->watchdog_trips(), 0u);
 }
 
+TEST_P(LinkProtocolTest, FaultCommandsReachThePlant) {
+  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 1.0);
+  Connect(*links.plant, *links.controller, bus::RunMode::kLockstep);
+  links.controller->SendFaultCommand({3, true});
+  links.controller->SendFaultCommand({3, false});
+  std::vector<bus::FaultCommand> received;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (received.size() < 2 && std::chrono::steady_clock::now() < give_up) {
+    for (const auto& f : links.plant->Poll(std::chrono::microseconds(10'000)).faults) received.push_back(f);
+  }
+  EXPECT_EQ(received, (std::vector<bus::FaultCommand>{{3, true}, {3, false}}));
+}
+
 }  // namespace
 }  // namespace hehpa::testing

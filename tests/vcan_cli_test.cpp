@@ -86,6 +86,25 @@ TEST(VcanCliTest, ScenarioBusFaultsHitTheFramesAndTheWatchdogCatchesTheCommandLo
   EXPECT_EQ(trace["faults"][350], 0.0);
 }
 
+TEST(VcanCliTest, AFaultCommandFromTheControllerStartsABusTriggeredFault) {
+  // Pad wear that waits for the bus: hehpa-ctrl sends FaultCommand(start, 0) with its answer to
+  // sample 100; the plant wears its pads from step 101 for 5 ms.
+  TempDir dir;
+  testing::WriteFile(dir / "s.yaml", "faults:\n  - {kind: pad_wear, trigger: bus, shape: step, duration: 5 ms, mu_d: 0.3}\n");
+  const BusPair run = RunPlantAndController(
+      {"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.02", "--scenario", dir / "s.yaml", "--out",
+       dir / "bus"},
+      {"--can", kInterface, "--fault-command", "100:0"});
+  ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
+  ASSERT_EQ(run.controller.exit_code, 0) << run.controller.err;
+  const auto trace = ReadTrace(dir / "bus/trace.csv");
+  for (std::size_t k = 0; k < trace.rows(); ++k) {
+    EXPECT_EQ(trace["faults"][k], k >= 101 && k < 151 ? 1.0 : 0.0) << "step " << k;
+  }
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "bus/summary.json"));
+  EXPECT_NE(summary.dump().find("fault command: start faults[0]"), std::string::npos);
+}
+
 TEST(VcanCliTest, ControllerOnCanWhileAnotherNodeWatchesOnDds) {
   // Both transports at once: hehpa-ctrl on vcan0 controls the plant, a second hehpa-ctrl on DDS only
   // listens (what it sends on the monitoring side is ignored). The run is the CAN run, unchanged.

@@ -54,6 +54,11 @@ void BusValveDriver::TripWatchdog(std::int64_t k, double t, const std::string& w
 }
 
 void BusValveDriver::Handle(const bus::PlantInbox& received, std::int64_t k, double t) {
+  for (const bus::FaultCommand& f : received.faults) {
+    // From the next step on, for the plant (the session's injector) and the transport (the gate).
+    if (options_.fault_gate != nullptr) options_.fault_gate->Trigger(f.fault, f.start, k + 1);
+    fault_commands_.push_back(f);
+  }
   if (received.command) {
     command_ = *received.command;
     last_command_wall_ = Clock::now();

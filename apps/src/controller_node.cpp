@@ -47,6 +47,9 @@ ControllerNodeResult RunControllerNode(bus::ControllerLink& link, const Paramete
       if (k % steps_per_sample == 0) {
         command = controller.Step(sample.measurement, profile.At(TimeOfStep(k, options.step_ns))).command;
       }
+      for (const auto& [step, fault_command] : options.fault_commands) {
+        if (step == k) link.SendFaultCommand(fault_command);
+      }
       if (options.measure_round_trip) link.MarkRoundTrip();
       link.SendCommand(command);
       if (sample.status.mode == bus::RunMode::kLockstep) link.SendTick(static_cast<std::uint32_t>(k));

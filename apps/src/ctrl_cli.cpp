@@ -1,6 +1,8 @@
 // hehpa-ctrl: the reference controller as its own process on the bus, the box a user's firmware
 // replaces.
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "cli_common.h"
 #include "hehpa/apps/cli.h"
@@ -23,6 +25,7 @@ int RunHehpaCtrl(int argc, char** argv) {
   std::string profile_name = "sine";
   double timeout_s = 30;
   bool round_trip = false;
+  std::vector<std::string> fault_commands;
   parameters.AddTo(app, false);
   can_options.AddTo(app, /*required=*/false);
   dds_options.AddTo(app);
@@ -32,6 +35,9 @@ int RunHehpaCtrl(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_flag("--round-trip", round_trip,
                "benchmark: time each command to the plant's next sensor sample and print percentiles as JSON");
+  app.add_option("--fault-command", fault_commands,
+                 "STEP:FAULT[:stop]: on answering sample STEP, send FaultCommand(start, or stop) for the plant "
+                 "scenario's fault FAULT (one with trigger: bus); repeatable");
   int exit_code = 0;
   if (cli::ParseCommandLine(app, argc, argv, "hehpa-ctrl", exit_code)) return exit_code;
 
@@ -56,6 +62,19 @@ int RunHehpaCtrl(int argc, char** argv) {
     }
     ControllerNodeOptions options;
     options.kind = controller == "ftsmc" ? ControllerKind::kFtsmc : ControllerKind::kSmc;
+    for (const std::string& text : fault_commands) {
+      // STEP:FAULT or STEP:FAULT:stop
+      const auto first = text.find(':');
+      const auto second = first == std::string::npos ? std::string::npos : text.find(':', first + 1);
+      const std::string step = text.substr(0, first);
+      const std::string fault = first == std::string::npos ? "" : text.substr(first + 1, second - first - 1);
+      const std::string action = second == std::string::npos ? "start" : text.substr(second + 1);
+      const auto whole = [](const std::string& s) { return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos; };
+      if (!whole(step) || !whole(fault) || fault.size() > 2 || std::stoi(fault) > 51 || (action != "start" && action != "stop")) {
+        throw ConfigError("--fault-command '" + text + "' expects STEP:FAULT or STEP:FAULT:stop (FAULT 0..51)");
+      }
+      options.fault_commands.push_back({std::stoll(step), bus::FaultCommand{std::stoi(fault), action == "start"}});
+    }
     options.step_ns = parameters.step_ns();
     options.idle_timeout_s = timeout_s;
     options.measure_round_trip = round_trip;

@@ -118,6 +118,15 @@ SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& co
     runtime.SetValveInputs(row.valves);
     for (TraceSink* sink : sinks) sink->Append(row);
     ++result.rows;
+    for (const bus::FaultCommand& command : driver.TakeFaultCommands()) {
+      if (injector) {
+        injector->Trigger(command.fault, command.start, k + 1);
+        for (faults::FaultEvent& e : injector->TakeEvents()) result.events.push_back({e.t, e.step, std::move(e.text)});
+      } else {
+        result.events.push_back({row.t, k, "fault command for fault " + std::to_string(command.fault) +
+                                               " ignored: the run has no --scenario"});
+      }
+    }
     take_events();
     result.stop_reason = driver.stop_reason();
     if (k == steps || !result.stop_reason.empty()) break;

@@ -30,6 +30,8 @@ double Gaussian(std::mt19937_64& rng) {
 
 // One pulse of force, acting over the steps [start, end).
 struct Pulse {
+  std::size_t fault = 0;
+  StepWindow scheduled;  // relative to its fault's scheduled window (bus-triggered: shifted on trigger)
   StepWindow steps;
   double t0 = 0, t1 = 0;  // the pulse's times [s] (t1 infinite for a step)
   double amplitude = 0;
@@ -87,6 +89,7 @@ std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream) {
 
 // A parameter change: `apply` writes the level (0 nominal .. 1 fully faulted) into the parameters.
 struct FaultInjector::Track {
+  std::size_t fault = 0;
   StepWindow steps;
   std::int64_t ramp_steps = 0;  // 0: a step
   std::function<void(PlantParameters&, double level)> apply;
@@ -142,7 +145,7 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
     if (const auto* d = std::get_if<DisturbanceFault>(&f.what)) {
       const auto add = [&](StepWindow pw, double amplitude, double rise, bool half_sine) {
         if (pw.end <= pw.start) pw.end = pw.start + 1;
-        force_->pulses.push_back({pw, time_of(pw.start), time_of(pw.end), amplitude, rise, half_sine});
+        force_->pulses.push_back({i, pw, pw, time_of(pw.start), time_of(pw.end), amplitude, rise, half_sine});
       };
       switch (d->shape) {
         case Shape::kStep: add({w.start, w.end}, d->amplitude_N, 0, false); break;
@@ -174,7 +177,7 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
       ParameterSet probe = nominal_;
       SetRealParameter(probe, "plant." + pf->key, target, where);
       double* field_ptr = &field;
-      tracks_.push_back({w, steps_of(pf->ramp_s), [field_ptr, start_value, target](PlantParameters&, double level) {
+      tracks_.push_back({i, w, steps_of(pf->ramp_s), [field_ptr, start_value, target](PlantParameters&, double level) {
                            *field_ptr = start_value + (target - start_value) * level;
                          }});
     } else if (const auto* v = std::get_if<ViscosityFault>(&f.what)) {
@@ -188,7 +191,7 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
         ParameterSet probe = nominal_;
         SetRealParameter(probe, "plant.mu_visc", viscosity_at(level), where + ": viscosity");
       }
-      tracks_.push_back({w, steps_of(spec.ramp_s), [viscosity_at, p0](PlantParameters& p, double level) {
+      tracks_.push_back({i, w, steps_of(spec.ramp_s), [viscosity_at, p0](PlantParameters& p, double level) {
                            p.mu_visc = viscosity_at(level);
                            // Blasius: the loss is proportional to mu^(1/4) at the same flow.
                            const double loss = (1.0 - p0.eta_H) * std::pow(p.mu_visc / p0.mu_visc, 0.25);
@@ -199,7 +202,7 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
       ParameterSet probe = nominal_;
       SetRealParameter(probe, "plant.mu_d0", spec.mu_d, where + ": mu_d");
       SetRealParameter(probe, "plant.V_B", p0.V_B * spec.volume_factor, where + ": volume_factor");
-      tracks_.push_back({w, steps_of(spec.ramp_s), [spec, p0](PlantParameters& p, double level) {
+      tracks_.push_back({i, w, steps_of(spec.ramp_s), [spec, p0](PlantParameters& p, double level) {
                            p.mu_d0 = p0.mu_d0 + (spec.mu_d - p0.mu_d0) * level;
                            p.V_B = p0.V_B * (1.0 + (spec.volume_factor - 1.0) * level);
                          }});
@@ -213,6 +216,57 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
     }
   }
   track_levels_.assign(tracks_.size(), -1);
+  nominal_windows_ = windows_;
+  // A bus-triggered fault is scheduled as if it started at step 0, and waits, inactive, for its
+  // trigger.
+  for (std::size_t i = 0; i < scenario_.faults.size(); ++i) {
+    if (scenario_.faults[i].bus_trigger) SetWindow(i, StepWindow{kNever, kNever});
+  }
+}
+
+void FaultInjector::SetWindow(std::size_t fault, StepWindow w) {
+  windows_[fault] = w;
+  const std::int64_t shift = w.start == kNever ? 0 : w.start - nominal_windows_[fault].start;
+  const auto moved = [&](StepWindow scheduled) {
+    if (w.start == kNever) return StepWindow{kNever, kNever};
+    StepWindow m{scheduled.start + shift, scheduled.end == kNever ? kNever : scheduled.end + shift};
+    m.end = std::min(m.end, w.end);
+    return m;
+  };
+  for (Track& t : tracks_) {
+    if (t.fault == fault) t.steps = moved(nominal_windows_[fault]);
+  }
+  for (SensorState& s : sensors_) {
+    if (s.fault == fault) s.steps = moved(nominal_windows_[fault]);
+  }
+  for (Pulse& p : force_->pulses) {
+    if (p.fault != fault) continue;
+    p.steps = moved(p.scheduled);
+    if (p.steps.start != kNever) {
+      p.t0 = TimeOfStep(p.steps.start, step_ns_);
+      // A pulse cut short by a stop keeps its shape's length (it is truncated, not squeezed).
+      const std::int64_t scheduled_end = p.scheduled.end == kNever ? kNever : p.scheduled.end + shift;
+      p.t1 = scheduled_end == kNever ? kForever : TimeOfStep(scheduled_end, step_ns_);
+    }
+  }
+}
+
+bool FaultInjector::Trigger(int fault, bool start, std::int64_t k) {
+  const double t = TimeOfStep(k, step_ns_);
+  if (fault < 0 || static_cast<std::size_t>(fault) >= scenario_.faults.size() ||
+      !scenario_.faults[static_cast<std::size_t>(fault)].bus_trigger) {
+    events_.push_back({k, t, "fault command ignored: the scenario has no bus-triggered fault " + std::to_string(fault)});
+    return false;
+  }
+  const auto i = static_cast<std::size_t>(fault);
+  const StepWindow nominal = nominal_windows_[i];
+  if (start) {
+    SetWindow(i, {k, nominal.end == kNever ? kNever : k + (nominal.end - nominal.start)});
+  } else if (windows_[i].start != kNever) {
+    SetWindow(i, {windows_[i].start, std::min(windows_[i].end, std::max(k, windows_[i].start))});
+  }
+  events_.push_back({k, t, std::string("fault command: ") + (start ? "start " : "stop ") + scenario_.faults[i].name});
+  return true;
 }
 
 FaultInjector::~FaultInjector() = default;
@@ -261,7 +315,7 @@ std::uint32_t FaultInjector::ApplySensorFaults(std::int64_t k, PlantMeasurement&
   for (SensorState& s : sensors_) {
     if (!s.steps.Contains(k)) continue;
     double& value = reading.*SensorChannelField(static_cast<std::size_t>(s.spec.channel));
-    const double onset_t = TimeOfStep(s.steps.start, step_ns_);
+    const double onset_t = TimeOfStep(s.steps.start, step_ns_);  // the window is active: start is a step
     switch (s.spec.mode) {
       case SensorFaultMode::kBias: value += s.spec.value; break;
       case SensorFaultMode::kDrift: value += s.spec.rate * (t - onset_t); break;

@@ -349,6 +349,11 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& origin) 
       MapReader reader(node, where);
       reader.Has("name");
       reader.Has("kind");
+      f.bus_trigger = reader.Choice("trigger", "time", {"time", "bus"}) == "bus";
+      if (f.bus_trigger && (reader.Has("start") || reader.Has("end"))) {
+        reader.Fail("a fault with trigger: bus starts when its FaultCommand arrives: give 'duration' (or nothing), "
+                    "not 'start' or 'end'");
+      }
       f.start_s = reader.Quantity("start", "s", 0, 0, 1e6);
       const bool has_end = reader.Has("end"), has_duration = reader.Has("duration");
       if (has_end && has_duration) reader.Fail("give 'end' or 'duration', not both");

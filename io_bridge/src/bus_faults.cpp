@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "hehpa/io_bridge/bus_schema.h"
@@ -42,6 +43,21 @@ void BusFaultGate::BeginStep(std::int64_t k) {
     counts_.bus_off_dropped += pending_.size();
     pending_.clear();
     for (auto& held : held_) held.reset();
+  }
+}
+
+void BusFaultGate::Trigger(int fault, bool start, std::int64_t k) {
+  constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
+  for (std::size_t i = 0; i < rules_.size(); ++i) {
+    BusFaultRule& rule = rules_[i];
+    if (rule.fault != fault) continue;
+    if (start) {
+      rule.start_step = k;
+      rule.end_step = rule.duration_steps == kNever ? kNever : k + rule.duration_steps;
+      error_frames_sent_[i] = 0;
+    } else {
+      rule.end_step = std::min(rule.end_step, std::max(k, rule.start_step));
+    }
   }
 }
 

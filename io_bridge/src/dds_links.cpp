@@ -211,8 +211,8 @@ class DdsEntities {
 
   dds_entity_t participant = 0, waitset = 0;
   dds_entity_t sensors_topic = 0, status_topic = 0, diagnostics_topic = 0, command_topic = 0, tick_topic = 0,
-               control_topic = 0;
-  dds_entity_t sensors = 0, status = 0, diagnostics = 0, command = 0, tick = 0, control = 0;
+               control_topic = 0, fault_command_topic = 0;
+  dds_entity_t sensors = 0, status = 0, diagnostics = 0, command = 0, tick = 0, control = 0, fault_command = 0;
   std::uint64_t written = 0, write_failures = 0;
 
  private:
@@ -230,6 +230,7 @@ void CreateTopics(DdsEntities& dds) {
   dds.command_topic = dds.Topic(hehpa_msg_dds__ValveCommand__desc, "ValveCommand_");
   dds.tick_topic = dds.Topic(hehpa_msg_dds__Tick__desc, "Tick_");
   dds.control_topic = dds.Topic(hehpa_msg_dds__Control__desc, "Control_");
+  dds.fault_command_topic = dds.Topic(hehpa_msg_dds__FaultCommand__desc, "FaultCommand_");
 }
 
 constexpr std::int32_t kEventDepth = 16;
@@ -303,6 +304,7 @@ DdsPlantLink::DdsPlantLink(const DdsOptions& options, RunMode mode, double comma
                        "ValveCommand_");
   d.tick = d.Reader(d.tick_topic, Qos(true, kEventDepth), kDataAvailable, "Tick_");
   d.control = d.Reader(d.control_topic, Qos(true, kEventDepth), kDataAvailable, "Control_");
+  d.fault_command = d.Reader(d.fault_command_topic, Qos(true, kEventDepth), kDataAvailable, "FaultCommand_");
 }
 
 DdsPlantLink::~DdsPlantLink() = default;
@@ -412,6 +414,18 @@ void DdsPlantLink::Take(PlantInbox& inbox) {
     if (!InRange(control, s.command)) return Reject(rejections_, RejectReason::kOutOfRange);
     inbox.controls.push_back(static_cast<ControlCommand>(s.command));
   });
+  static const SignalSpec& fault_action = schema.Message("FaultCommand").Signal("action");
+  static const SignalSpec& fault_index = schema.Message("FaultCommand").Signal("fault");
+  d.TakeAll<hehpa_msg_dds__FaultCommand_>(d.fault_command, [&](const hehpa_msg_dds__FaultCommand_& s) {
+    ++counts_.received;
+    if (!CounterAccepted(last_fault_command_counter_, s.counter, counts_.skipped_counters)) {
+      return Reject(rejections_, RejectReason::kBadCounter);
+    }
+    if (!InRange(fault_action, s.action) || !InRange(fault_index, s.fault)) {
+      return Reject(rejections_, RejectReason::kOutOfRange);
+    }
+    inbox.faults.push_back({s.fault, s.action == 1});
+  });
   d.TakeAll<hehpa_msg_dds__Tick_>(d.tick, [&](const hehpa_msg_dds__Tick_& s) {
     ++counts_.received;
     if (!CounterAccepted(last_tick_counter_, s.counter, counts_.skipped_counters)) {
@@ -462,7 +476,8 @@ PlantInbox DdsPlantLink::Poll(std::chrono::microseconds timeout) {
   PlantInbox inbox;
   while (true) {
     Take(inbox);
-    const bool anything = inbox.command || !inbox.ticks.empty() || !inbox.controls.empty() || inbox.controller_lost ||
+    const bool anything = inbox.command || !inbox.ticks.empty() || !inbox.controls.empty() || !inbox.faults.empty() ||
+                          inbox.controller_lost ||
                           inbox.deadline_missed > 0;
     const auto now = Clock::now();
     if (anything || now >= end) return inbox;
@@ -514,6 +529,7 @@ DdsControllerLink::DdsControllerLink(const DdsOptions& options, std::int64_t ste
                       kDataAvailable | DDS_LIVELINESS_CHANGED_STATUS, "Status_");
   d.tick = d.Writer(d.tick_topic, Qos(true, kEventDepth), "Tick_");
   d.control = d.Writer(d.control_topic, Qos(true, kEventDepth), "Control_");
+  d.fault_command = d.Writer(d.fault_command_topic, Qos(true, kEventDepth), "FaultCommand_");
 }
 
 DdsControllerLink::~DdsControllerLink() = default;
@@ -565,6 +581,14 @@ void DdsControllerLink::SendControl(ControlCommand command) {
   s.counter = control_counter_++;
   s.command = static_cast<std::uint8_t>(command);
   dds_->Write(dds_->control, s);
+}
+
+void DdsControllerLink::SendFaultCommand(const FaultCommand& command) {
+  hehpa_msg_dds__FaultCommand_ s{};
+  s.counter = fault_command_counter_++;
+  s.action = command.start ? 1 : 2;
+  s.fault = static_cast<std::uint8_t>(command.fault);
+  dds_->Write(dds_->fault_command, s);
 }
 
 void DdsControllerLink::Take() {

@@ -9,6 +9,7 @@ PlantInbox CanPlantLink::Poll(std::chrono::microseconds timeout) {
   inbox.command = r.command;
   inbox.ticks = std::move(r.ticks);
   inbox.controls = std::move(r.controls);
+  inbox.faults = std::move(r.faults);
   return inbox;
 }
 
@@ -55,7 +56,10 @@ std::string PlantLinkGroup::name() const {
 
 PlantInbox PlantLinkGroup::Poll(std::chrono::microseconds timeout) {
   PlantInbox inbox = links_.front()->Poll(timeout);
-  for (std::size_t i = 1; i < links_.size(); ++i) links_[i]->Poll(std::chrono::microseconds(0));
+  // Monitors' commands are ignored, but a test bench may start faults from any of them.
+  for (std::size_t i = 1; i < links_.size(); ++i) {
+    for (const FaultCommand& f : links_[i]->Poll(std::chrono::microseconds(0)).faults) inbox.faults.push_back(f);
+  }
   return inbox;
 }
 

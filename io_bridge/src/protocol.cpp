@@ -88,7 +88,8 @@ PlantBusEndpoint::PlantBusEndpoint(CanController& can, const BusSchema& schema)
       diagnostics_(schema.Message("Diagnostics")),
       command_(schema.Message("ValveCommand")),
       tick_(schema.Message("Tick")),
-      control_(schema.Message("Control")) {
+      control_(schema.Message("Control")),
+      fault_command_(schema.Message("FaultCommand")) {
   validator_.AcceptOnlyFrom(kControllerNode);
   for (auto& [message, fields] : SensorLayout(schema)) sensors_.push_back({MessageSender(*message), std::move(fields)});
   can_.AddFrameHandler([this](const CanFrame& frame) { OnFrame(frame); });
@@ -147,6 +148,9 @@ void PlantBusEndpoint::OnFrame(const CanFrame& frame) {
     received_.ticks.push_back(static_cast<std::uint32_t>(Value(tick_, frame, "step")));
   } else if (r.message == &control_) {
     received_.controls.push_back(static_cast<ControlCommand>(static_cast<int>(Value(control_, frame, "command"))));
+  } else if (r.message == &fault_command_) {
+    received_.faults.push_back({static_cast<int>(Value(fault_command_, frame, "fault")),
+                                static_cast<int>(Value(fault_command_, frame, "action")) == 1});
   }
 }
 
@@ -162,7 +166,8 @@ ControllerBusEndpoint::ControllerBusEndpoint(CanController& can, const BusSchema
       status_(schema.Message("Status")),
       command_(schema.Message("ValveCommand")),
       tick_(schema.Message("Tick")),
-      control_(schema.Message("Control")) {
+      control_(schema.Message("Control")),
+      fault_command_(schema.Message("FaultCommand")) {
   validator_.AcceptOnlyFrom(kPlantNode);
   for (auto& [message, fields] : SensorLayout(schema)) sensors_.push_back({message, std::move(fields)});
   can_.AddFrameHandler([this](const CanFrame& frame) { OnFrame(frame); });
@@ -190,6 +195,13 @@ void ControllerBusEndpoint::SendTick(std::uint32_t step) {
   CanFrame frame = tick_.Begin();
   SetStatusField(tick_, frame, "step", step);
   Send(tick_, frame);
+}
+
+void ControllerBusEndpoint::SendFaultCommand(const FaultCommand& command) {
+  CanFrame frame = fault_command_.Begin();
+  SetStatusField(fault_command_, frame, "action", command.start ? 1 : 2);
+  SetStatusField(fault_command_, frame, "fault", command.fault);
+  Send(fault_command_, frame);
 }
 
 void ControllerBusEndpoint::SendControl(ControlCommand command) {

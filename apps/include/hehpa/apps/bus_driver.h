@@ -49,6 +49,11 @@ class BusValveDriver final : public ValveDriver {
     overran_ = true;
   }
   void AfterRun(std::int64_t last_step) override;
+  std::vector<bus::FaultCommand> TakeFaultCommands() override {
+    std::vector<bus::FaultCommand> out;
+    out.swap(fault_commands_);
+    return out;
+  }
   void SetFaultState(std::uint64_t active_faults, std::uint32_t dropped_channels) override {
     faults_active_ = active_faults != 0;
     dropped_channels_ = dropped_channels;
@@ -76,6 +81,7 @@ class BusValveDriver final : public ValveDriver {
   bool overran_ = false;  ///< flag the next Status
   bool faults_active_ = false;
   std::uint32_t dropped_channels_ = 0;
+  std::vector<bus::FaultCommand> fault_commands_;
   std::string stop_reason_;
   std::vector<SessionEvent> events_;
 };

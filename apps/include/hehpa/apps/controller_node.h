@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hehpa/controller_ref/reference_controller.h"
@@ -20,6 +21,8 @@ struct ControllerNodeOptions {
   std::int64_t step_ns = 100'000;  ///< the plant's I/O step (the step counter's unit)
   double idle_timeout_s = 30;      ///< give up after this long without a sample from the plant
   bool measure_round_trip = false; ///< time each command to the plant's next sensor frame
+  /// FaultCommands to send, each on answering the sample of its step (a test bench's fault button).
+  std::vector<std::pair<std::int64_t, bus::FaultCommand>> fault_commands = {};
 };
 
 struct ControllerNodeResult {

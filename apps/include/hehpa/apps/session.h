@@ -69,6 +69,9 @@ class ValveDriver {
   /// channels that deliver nothing (bit i: kSensorChannelNames[i]; `measurement` holds their last
   /// delivered value, and a bus driver sends no frame carrying them).
   virtual void SetFaultState(std::uint64_t /*active_faults*/, std::uint32_t /*dropped_channels*/) {}
+  /// FaultCommands received since the last call (a bus driver); the session starts or stops the
+  /// scenario's bus-triggered faults with them from the next step.
+  virtual std::vector<bus::FaultCommand> TakeFaultCommands() { return {}; }
   /// Step k missed its real-time deadline (a bus driver flags it in Status and counts it).
   virtual void NoteOverrun(std::int64_t /*k*/) {}
   /// After the last step.

@@ -59,6 +59,9 @@ class FaultInjector {
   /// The sensor faults of step k on `reading`. Returns the channels not delivered (bit i: channel i
   /// of kSensorChannelNames).
   std::uint32_t ApplySensorFaults(std::int64_t k, PlantMeasurement& reading);
+  /// A FaultCommand from the bus: starts (or stops) fault `fault`, a fault with trigger: bus, from step
+  /// k on. Returns false (and logs why) for a fault that does not exist or is not bus-triggered.
+  bool Trigger(int fault, bool start, std::int64_t k);
   /// Bit i: fault i acts at the step of the last BeginStep.
   std::uint64_t active_mask() const { return active_mask_; }
   std::vector<FaultEvent> TakeEvents();
@@ -70,10 +73,12 @@ class FaultInjector {
   struct Track;
   struct SensorState;
   class Force;
+  void SetWindow(std::size_t fault, StepWindow w);
   Scenario scenario_;
   ParameterSet nominal_, current_;
   std::int64_t step_ns_;
   std::vector<StepWindow> windows_;
+  std::vector<StepWindow> nominal_windows_;  // as scheduled from t = 0 (bus-triggered: from the trigger)
   std::vector<Track> tracks_;
   std::vector<double> track_levels_;
   std::vector<SensorState> sensors_;

@@ -104,6 +104,9 @@ struct Fault {
   std::string name;  ///< "faults[2]" unless named
   double start_s = 0;
   double end_s = kForever;
+  /// `trigger: bus`: the fault waits for a FaultCommand(start) on the bus and acts from the step
+  /// after it, for its duration (start_s is 0, end_s the duration) or until a FaultCommand(stop).
+  bool bus_trigger = false;
   std::variant<DisturbanceFault, ParameterFault, ViscosityFault, PadWearFault, SensorFault, BusFault> what;
   std::string Kind() const;
 };

@@ -30,6 +30,8 @@ struct BusFaultRule {
   int burst = 1;                              ///< drop: messages lost in a row once a drop starts (ends with the window)
   std::int64_t delay_ns = 0, jitter_ns = 0;   ///< delay: fixed + uniform [0, jitter]
   double rate_hz = 0;                         ///< error frames
+  int fault = -1;                             ///< the scenario fault it belongs to (for FaultCommand)
+  std::int64_t duration_steps = 0;            ///< a bus-triggered rule's length once started (INT64_MAX: until stopped)
 };
 
 class BusFaultGate {
@@ -41,6 +43,8 @@ class BusFaultGate {
 
   /// The rules of step k apply from now on.
   void BeginStep(std::int64_t k);
+  /// A FaultCommand: the rules of scenario fault `fault` start (for their duration) or stop at step k.
+  void Trigger(int fault, bool start, std::int64_t k);
   /// One message: `send` delivers it intact, `send_corrupted` damaged.
   void Submit(FaultedMessage message, const Action& send, const Action& send_corrupted);
   /// Releases the delayed messages that are due (call from every send and poll of the transport).

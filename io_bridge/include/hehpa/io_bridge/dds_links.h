@@ -89,7 +89,8 @@ class DdsPlantLink final : public PlantLink {
   std::unique_ptr<DdsEntities> dds_;
   RejectionCounts rejections_;
   std::uint32_t sensors_counter_ = 0, status_counter_ = 0, diagnostics_counter_ = 0;
-  std::optional<std::uint32_t> last_command_counter_, last_tick_counter_, last_control_counter_;
+  std::optional<std::uint32_t> last_command_counter_, last_tick_counter_, last_control_counter_,
+      last_fault_command_counter_;
   bool fresh_command_ = false;  ///< a command arrived since the last tick was released
   std::vector<std::pair<std::uint32_t, std::chrono::steady_clock::time_point>> held_ticks_;
   bool controller_alive_ = false;
@@ -109,6 +110,7 @@ class DdsControllerLink final : public ControllerLink {
   void SendCommand(const ValveInputs& u) override;
   void SendTick(std::uint32_t step) override;
   void SendControl(ControlCommand command) override;
+  void SendFaultCommand(const FaultCommand& command) override;
   std::vector<ControllerSample> Poll(std::chrono::microseconds timeout) override;
   bool peer_lost() const override { return plant_lost_; }
   const RejectionCounts& rejections() const override { return rejections_; }
@@ -128,7 +130,7 @@ class DdsControllerLink final : public ControllerLink {
   std::unique_ptr<DdsEntities> dds_;
   std::optional<RunMode> mode_;
   RejectionCounts rejections_;
-  std::uint32_t command_counter_ = 0, tick_counter_ = 0, control_counter_ = 0;
+  std::uint32_t command_counter_ = 0, tick_counter_ = 0, control_counter_ = 0, fault_command_counter_ = 0;
   std::optional<std::uint32_t> last_status_counter_, last_sensors_counter_;
   struct PendingStatus {
     PlantStatus status;

@@ -23,6 +23,7 @@ struct PlantInbox {
   std::optional<ValveInputs> command;  ///< the latest valid command
   std::vector<std::uint32_t> ticks;
   std::vector<ControlCommand> controls;
+  std::vector<FaultCommand> faults;    ///< fault commands (scenario faults with trigger: bus)
   bool controller_lost = false;        ///< the transport saw the controller go (DDS liveliness)
   std::uint64_t deadline_missed = 0;   ///< command deadlines the transport saw missed (DDS)
 };
@@ -66,6 +67,7 @@ class ControllerLink {
   virtual void SendCommand(const ValveInputs& u) = 0;
   virtual void SendTick(std::uint32_t step) = 0;
   virtual void SendControl(ControlCommand command) = 0;
+  virtual void SendFaultCommand(const FaultCommand& command) = 0;
   /// Waits up to `timeout`; returns the samples the plant closed since the last call, oldest first.
   virtual std::vector<ControllerSample> Poll(std::chrono::microseconds timeout) = 0;
   /// The transport saw the plant go (DDS liveliness); a CAN bus cannot tell.
@@ -101,6 +103,7 @@ class CanControllerLink final : public ControllerLink {
   void SendCommand(const ValveInputs& u) override { endpoint_.SendCommand(u); }
   void SendTick(std::uint32_t step) override { endpoint_.SendTick(step); }
   void SendControl(ControlCommand command) override { endpoint_.SendControl(command); }
+  void SendFaultCommand(const FaultCommand& command) override { endpoint_.SendFaultCommand(command); }
   std::vector<ControllerSample> Poll(std::chrono::microseconds timeout) override;
   const RejectionCounts& rejections() const override { return endpoint_.rejections(); }
   LinkCounters counters() const override;

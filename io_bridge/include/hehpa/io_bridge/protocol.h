@@ -26,6 +26,13 @@ enum class RunMode : int { kFree = 0, kRealtime = 1, kLockstep = 2 };
 enum class PlantRunState : int { kWaiting = 0, kRunning = 1, kSafe = 2, kStopped = 3 };
 enum class ControlCommand : int { kStart = 1, kStop = 2, kReset = 3 };
 
+/// FaultCommand: start or stop fault `fault` of the plant's scenario (a fault with trigger: bus).
+struct FaultCommand {
+  int fault = 0;
+  bool start = true;
+  bool operator==(const FaultCommand&) const = default;
+};
+
 struct PlantStatus {
   std::uint32_t step = 0;
   RunMode mode = RunMode::kFree;
@@ -86,6 +93,7 @@ class PlantBusEndpoint {
     std::optional<ValveInputs> command;  ///< the latest valid ValveCommand
     std::vector<std::uint32_t> ticks;
     std::vector<ControlCommand> controls;
+    std::vector<FaultCommand> faults;
   };
   /// What has been handled since the last call (frames arrive through the controller's Poll).
   Received Take();
@@ -106,7 +114,7 @@ class PlantBusEndpoint {
   };
   std::vector<SensorMessage> sensors_;
   MessageSender status_, diagnostics_;
-  const MessageSpec &command_, &tick_, &control_;
+  const MessageSpec &command_, &tick_, &control_, &fault_command_;
   Received received_;
   std::uint64_t unsent_ = 0;
   std::uint64_t send_drops_ = 0;
@@ -122,6 +130,7 @@ class ControllerBusEndpoint {
   void SendCommand(const ValveInputs& u);
   void SendTick(std::uint32_t step);
   void SendControl(ControlCommand command);
+  void SendFaultCommand(const FaultCommand& command);
 
   struct Sample {
     PlantStatus status;
@@ -153,7 +162,7 @@ class ControllerBusEndpoint {
   };
   std::vector<SensorMessage> sensors_;
   const MessageSpec& status_;
-  MessageSender command_, tick_, control_;
+  MessageSender command_, tick_, control_, fault_command_;
   PlantMeasurement current_;
   std::uint32_t received_mask_ = 0;
   std::vector<Sample> samples_;
