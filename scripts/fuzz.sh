@@ -8,12 +8,24 @@ seconds=${1:-${FUZZ_SECONDS:-30}}
 CC=clang CXX=clang++ cmake -S "$root" -B "$root/build/fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DHEHPA_FUZZ=ON -DHEHPA_SANITIZE=ON -DHEHPA_WERROR=ON -DHEHPA_BUILD_TESTS=OFF -DHEHPA_BUILD_BENCHMARKS=OFF \
   -DHEHPA_STATIC_CLI=OFF >/dev/null
-fuzzers=(can_frame_fuzzer schema_fuzzer)
+fuzzers=(can_frame_fuzzer schema_fuzzer scenario_fuzzer)
 cmake --build "$root/build/fuzz" -j "$(nproc)" --target "${fuzzers[@]}"
 for fuzzer in "${fuzzers[@]}"; do
   corpus="$root/build/fuzz/corpus/$fuzzer"
   mkdir -p "$corpus"
+  # The scenario fuzzer starts from the shipped scenarios and campaigns.
+  if [ "$fuzzer" = scenario_fuzzer ]; then
+    for seed in "$root"/profiles/scenarios/*.yaml "$root"/profiles/campaigns/*.yaml; do
+      cp "$seed" "$corpus/seed-$(basename "$(dirname "$seed")")-$(basename "$seed")"
+    done
+  fi
   echo "== $fuzzer for ${seconds} s"
-  (cd "$root/build/fuzz" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-    "./tests/fuzz/$fuzzer" -max_total_time="$seconds" -print_final_stats=1 "$corpus" 2>&1 | tail -n 12)
+  log="$root/build/fuzz/$fuzzer.log"
+  if ! (cd "$root/build/fuzz" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    "./tests/fuzz/$fuzzer" -max_total_time="$seconds" -max_len=4096 -timeout=30 -print_final_stats=1 "$corpus" >"$log" 2>&1); then
+    grep -v '^#\|^"' "$log" | tail -n 60
+    echo "fuzz: $fuzzer found a problem; the input is in build/fuzz/crash-* (or leak-*, timeout-*)" >&2
+    exit 1
+  fi
+  tail -n 6 "$log"
 done

@@ -34,6 +34,10 @@ std::string Digest(const std::string& text) {
 }
 
 std::string ReadText(const std::string& path, const std::string& what) {
+  std::error_code error;
+  if (fs::exists(path, error) && !fs::is_regular_file(path, error)) {
+    throw ConfigError(what + " '" + path + "': not a regular file");
+  }
   std::ifstream in(path);
   if (!in) throw ConfigError(what + " '" + path + "': cannot be read: " + std::strerror(errno));
   std::stringstream text;
@@ -120,7 +124,9 @@ std::string AxisValue(const CampaignAxis& a, std::size_t i) {
 
 }  // namespace
 
-CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& origin, const std::string& base_dir) {
+// ParseCampaignSpec without the net that catches yaml-cpp's own exceptions.
+static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const std::string& origin,
+                                          const std::string& base_dir) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -214,6 +220,14 @@ CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& 
   return spec;
 }
 
+CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& origin, const std::string& base_dir) {
+  try {
+    return ParseCampaignDocument(yaml_text, origin, base_dir);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(origin + ": " + e.what());  // a node of an unexpected kind the checks missed
+  }
+}
+
 CampaignSpec LoadCampaignSpec(const std::string& path) {
   const std::string text = ReadText(path, "campaign spec");
   CampaignSpec spec = ParseCampaignSpec(text, "campaign spec '" + path + "'", fs::path(path).parent_path().string());
@@ -231,7 +245,8 @@ std::int64_t RunCount(const CampaignSpec& spec) {
   return n;
 }
 
-CampaignRun MaterializeRun(const CampaignSpec& spec, std::int64_t index) {
+// MaterializeRun without the net that catches yaml-cpp's own exceptions.
+static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t index) {
   CampaignRun run;
   run.index = index;
   run.profile = spec.profile;
@@ -306,6 +321,14 @@ CampaignRun MaterializeRun(const CampaignSpec& spec, std::int64_t index) {
     ApplyParameterOverride(probe, run.overrides[i]);
   }
   return run;
+}
+
+CampaignRun MaterializeRun(const CampaignSpec& spec, std::int64_t index) {
+  try {
+    return MaterializeRunDocument(spec, index);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(spec.origin + ": run " + std::to_string(index) + ": " + e.what());
+  }
 }
 
 Shard ParseShard(const std::string& text) {

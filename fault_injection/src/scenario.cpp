@@ -6,6 +6,7 @@
 #include <cstring>
 #include <optional>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
@@ -323,7 +324,8 @@ double ParseQuantity(const std::string& raw, const std::string& si_unit, const s
   return value;
 }
 
-Scenario ParseScenario(const std::string& yaml_text, const std::string& origin) {
+// ParseScenario without the net that catches yaml-cpp's own exceptions.
+static Scenario ParseScenarioDocument(const std::string& yaml_text, const std::string& origin) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -383,7 +385,19 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& origin) 
   return scenario;
 }
 
+Scenario ParseScenario(const std::string& yaml_text, const std::string& origin) {
+  try {
+    return ParseScenarioDocument(yaml_text, origin);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(origin + ": " + e.what());  // a node of an unexpected kind the checks missed
+  }
+}
+
 Scenario LoadScenario(const std::string& path) {
+  std::error_code error;
+  if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error)) {
+    throw ConfigError("scenario file '" + path + "': not a regular file");
+  }
   std::ifstream in(path);
   if (!in) throw ConfigError("scenario file '" + path + "': cannot be read: " + std::strerror(errno));
   std::stringstream text;

@@ -54,6 +54,7 @@ class MapReader {
   std::string Scalar(const std::string& key) {
     const YAML::Node value = node_[key];
     known_.insert(key);
+    if (!value.IsDefined()) Fail("'" + key + "' is required");
     if (!value.IsScalar()) Fail("'" + key + "' expects a value, got " + (value.IsMap() ? "a map" : "a list"));
     return value.Scalar();
   }

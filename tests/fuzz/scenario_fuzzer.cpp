@@ -1,0 +1,38 @@
+// libFuzzer: arbitrary text into the scenario and campaign parsers. Anything may be rejected (with a
+// ConfigError); nothing may crash, hang, leak or trip a sanitizer. A scenario that parses is also
+// bound to a run and stepped, so the injector sees what the parser lets through.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/plant_model.h"
+#include "hehpa/fault_injection/campaign.h"
+#include "hehpa/fault_injection/injector.h"
+#include "hehpa/fault_injection/scenario.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  using namespace hehpa;
+  try {
+    const faults::Scenario scenario = faults::ParseScenario(text, "fuzz");
+    static const ParameterSet set = ReferenceParameters();
+    faults::FaultInjector injector(scenario, set, 100'000);
+    PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+    injector.Attach(runtime);
+    for (std::int64_t k = 0; k < 50; ++k) {
+      injector.BeginStep(k * 20, runtime);
+      PlantMeasurement y;
+      injector.ApplySensorFaults(k * 20, y);
+      injector.Trigger(static_cast<int>(k % 3), k % 2 == 0, k * 20 + 1);
+    }
+  } catch (const ConfigError&) {
+  }
+  try {
+    const faults::CampaignSpec spec = faults::ParseCampaignSpec(text, "fuzz", "");
+    const std::int64_t runs = faults::RunCount(spec);
+    for (std::int64_t i = 0; i < runs && i < 20; ++i) faults::MaterializeRun(spec, i);
+  } catch (const ConfigError&) {
+  }
+  return 0;
+}
