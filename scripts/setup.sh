@@ -13,6 +13,7 @@ packages=(
   cyclonedds-dev cyclonedds-tools           # DDS transport (C API, idlc, ddsperf)
   iproute2 kmod can-utils user-mode-linux   # SocketCAN tests on vcan0 (in User Mode Linux if need be)
   clang libfuzzer-14-dev libclang-rt-14-dev # libFuzzer targets with ASan + UBSan
+  slurm-wlm munge                           # a campaign through a private single-node Slurm (tests)
 )
 
 missing=()

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up, builds, and runs the whole test suite: the release build (and its SocketCAN tests on vcan0,
-# in User Mode Linux where this kernel has no CAN, and its DDS tests in a private network namespace),
+# in User Mode Linux where this kernel has no CAN, its DDS tests in a private network namespace, and a
+# campaign through a private single-node Slurm),
 # the same tests under AddressSanitizer + UndefinedBehaviorSanitizer, the threaded tests under
 # ThreadSanitizer, and the fuzzers for a bounded time. Any failure or sanitizer finding fails it.
 set -euo pipefail
@@ -16,6 +17,9 @@ echo "== SocketCAN tests on vcan0"
 
 echo "== DDS tests"
 "$root/scripts/dds-tests.sh" "$root/build/release"
+
+echo "== a campaign through Slurm (a private single-node cluster)"
+"$root/scripts/slurm-tests.sh" "$root/build/release"
 
 echo "== ASan + UBSan build and tests"
 "$root/scripts/build.sh" asan
