@@ -44,6 +44,22 @@ FaultRun RunWithFaults(const std::string& yaml, const ParameterSet& set = Refere
   return run;
 }
 
+// An injector bound to a runtime of the reference plant, stepped by hand.
+struct BoundInjector {
+  explicit BoundInjector(const std::string& yaml)
+      : scenario(faults::ParseScenario(yaml, "t")),
+        injector(scenario, set, 100'000),
+        runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario)) {}
+  const ParameterSet set = ReferenceParameters();
+  const faults::Scenario scenario;
+  faults::FaultInjector injector;
+  PlantRuntime runtime;
+  const PlantParameters& At(std::int64_t k) {
+    injector.BeginStep(k, runtime);
+    return injector.plant();
+  }
+};
+
 const FaultRun& Baseline() {
   static const FaultRun run = RunWithFaults("");
   return run;
@@ -224,30 +240,20 @@ faults:
 }
 
 TEST(PadWearFaultTest, RampMovesThePlantsCoefficientAndVolume) {
-  const ParameterSet set = ReferenceParameters();
-  const faults::Scenario s = faults::ParseScenario(
-      "faults:\n  - kind: pad_wear\n    start: 10 ms\n    ramp: 10 ms\n    mu_d: 0.25\n    volume_factor: 1.2\n", "t");
-  faults::FaultInjector injector(s, set, 100'000);
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
-  injector.BeginStep(150, runtime);
-  EXPECT_DOUBLE_EQ(injector.plant().mu_d0, set.plant.mu_d0 + 0.5 * (0.25 - set.plant.mu_d0));
-  EXPECT_DOUBLE_EQ(injector.plant().V_B, set.plant.V_B * 1.1);
-  injector.BeginStep(900, runtime);
-  EXPECT_DOUBLE_EQ(injector.plant().mu_d0, 0.25);
-  EXPECT_DOUBLE_EQ(runtime.model().parameters().mu_d0, 0.25);
+  BoundInjector b("faults:\n  - kind: pad_wear\n    start: 10 ms\n    ramp: 10 ms\n    mu_d: 0.25\n    volume_factor: 1.2\n");
+  const PlantParameters& nominal = b.set.plant;
+  EXPECT_DOUBLE_EQ(b.At(150).mu_d0, nominal.mu_d0 + 0.5 * (0.25 - nominal.mu_d0));
+  EXPECT_DOUBLE_EQ(b.At(150).V_B, nominal.V_B * 1.1);
+  EXPECT_DOUBLE_EQ(b.At(900).mu_d0, 0.25);
+  EXPECT_DOUBLE_EQ(b.runtime.model().parameters().mu_d0, 0.25);
 }
 
 TEST(ViscosityFaultTest, ThickerOilLosesMorePressureOnTheWayToTheValve) {
-  const ParameterSet set = ReferenceParameters();
-  const faults::Scenario s = faults::ParseScenario(
-      "faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n    duration: 50 ms\n    mu_visc: 0.384\n", "t");
-  faults::FaultInjector injector(s, set, 100'000);
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
-  injector.BeginStep(300, runtime);
+  BoundInjector b("faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n    duration: 50 ms\n    mu_visc: 0.384\n");
+  const ParameterSet& set = b.set;
   // 16 x the viscosity: Blasius doubles the loss fraction, (1 - eta_H) ~ mu^0.25.
-  EXPECT_NEAR(1.0 - injector.plant().eta_H, 2.0 * (1.0 - set.plant.eta_H), 1e-12);
-  injector.BeginStep(800, runtime);
-  EXPECT_EQ(injector.plant().eta_H, set.plant.eta_H);  // the window ended
+  EXPECT_NEAR(1.0 - b.At(300).eta_H, 2.0 * (1.0 - set.plant.eta_H), 1e-12);
+  EXPECT_EQ(b.At(800).eta_H, set.plant.eta_H);  // the window ended
 
   const FaultRun run = RunWithFaults(std::string("faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n") +
                            "    duration: 50 ms\n    mu_visc: 0.384\n");
@@ -270,33 +276,21 @@ TEST(ViscosityFaultTest, BlasiusModeFeelsTheViscosityDirectly) {
 }
 
 TEST(ViscosityFaultTest, TemperatureFollowsAndradesLaw) {
-  const ParameterSet set = ReferenceParameters();
-  const faults::Scenario s = faults::ParseScenario(
-      "faults:\n  - kind: viscosity\n    start: 0\n    ramp: 10 ms\n    temperature_to: 100 degC\n", "t");
-  faults::FaultInjector injector(s, set, 100'000);
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
-  injector.BeginStep(200, runtime);
+  BoundInjector b("faults:\n  - kind: viscosity\n    start: 0\n    ramp: 10 ms\n    temperature_to: 100 degC\n");
   // ISO VG32: 32 cSt at 40 degC falls to about 5.4 cSt at 100 degC.
-  EXPECT_NEAR(injector.plant().mu_visc / set.plant.mu_visc, 5.4 / 32, 0.01);
+  EXPECT_NEAR(b.At(200).mu_visc / b.set.plant.mu_visc, 5.4 / 32, 0.01);
 }
 
 TEST(ParameterFaultTest, AnyPlantParameterRampsAndRevertsAtTheEnd) {
-  const ParameterSet set = ReferenceParameters();
-  const faults::Scenario s = faults::ParseScenario(
+  BoundInjector b(
       "faults:\n  - kind: parameter\n    key: plant.beta_E\n    shape: ramp\n    factor: 0.5\n    start: 10 ms\n"
-      "    ramp: 20 ms\n    end: 50 ms\n",
-      "t");
-  faults::FaultInjector injector(s, set, 100'000);
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
-  injector.BeginStep(99, runtime);
-  EXPECT_EQ(injector.plant().beta_E, set.plant.beta_E);
-  injector.BeginStep(200, runtime);
-  EXPECT_DOUBLE_EQ(injector.plant().beta_E, 0.75 * set.plant.beta_E);
-  injector.BeginStep(400, runtime);
-  EXPECT_DOUBLE_EQ(injector.plant().beta_E, 0.5 * set.plant.beta_E);
-  injector.BeginStep(500, runtime);
-  EXPECT_EQ(injector.plant().beta_E, set.plant.beta_E);
-  EXPECT_EQ(injector.active_mask(), 0u);
+      "    ramp: 20 ms\n    end: 50 ms\n");
+  const double nominal = b.set.plant.beta_E;
+  EXPECT_EQ(b.At(99).beta_E, nominal);
+  EXPECT_DOUBLE_EQ(b.At(200).beta_E, 0.75 * nominal);
+  EXPECT_DOUBLE_EQ(b.At(400).beta_E, 0.5 * nominal);
+  EXPECT_EQ(b.At(500).beta_E, nominal);
+  EXPECT_EQ(b.injector.active_mask(), 0u);
 }
 
 TEST(ParameterFaultTest, LowerSupplyPressureTargetLowersTheSupply) {
@@ -353,15 +347,15 @@ faults:
 }
 
 TEST(BusTriggeredFaultTest, WaitsForItsCommandThenActsForItsDuration) {
-  const ParameterSet set = ReferenceParameters();
-  const faults::Scenario s = faults::ParseScenario(R"(
+  BoundInjector b(R"(
 faults:
   - {kind: pad_wear, trigger: bus, shape: step, duration: 10 ms, mu_d: 0.3}
   - {kind: disturbance, trigger: bus, shape: half_sine, duration: 4 ms, amplitude: 200 N}
   - {kind: sensor, signal: p_B, mode: bias, start: 0, value: 1 bar}
-)", "t");
-  faults::FaultInjector injector(s, set, 100'000);
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+)");
+  const ParameterSet& set = b.set;
+  faults::FaultInjector& injector = b.injector;
+  PlantRuntime& runtime = b.runtime;
   injector.Attach(runtime);
   injector.BeginStep(150, runtime);
   EXPECT_EQ(injector.plant().mu_d0, set.plant.mu_d0);
@@ -386,19 +380,13 @@ faults:
 }
 
 TEST(BusTriggeredFaultTest, AStopEndsAnOpenEndedFault) {
-  const ParameterSet set = ReferenceParameters();
-  const faults::Scenario s =
-      faults::ParseScenario("faults:\n  - {kind: parameter, trigger: bus, key: beta_E, factor: 0.5}\n", "t");
-  faults::FaultInjector injector(s, set, 100'000);
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
-  injector.Trigger(0, true, 10);
-  injector.BeginStep(500, runtime);
-  EXPECT_EQ(injector.plant().beta_E, 0.5 * set.plant.beta_E);
-  injector.Trigger(0, false, 600);
-  injector.BeginStep(599, runtime);
-  EXPECT_EQ(injector.plant().beta_E, 0.5 * set.plant.beta_E);
-  injector.BeginStep(600, runtime);
-  EXPECT_EQ(injector.plant().beta_E, set.plant.beta_E);
+  BoundInjector b("faults:\n  - {kind: parameter, trigger: bus, key: beta_E, factor: 0.5}\n");
+  const double nominal = b.set.plant.beta_E;
+  b.injector.Trigger(0, true, 10);
+  EXPECT_EQ(b.At(500).beta_E, 0.5 * nominal);
+  b.injector.Trigger(0, false, 600);
+  EXPECT_EQ(b.At(599).beta_E, 0.5 * nominal);
+  EXPECT_EQ(b.At(600).beta_E, nominal);
 }
 
 TEST(FaultLogTest, StartsAndEndsAreEvents) {

@@ -79,10 +79,17 @@ TEST(VcanCliTest, ScenarioBusFaultsHitTheFramesAndTheWatchdogCatchesTheCommandLo
   };
   EXPECT_GT(count("bad_crc"), 0) << run.controller.out;
   EXPECT_GE(count("bad_counter"), 30) << run.controller.out;
+  // Samples with a sensor frame missing: the corrupted ones (about 31 in 32 of 50) and the 20 of the
+  // p_B dropout, whose frame is not sent.
+  const auto incomplete_at = run.controller.out.find(" incomplete");
+  ASSERT_NE(incomplete_at, std::string::npos) << run.controller.out;
+  const auto number_at = run.controller.out.rfind(' ', incomplete_at - 1);
+  EXPECT_GE(std::stoi(run.controller.out.substr(number_at + 1)), 60) << run.controller.out;
   // The fault windows are in the trace's faults column.
   const auto trace = ReadTrace(dir / "bus/trace.csv");
   EXPECT_EQ(trace["faults"][60], 1.0);   // 6 ms: sensor-corruption
   EXPECT_EQ(trace["faults"][205], 4.0);  // 20.5 ms: command-loss
+  EXPECT_EQ(trace["faults"][330], 16.0);  // 33 ms: pB-dropout
   EXPECT_EQ(trace["faults"][350], 0.0);
 }
 
