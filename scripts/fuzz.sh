@@ -6,6 +6,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-${FUZZ_SECONDS:-30}}
 CC=clang CXX=clang++ cmake -S "$root" -B "$root/build/fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
   -DHEHPA_FUZZ=ON -DHEHPA_SANITIZE=ON -DHEHPA_WERROR=ON -DHEHPA_BUILD_TESTS=OFF -DHEHPA_BUILD_BENCHMARKS=OFF \
   -DHEHPA_STATIC_CLI=OFF >/dev/null
 fuzzers=(can_frame_fuzzer schema_fuzzer scenario_fuzzer)
