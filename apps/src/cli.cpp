@@ -25,6 +25,7 @@
 #include "hehpa/apps/trace.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
+#include "hehpa/emulator/random.h"
 #include "hehpa/fault_injection/injector.h"
 #include "hehpa/fault_injection/scenario.h"
 #include "hehpa/io_bridge/bus_faults.h"
@@ -304,7 +305,7 @@ int RunBus(const BusRunOptions& options) {
       }
     }
     fault_gate = std::make_unique<bus::BusFaultGate>(BusFaultRules(*scenario, driver_options.step_ns),
-                                                     faults::StreamSeed(scenario->seed, 0xB05), driver_options.step_ns);
+                                                     StreamSeed(scenario->seed, 0xB05), driver_options.step_ns);
     driver_options.fault_gate = fault_gate.get();
   }
   // The transports: the one that carries the controller first, the other for monitoring.

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hehpa/emulator/random.h"
+
 namespace hehpa {
 namespace {
 
@@ -12,14 +14,6 @@ constexpr double PlantMeasurement::*kFields[] = {
     &PlantMeasurement::dx_SV, &PlantMeasurement::x_PC, &PlantMeasurement::dx_PC,
 };
 static_assert(std::size(kFields) == kSensorChannelNames.size());
-
-// splitmix64: independent streams from one seed.
-std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t channel) {
-  std::uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (channel + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
 
 }  // namespace
 
@@ -35,14 +29,6 @@ SensorBank::SensorBank(const SensorParameters& parameters) : parameters_(paramet
 
 void SensorBank::SetParameters(const SensorParameters& parameters) { parameters_ = parameters; }
 
-double SensorBank::Gaussian(Channel& channel) {
-  // Box-Muller from the 53-bit uniforms of mt19937_64: the same numbers on every platform (the
-  // standard leaves std::normal_distribution's algorithm open).
-  const double u1 = static_cast<double>(channel.noise() >> 11) * 0x1.0p-53;
-  const double u2 = static_cast<double>(channel.noise() >> 11) * 0x1.0p-53;
-  return std::sqrt(-2.0 * std::log(1.0 - u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
-}
-
 PlantMeasurement SensorBank::Read(std::int64_t k, const PlantMeasurement& truth) {
   PlantMeasurement reading = truth;
   for (std::size_t i = 0; i < channels_.size(); ++i) {
@@ -50,7 +36,7 @@ PlantMeasurement SensorBank::Read(std::int64_t k, const PlantMeasurement& truth)
     Channel& c = channels_[i];
     if (k % p.period_steps == 0) {
       double value = truth.*kFields[i];
-      if (p.noise > 0) value += p.noise * Gaussian(c);
+      if (p.noise > 0) value += p.noise * StandardGaussian(c.noise);
       value = std::clamp(value, p.min, p.max);
       if (p.quantum > 0) value = std::round(value / p.quantum) * p.quantum;
       c.held = value;

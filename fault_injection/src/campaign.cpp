@@ -10,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "hehpa/emulator/parameters.h"
+#include "hehpa/emulator/random.h"
 #include "hehpa/fault_injection/injector.h"
 #include "yaml_reader.h"
 
@@ -268,7 +269,7 @@ static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t
   if (spec.random) {
     for (std::size_t a = 0; a < spec.axes.size(); ++a) {
       const CampaignAxis& axis = spec.axes[a];
-      const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+      const double u = UniformDouble(rng);
       chosen[a] = axis.is_range ? RangeValue(axis, u)
                                 : axis.values[std::min(axis.values.size() - 1, static_cast<std::size_t>(u * axis.values.size()))];
     }

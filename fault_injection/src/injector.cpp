@@ -7,6 +7,7 @@
 
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
+#include "hehpa/emulator/random.h"
 #include "hehpa/emulator/sensors.h"
 
 namespace hehpa::faults {
@@ -20,13 +21,6 @@ std::int64_t StepAt(double t_s, std::int64_t step_ns) {
   return std::llround(t_s * 1e9 / static_cast<double>(step_ns));
 }
 
-// Uniform in [0, 1) from the top 53 bits: the same numbers on every platform.
-double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
-double Gaussian(std::mt19937_64& rng) {
-  const double u1 = Uniform(rng), u2 = Uniform(rng);
-  return std::sqrt(-2.0 * std::log(1.0 - u1)) * std::cos(2.0 * kPi * u2);
-}
 
 // One pulse of force, acting over the steps [start, end).
 struct Pulse {
@@ -78,13 +72,6 @@ StepWindow ToSteps(const Fault& fault, std::int64_t step_ns) {
   StepWindow w{StepAt(fault.start_s, step_ns), StepAt(fault.end_s, step_ns)};
   if (w.end <= w.start) w.end = w.start + 1;  // shorter than a step: it acts for one step
   return w;
-}
-
-std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream) {
-  std::uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (stream + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
 }
 
 // A parameter change: `apply` writes the level (0 nominal .. 1 fully faulted) into the parameters.
@@ -161,8 +148,8 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
         case Shape::kRandom: {
           std::mt19937_64 rng(StreamSeed(scenario_.seed, i));
           for (int n = 0; n < d->count; ++n) {
-            const double t = f.start_s + Uniform(rng) * (f.end_s - f.start_s - d->width_s);
-            const double amplitude = d->amplitude_min_N + Uniform(rng) * (d->amplitude_N - d->amplitude_min_N);
+            const double t = f.start_s + UniformDouble(rng) * (f.end_s - f.start_s - d->width_s);
+            const double amplitude = d->amplitude_min_N + UniformDouble(rng) * (d->amplitude_N - d->amplitude_min_N);
             add({steps_of(t), std::min(steps_of(t + d->width_s), w.end)}, amplitude, d->rise_s, false);
           }
           break;
@@ -324,9 +311,9 @@ std::uint32_t FaultInjector::ApplySensorFaults(std::int64_t k, PlantMeasurement&
         if (k == s.steps.start) s.stuck = std::isnan(s.spec.value) ? value : s.spec.value;
         value = s.stuck;
         break;
-      case SensorFaultMode::kNoise: value += s.spec.sigma * Gaussian(s.rng); break;
+      case SensorFaultMode::kNoise: value += s.spec.sigma * StandardGaussian(s.rng); break;
       case SensorFaultMode::kSpikes: {
-        const double u = Uniform(s.rng), sign = Uniform(s.rng) < 0.5 ? -1.0 : 1.0;
+        const double u = UniformDouble(s.rng), sign = UniformDouble(s.rng) < 0.5 ? -1.0 : 1.0;
         if (u < s.spec.probability) value += sign * s.spec.amplitude;
         break;
       }

@@ -29,7 +29,6 @@ class SensorBank {
     double held = 0;
     std::vector<double> history;  // ring of the held value over the last latency+1 steps
   };
-  double Gaussian(Channel& channel);
   SensorParameters parameters_;
   std::vector<Channel> channels_;
 };

@@ -39,8 +39,6 @@ struct StepWindow {
 };
 StepWindow ToSteps(const Fault& fault, std::int64_t step_ns);
 
-/// Independent random streams from one seed (splitmix64).
-std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream);
 
 class FaultInjector {
  public:

@@ -15,6 +15,7 @@
 #include <random>
 #include <vector>
 
+#include "hehpa/emulator/random.h"
 #include "hehpa/io_bridge/links.h"
 
 namespace hehpa::bus {
@@ -63,7 +64,7 @@ class BusFaultGate {
     std::uint64_t order;
     Action action;
   };
-  double Uniform() { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; }
+  double Uniform() { return UniformDouble(rng_); }
   bool Applies(const BusFaultRule& rule, FaultedMessage message) const;
 
   std::vector<BusFaultRule> rules_;
