@@ -457,7 +457,7 @@ json ExecuteCampaignRun(const faults::CampaignSpec& spec, const faults::Campaign
   for (const std::string& o : run.overrides) ApplyParameterOverride(set, o);
   if (spec.duration_s) set.scenario.t_end = *spec.duration_s;
   ValidateParameterSet(set);
-  const faults::Scenario scenario = faults::ParseScenario(run.scenario_yaml, spec.origin + ": run " + std::to_string(run.index));
+  const faults::Scenario& scenario = run.scenario;
   if (scenario.HasBusFaults()) {
     throw ConfigError(spec.origin + ": bus faults need a transport; campaign runs are in-process (use run --scenario)");
   }
@@ -566,9 +566,10 @@ int RunCampaign(const CampaignOptions& options) {
     if (options.replay >= total) {
       throw ConfigError("--replay " + std::to_string(options.replay) + ": the campaign has runs 0 to " + std::to_string(total - 1));
     }
-    const json line = ExecuteCampaignRun(spec, faults::MaterializeRun(spec, options.replay), (dir / "trace.csv").string());
+    const faults::CampaignRun run = faults::MaterializeRun(spec, options.replay);
+    const json line = ExecuteCampaignRun(spec, run, (dir / "trace.csv").string());
     cli::WriteJsonFile(dir / "result.json", line);
-    cli::WriteTextFile(dir / "scenario.yaml", faults::MaterializeRun(spec, options.replay).scenario_yaml);
+    cli::WriteTextFile(dir / "scenario.yaml", run.scenario_yaml);
     std::cout << line.dump(1) << "\n  trace " << (dir / "trace.csv").string() << "\n";
     if (options.plots) RenderPlots((dir / "plots").string(), {{"run " + std::to_string(options.replay), (dir / "trace.csv").string()}});
     return Failed(line) ? kExitCampaignFailures : kExitSuccess;

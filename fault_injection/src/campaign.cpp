@@ -34,18 +34,6 @@ std::string Digest(const std::string& text) {
   return out;
 }
 
-std::string ReadText(const std::string& path, const std::string& what) {
-  std::error_code error;
-  if (fs::exists(path, error) && !fs::is_regular_file(path, error)) {
-    throw ConfigError(what + " '" + path + "': not a regular file");
-  }
-  std::ifstream in(path);
-  if (!in) throw ConfigError(what + " '" + path + "': cannot be read: " + std::strerror(errno));
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 std::string Resolve(const std::string& base_dir, const std::string& file) {
   if (file.empty() || fs::path(file).is_absolute() || base_dir.empty()) return file;
   return (fs::path(base_dir) / file).lexically_normal().string();
@@ -156,7 +144,7 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   if (has_file && has_inline) r.Fail("give 'scenario' (a file) or 'faults' (inline), not both");
   if (has_file) {
     const std::string file = Resolve(base_dir, r.Scalar("scenario"));
-    spec.scenario_yaml = ReadText(file, "scenario");
+    spec.scenario_yaml = detail::ReadTextFile(file, "scenario");
     ParseScenario(spec.scenario_yaml, "scenario '" + file + "'");  // its own errors, named by its file
   } else {
     YAML::Node scenario;
@@ -230,7 +218,7 @@ CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& 
 }
 
 CampaignSpec LoadCampaignSpec(const std::string& path) {
-  const std::string text = ReadText(path, "campaign spec");
+  const std::string text = detail::ReadTextFile(path, "campaign spec");
   CampaignSpec spec = ParseCampaignSpec(text, "campaign spec '" + path + "'", fs::path(path).parent_path().string());
   spec.path = path;
   return spec;
@@ -311,12 +299,12 @@ static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t
   YAML::Emitter out;
   out << scenario;
   run.scenario_yaml = out.c_str();
-  const Scenario parsed = ParseScenario(run.scenario_yaml, where + " (" + [&] {
+  run.scenario = ParseScenario(run.scenario_yaml, where + " (" + [&] {
     std::string v;
     for (const auto& [p, x] : run.values) v += (v.empty() ? "" : ", ") + p + "=" + x;
     return v;
   }() + ")");
-  run.seed = parsed.seed;
+  run.seed = run.scenario.seed;
   ParameterSet probe = ReferenceParameters();
   for (std::size_t i = spec.overrides.size(); i < run.overrides.size(); ++i) {
     ApplyParameterOverride(probe, run.overrides[i]);

@@ -394,15 +394,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& origin) 
 }
 
 Scenario LoadScenario(const std::string& path) {
-  std::error_code error;
-  if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error)) {
-    throw ConfigError("scenario file '" + path + "': not a regular file");
-  }
-  std::ifstream in(path);
-  if (!in) throw ConfigError("scenario file '" + path + "': cannot be read: " + std::strerror(errno));
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseScenario(text.str(), "scenario '" + path + "'");
+  return ParseScenario(detail::ReadTextFile(path, "scenario file"), "scenario '" + path + "'");
 }
 
 std::string_view ToString(Shape shape) { return NameOf(shape); }

@@ -4,6 +4,11 @@
 // and the value.
 
 #include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -19,6 +24,20 @@
 #include "hehpa/fault_injection/scenario.h"
 
 namespace hehpa::faults::detail {
+
+// The whole of a scenario or campaign file; `what` names it in errors ("scenario file"). A FIFO or a
+// device is refused rather than read forever.
+inline std::string ReadTextFile(const std::string& path, const std::string& what) {
+  std::error_code error;
+  if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error)) {
+    throw ConfigError(what + " '" + path + "': not a regular file");
+  }
+  std::ifstream in(path);
+  if (!in) throw ConfigError(what + " '" + path + "': cannot be read: " + std::strerror(errno));
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
 
 // The fallback of a required key.
 constexpr double kRequired() { return std::numeric_limits<double>::quiet_NaN(); }

@@ -26,6 +26,8 @@
 #include <utility>
 #include <vector>
 
+#include "hehpa/fault_injection/scenario.h"
+
 namespace hehpa::faults {
 
 struct CampaignAxis {
@@ -77,6 +79,7 @@ struct CampaignRun {
   bool disturbance = false;
   std::vector<std::string> overrides;
   std::string scenario_yaml;
+  Scenario scenario;  ///< scenario_yaml, parsed and validated
   std::uint64_t seed = 1;
 };
 
