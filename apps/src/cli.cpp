@@ -228,12 +228,12 @@ std::vector<bus::BusFaultRule> BusFaultRules(const faults::Scenario& scenario, s
     bus::BusFaultRule r;
     r.fault = static_cast<int>(&f - scenario.faults.data());
     if (f.bus_trigger) {  // waits for its FaultCommand
-      r.duration_steps = w.end == std::numeric_limits<std::int64_t>::max() ? w.end : w.end - w.start;
+      r.duration_steps = w.end == faults::kNeverStep ? w.end : w.end - w.start;
     }
     r.message = static_cast<bus::FaultedMessage>(b->message);
     r.kind = static_cast<bus::BusFaultKind>(b->mode);
-    r.start_step = f.bus_trigger ? std::numeric_limits<std::int64_t>::max() : w.start;
-    r.end_step = f.bus_trigger ? std::numeric_limits<std::int64_t>::max() : w.end;
+    r.start_step = f.bus_trigger ? faults::kNeverStep : w.start;
+    r.end_step = f.bus_trigger ? faults::kNeverStep : w.end;
     r.probability = b->probability;
     r.burst = b->burst;
     r.delay_ns = static_cast<std::int64_t>(std::llround(b->delay_s * 1e9));

@@ -86,6 +86,9 @@ SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& co
   TraceRow row;
   constexpr int kMaxOverrunEvents = 20;  // the count is in the statistics; the log keeps the first ones
   int overrun_events = 0;
+  const auto take_fault_events = [&] {
+    for (faults::FaultEvent& e : injector->TakeEvents()) result.events.push_back({e.t, e.step, std::move(e.text)});
+  };
   const auto take_events = [&] {
     for (SessionEvent& e : driver.TakeEvents()) result.events.push_back(std::move(e));
   };
@@ -112,7 +115,7 @@ SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& co
         }
       }
       driver.SetFaultState(row.faults, dropped);
-      for (faults::FaultEvent& e : injector->TakeEvents()) result.events.push_back({e.t, e.step, std::move(e.text)});
+      take_fault_events();
     }
     row.valves = driver.Drive(k, row.t, row.measurement, row.reference, row.targets);
     runtime.SetValveInputs(row.valves);
@@ -121,7 +124,7 @@ SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& co
     for (const bus::FaultCommand& command : driver.TakeFaultCommands()) {
       if (injector) {
         injector->Trigger(command.fault, command.start, k + 1);
-        for (faults::FaultEvent& e : injector->TakeEvents()) result.events.push_back({e.t, e.step, std::move(e.text)});
+        take_fault_events();
       } else {
         result.events.push_back({row.t, k, "fault command for fault " + std::to_string(command.fault) +
                                                " ignored: the run has no --scenario"});

@@ -14,10 +14,9 @@ namespace hehpa::faults {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
 
 std::int64_t StepAt(double t_s, std::int64_t step_ns) {
-  if (!std::isfinite(t_s)) return kNever;
+  if (!std::isfinite(t_s)) return kNeverStep;
   return std::llround(t_s * 1e9 / static_cast<double>(step_ns));
 }
 
@@ -122,7 +121,7 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
   }
   const double step_s = static_cast<double>(step_ns) / 1e9;
   const auto steps_of = [&](double seconds) { return StepAt(seconds, step_ns); };
-  const auto time_of = [&](std::int64_t k) { return k == kNever ? kForever : TimeOfStep(k, step_ns); };
+  const auto time_of = [&](std::int64_t k) { return k == kNeverStep ? kForever : TimeOfStep(k, step_ns); };
   const PlantParameters p0 = nominal.plant;
   for (std::size_t i = 0; i < scenario_.faults.size(); ++i) {
     const Fault& f = scenario_.faults[i];
@@ -207,16 +206,16 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
   // A bus-triggered fault is scheduled as if it started at step 0, and waits, inactive, for its
   // trigger.
   for (std::size_t i = 0; i < scenario_.faults.size(); ++i) {
-    if (scenario_.faults[i].bus_trigger) SetWindow(i, StepWindow{kNever, kNever});
+    if (scenario_.faults[i].bus_trigger) SetWindow(i, StepWindow{kNeverStep, kNeverStep});
   }
 }
 
 void FaultInjector::SetWindow(std::size_t fault, StepWindow w) {
   windows_[fault] = w;
-  const std::int64_t shift = w.start == kNever ? 0 : w.start - nominal_windows_[fault].start;
+  const std::int64_t shift = w.start == kNeverStep ? 0 : w.start - nominal_windows_[fault].start;
   const auto moved = [&](StepWindow scheduled) {
-    if (w.start == kNever) return StepWindow{kNever, kNever};
-    StepWindow m{scheduled.start + shift, scheduled.end == kNever ? kNever : scheduled.end + shift};
+    if (w.start == kNeverStep) return StepWindow{kNeverStep, kNeverStep};
+    StepWindow m{scheduled.start + shift, scheduled.end == kNeverStep ? kNeverStep : scheduled.end + shift};
     m.end = std::min(m.end, w.end);
     return m;
   };
@@ -229,11 +228,11 @@ void FaultInjector::SetWindow(std::size_t fault, StepWindow w) {
   for (Pulse& p : force_->pulses) {
     if (p.fault != fault) continue;
     p.steps = moved(p.scheduled);
-    if (p.steps.start != kNever) {
+    if (p.steps.start != kNeverStep) {
       p.t0 = TimeOfStep(p.steps.start, step_ns_);
       // A pulse cut short by a stop keeps its shape's length (it is truncated, not squeezed).
-      const std::int64_t scheduled_end = p.scheduled.end == kNever ? kNever : p.scheduled.end + shift;
-      p.t1 = scheduled_end == kNever ? kForever : TimeOfStep(scheduled_end, step_ns_);
+      const std::int64_t scheduled_end = p.scheduled.end == kNeverStep ? kNeverStep : p.scheduled.end + shift;
+      p.t1 = scheduled_end == kNeverStep ? kForever : TimeOfStep(scheduled_end, step_ns_);
     }
   }
 }
@@ -248,8 +247,8 @@ bool FaultInjector::Trigger(int fault, bool start, std::int64_t k) {
   const auto i = static_cast<std::size_t>(fault);
   const StepWindow nominal = nominal_windows_[i];
   if (start) {
-    SetWindow(i, {k, nominal.end == kNever ? kNever : k + (nominal.end - nominal.start)});
-  } else if (windows_[i].start != kNever) {
+    SetWindow(i, {k, nominal.end == kNeverStep ? kNeverStep : k + (nominal.end - nominal.start)});
+  } else if (windows_[i].start != kNeverStep) {
     SetWindow(i, {windows_[i].start, std::min(windows_[i].end, std::max(k, windows_[i].start))});
   }
   events_.push_back({k, t, std::string("fault command: ") + (start ? "start " : "stop ") + scenario_.faults[i].name});

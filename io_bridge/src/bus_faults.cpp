@@ -197,10 +197,10 @@ class FaultyCanController final : public CanController {
   void Stop() override { inner_->Stop(); }
   SendStatus Send(const CanFrame& frame) override {
     SendErrorFrames();
-    SendStatus status = SendStatus::kSent;
+    // The frame may go later or not at all: the inner controller counts what it really sends.
     gate_.Submit(KindOfFrame(frame.id), [this, frame] { inner_->Send(frame); },
                  [this, frame] { inner_->Send(Corrupted(frame)); });
-    return status;
+    return SendStatus::kSent;
   }
   void AddFrameHandler(FrameHandler handler) override { handlers_.push_back(std::move(handler)); }
   int Poll(std::chrono::microseconds timeout) override {

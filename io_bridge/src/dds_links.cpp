@@ -322,12 +322,12 @@ void Corrupt(hehpa_msg_dds__ValveCommand_& s) { s.u_s = std::nan(""); }
 }  // namespace
 
 template <class T>
-void DdsPlantLink::Emit(int kind, std::int32_t writer, const T& sample) {
+void DdsPlantLink::Emit(FaultedMessage kind, std::int32_t writer, const T& sample) {
   if (gate_ == nullptr) {
     dds_->Write(writer, sample);
     return;
   }
-  gate_->Submit(static_cast<FaultedMessage>(kind), [this, writer, sample] { dds_->Write(writer, sample); },
+  gate_->Submit(kind, [this, writer, sample] { dds_->Write(writer, sample); },
                 [this, writer, sample] {
                   T damaged = sample;
                   Corrupt(damaged);
@@ -347,7 +347,7 @@ void DdsPlantLink::SendMeasurement(std::uint32_t step, const PlantMeasurement& y
     s.*f.sample = q.*f.measurement;
   }
   s.counter = sensors_counter_++;
-  Emit(static_cast<int>(FaultedMessage::kSensors), dds_->sensors, s);
+  Emit(FaultedMessage::kSensors, dds_->sensors, s);
 }
 
 void DdsPlantLink::SendStatus(const PlantStatus& status) {
@@ -359,7 +359,7 @@ void DdsPlantLink::SendStatus(const PlantStatus& status) {
   s.watchdog_tripped = status.watchdog_tripped;
   s.overrun = status.overrun;
   s.fault_active = status.fault_active;
-  Emit(static_cast<int>(FaultedMessage::kStatus), dds_->status, s);
+  Emit(FaultedMessage::kStatus, dds_->status, s);
 }
 
 void DdsPlantLink::SendDiagnostics(std::uint64_t overruns) {
@@ -372,7 +372,7 @@ void DdsPlantLink::SendDiagnostics(std::uint64_t overruns) {
   s.rejected_range = saturate(rejections_[RejectReason::kOutOfRange]);
   s.rejected_unknown_id = saturate(rejections_[RejectReason::kUnknownId]);
   s.overruns = saturate(overruns);
-  Emit(static_cast<int>(FaultedMessage::kStatus), dds_->diagnostics, s);
+  Emit(FaultedMessage::kStatus, dds_->diagnostics, s);
 }
 
 void DdsPlantLink::Take(PlantInbox& inbox) {

@@ -10,6 +10,7 @@
 //   pad wear: the plant's mu_d0 (and optionally V_B) change; the controller keeps its nominal copy.
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -30,6 +31,9 @@ struct FaultEvent {
   double t = 0;
   std::string text;  ///< "start faults[0] (disturbance half_sine)"
 };
+
+/// A window bound that is never reached: a fault without an end, or one still waiting for its trigger.
+inline constexpr std::int64_t kNeverStep = std::numeric_limits<std::int64_t>::max();
 
 /// The first and last step of a fault: it acts at steps start <= k < end.
 struct StepWindow {

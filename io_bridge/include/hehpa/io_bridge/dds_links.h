@@ -45,6 +45,7 @@
 #include <string>
 #include <vector>
 
+#include "hehpa/io_bridge/bus_faults.h"
 #include "hehpa/io_bridge/dds_options.h"
 #include "hehpa/io_bridge/links.h"
 
@@ -80,7 +81,7 @@ class DdsPlantLink final : public PlantLink {
  private:
   void Take(PlantInbox& inbox);
   template <class T>
-  void Emit(int kind, std::int32_t writer, const T& sample);  // writer: a dds_entity_t
+  void Emit(FaultedMessage kind, std::int32_t writer, const T& sample);  // writer: a dds_entity_t
   BusFaultGate* gate_ = nullptr;
   std::optional<ValveInputs> gated_command_;  ///< a command the fault gate let through
   DdsOptions options_;
