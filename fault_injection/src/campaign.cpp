@@ -44,7 +44,7 @@ std::pair<double, std::string> SplitNumber(const std::string& raw, const MapRead
   const std::string text = detail::Trim(raw);
   std::size_t split = 0;
   while (split < text.size() && !std::isspace(static_cast<unsigned char>(text[split]))) ++split;
-  const auto number = detail::ParseNumberText(std::string_view(text).substr(0, split));
+  const auto number = ParseNumber(std::string_view(text).substr(0, split));
   if (!number || !std::isfinite(*number)) r.Fail(what + ": '" + text + "' is not a finite number");
   return {*number, detail::Trim(text.substr(split))};
 }

@@ -82,7 +82,6 @@ const std::map<std::string, std::pair<std::string, double>>& UnitTable() {
 }
 
 using detail::MapReader;
-using detail::ParseNumberText;
 using detail::Trim;
 
 template <class E>
@@ -303,7 +302,7 @@ double ParseQuantity(const std::string& raw, const std::string& si_unit, const s
   }
   std::size_t split = 0;
   while (split < text.size() && !std::isspace(static_cast<unsigned char>(text[split]))) ++split;
-  const auto number = ParseNumberText(std::string_view(text).substr(0, split));
+  const auto number = ParseNumber(std::string_view(text).substr(0, split));
   if (!number) throw ConfigError(where + " expects a number with an optional unit, got '" + text + "'");
   if (!std::isfinite(*number)) throw ConfigError(where + " = " + text + " is not finite");
   std::string unit = Trim(text.substr(split));

@@ -42,14 +42,6 @@ inline std::string ReadTextFile(const std::string& path, const std::string& what
 // The fallback of a required key.
 constexpr double kRequired() { return std::numeric_limits<double>::quiet_NaN(); }
 
-inline std::optional<double> ParseNumberText(std::string_view text) {
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  double value = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || end != text.data() + text.size() || text.empty()) return std::nullopt;
-  return value;
-}
-
 inline std::string Trim(std::string s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.erase(s.begin());
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
