@@ -23,6 +23,7 @@ hehpa_add_test(integrator_test hehpa::apps SUNDIALS::arkode_static SUNDIALS::nve
 hehpa_add_test(controller_test hehpa::apps)
 hehpa_add_test(profiles_test hehpa::profiles)
 hehpa_add_test(cli_test nlohmann_json::nlohmann_json)
+hehpa_add_test(golden_test nlohmann_json::nlohmann_json)
 hehpa_add_test(codec_test hehpa::io_bridge)
 hehpa_add_test(dbc_test hehpa::io_bridge)
 hehpa_add_test(protocol_test hehpa::apps SOURCES link_cases.cpp)
