@@ -146,7 +146,9 @@ TEST(GoldenTest, EveryListedRunWritesTheRecordedBytes) {
       ASSERT_TRUE(fs::exists(path)) << c.name << ": no " << file;
       const std::string digest = Sha256(Canonical(path, src, out));
       recorded << " " << file << "=" << digest;
-      if (record == nullptr) EXPECT_EQ(digest, expected) << c.name << ": " << file << " changed";
+      if (record == nullptr) {
+        EXPECT_EQ(digest, expected) << c.name << ": " << file << " changed";
+      }
     }
     recorded << "\n";
   }
