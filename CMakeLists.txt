@@ -26,12 +26,15 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(CycloneDDS 0.10 REQUIRED)
 
-# Dependencies point inward: apps -> {controller_ref, profiles, io_bridge, fault_injection} -> emulator.
+# Modules, dependencies pointing inward only (docs/architecture.md; scripts/check-layering.sh checks
+# the includes): apps -> campaign -> hil -> {fault_injection, io_bridge, controller_ref, profiles} -> emulator.
 add_subdirectory(emulator)
 add_subdirectory(io_bridge)
 add_subdirectory(fault_injection)
 add_subdirectory(profiles)
 add_subdirectory(controller_ref)
+add_subdirectory(hil)
+add_subdirectory(campaign)
 add_subdirectory(apps)
 
 if(HEHPA_BUILD_TESTS)

@@ -1,28 +1,30 @@
-# hehpa_apps: runs, traces, summaries, plots and the command line; hehpa-emu is a thin main over it.
+# SPDX-License-Identifier: Apache-2.0
+# hehpa_apps: the front door: one file per subcommand of hehpa-emu, hehpa-ctrl's command line, the
+# run outputs (trace, summary, terminal report) and the plots; hehpa-emu is a thin main over it.
 hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/plot_trace_script.cpp"
-                 "${CMAKE_CURRENT_SOURCE_DIR}/plot/plot_trace.py" PlotTraceScript)
+                 "${CMAKE_CURRENT_SOURCE_DIR}/plot/plot_trace.py" PlotTraceScript NAMESPACE hehpa::apps::embedded)
 hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/plot_campaign_script.cpp"
-                 "${CMAKE_CURRENT_SOURCE_DIR}/plot/plot_campaign.py" PlotCampaignScript)
+                 "${CMAKE_CURRENT_SOURCE_DIR}/plot/plot_campaign.py" PlotCampaignScript NAMESPACE hehpa::apps::embedded)
 
 add_library(hehpa_apps
-  src/session.cpp
-  src/async_sink.cpp
-  src/bus_driver.cpp
-  src/controller_node.cpp
-  src/trace.cpp
-  src/plots.cpp
   src/cli_common.cpp
-  src/cli.cpp
-  src/ctrl_cli.cpp
-  src/campaign.cpp
+  src/run_outputs.cpp
+  src/hehpa_emu.cpp
+  src/sim_command.cpp
+  src/run_command.cpp
+  src/params_command.cpp
+  src/bench_command.cpp
+  src/bus_load_command.cpp
+  src/contract_commands.cpp
+  src/campaign_commands.cpp
+  src/hehpa_ctrl.cpp
+  src/plots.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/plot_trace_script.cpp"
   "${CMAKE_CURRENT_BINARY_DIR}/plot_campaign_script.cpp")
 add_library(hehpa::apps ALIAS hehpa_apps)
-target_include_directories(hehpa_apps PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-find_package(Threads REQUIRED)
-target_link_libraries(hehpa_apps PUBLIC hehpa::controller_ref hehpa::profiles hehpa::io_bridge hehpa::fault_injection
-                                 Threads::Threads
-                                 PRIVATE CLI11::CLI11)
+target_include_directories(hehpa_apps PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
+                                      PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+target_link_libraries(hehpa_apps PUBLIC hehpa::campaign PRIVATE CLI11::CLI11)
 
 # hehpa-emu is static: it starts in a third of the time of a dynamic executable that loads Cyclone
 # DDS and its dependencies (7 ms against 20 ms for a one-step run), which counts when campaigns start

@@ -1,28 +1,38 @@
+// SPDX-License-Identifier: Apache-2.0
 // Google Benchmark for the closed-loop step and its parts: right-hand side, Jacobian, controller,
 // one integrator step, one closed-loop step, the whole 0.1 s scenario. Percentiles of the step
 // (which Google Benchmark does not report) come from `hehpa-emu bench`.
 #include <benchmark/benchmark.h>
 
-#include "hehpa/apps/session.h"
+#include "hehpa/hil/session.h"
 #include "hehpa/controller_ref/reference_controller.h"
 #include "hehpa/emulator/plant_runtime.h"
 
 namespace hehpa {
 namespace {
 
-PlantState TypicalState(const ParameterSet& set) {
-  PlantState x = InitialState(set.plant, set.scenario);
-  x[kPistonVelocity] = 0.3;
-  x[kServoSpoolPosition] = 2e-5;
-  x[kBrakeChamberPressure] = 45e5;
+using controller_ref::ControllerKind;
+using controller_ref::DesignReferenceController;
+using controller_ref::ReferenceControllerState;
+using controller_ref::StepReferenceController;
+using hil::ControllerSource;
+using hil::SessionConfig;
+using hil::SessionResult;
+using profiles::SinusoidProfile;
+
+emulator::PlantState TypicalState(const emulator::ParameterSet& set) {
+  emulator::PlantState x = emulator::InitialState(set.plant, set.scenario);
+  x[emulator::kPistonVelocity] = 0.3;
+  x[emulator::kServoSpoolPosition] = 2e-5;
+  x[emulator::kBrakeChamberPressure] = 45e5;
   return x;
 }
 
 void BM_RightHandSide(benchmark::State& state) {
-  const ParameterSet set = ReferenceParameters();
-  const PlantModel model(set.plant);
-  PlantState x = TypicalState(set);
-  const PlantInputs u{{1.0, 5.0}, 100.0};
+  const emulator::ParameterSet set = emulator::ReferenceParameters();
+  const emulator::PlantModel model(set.plant);
+  emulator::PlantState x = TypicalState(set);
+  const emulator::PlantInputs u{{1.0, 5.0}, 100.0};
   for (auto _ : state) {
     benchmark::DoNotOptimize(x);
     benchmark::DoNotOptimize(model.Derivatives(0, x, u));
@@ -31,9 +41,9 @@ void BM_RightHandSide(benchmark::State& state) {
 BENCHMARK(BM_RightHandSide);
 
 void BM_Jacobian(benchmark::State& state) {
-  const ParameterSet set = ReferenceParameters();
-  const PlantModel model(set.plant);
-  PlantState x = TypicalState(set);
+  const emulator::ParameterSet set = emulator::ReferenceParameters();
+  const emulator::PlantModel model(set.plant);
+  emulator::PlantState x = TypicalState(set);
   for (auto _ : state) {
     benchmark::DoNotOptimize(x);
     benchmark::DoNotOptimize(model.Jacobian(0, x, {}));
@@ -42,10 +52,10 @@ void BM_Jacobian(benchmark::State& state) {
 BENCHMARK(BM_Jacobian);
 
 void BM_ControllerStep(benchmark::State& state) {
-  const ParameterSet set = ReferenceParameters();
+  const emulator::ParameterSet set = emulator::ReferenceParameters();
   const auto design = DesignReferenceController(ControllerKind::kFtsmc, set.controller, set.plant);
-  const PlantState x = TypicalState(set);
-  const PlantMeasurement y = IdealMeasurement(x, PlantModel(set.plant).Outputs(0, x, {}));
+  const emulator::PlantState x = TypicalState(set);
+  const emulator::PlantMeasurement y = emulator::IdealMeasurement(x, emulator::PlantModel(set.plant).Outputs(0, x, {}));
   const SinusoidProfile profile(set.scenario);
   ReferenceControllerState controller;
   double t = 0;
@@ -59,8 +69,8 @@ BENCHMARK(BM_ControllerStep);
 
 // One 100 us I/O step of the plant alone with a changing input (one CVODE restart each), open loop.
 void BM_IntegratorStep(benchmark::State& state) {
-  const ParameterSet set = ReferenceParameters();
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  const emulator::ParameterSet set = emulator::ReferenceParameters();
+  emulator::PlantRuntime runtime(set.plant, set.solver, 100'000, emulator::InitialState(set.plant, set.scenario));
   std::int64_t k = 0;
   for (auto _ : state) {
     runtime.SetValveInputs({0.5 * ((k++ % 40) < 20 ? 1 : -1) + 1e-3 * static_cast<double>(k % 7), 5.0});
@@ -73,13 +83,13 @@ BENCHMARK(BM_IntegratorStep);
 
 // The whole closed-loop 0.1 s scenario (sine, FTSMC, disturbance): 1000 closed-loop steps, no trace.
 void BM_ClosedLoopScenario(benchmark::State& state) {
-  const ParameterSet set = ReferenceParameters();
+  const emulator::ParameterSet set = emulator::ReferenceParameters();
   const SinusoidProfile profile(set.scenario);
   SessionConfig config;
   long cvode_steps = 0;
   for (auto _ : state) {
-    InProcessControllerDriver driver(ControllerKind::kFtsmc, set, config.step_ns);
-    const SessionResult result = RunSession(set, config, profile, driver, {});
+    ControllerSource driver(ControllerKind::kFtsmc, set, config.step_ns);
+    const SessionResult result = hil::RunSession(set, config, profile, driver, {});
     cvode_steps = result.solver.steps;
     if (result.solver_failed) state.SkipWithError("solver failure");
   }

@@ -1,14 +1,14 @@
-# hehpa_embed_file(<output.cpp> <input file> <C++ function name> [NAMESPACE <ns>])
-# Generates a translation unit defining `std::string_view <ns>::<name>()` (ns defaults to
-# hehpa::embedded) that returns the file's bytes, so the
-# binaries carry their data (reference parameters, plot script) and need no source tree at run time.
+# hehpa_embed_file(<output.cpp> <input file> <C++ function name> NAMESPACE <ns>)
+# Generates a translation unit defining `std::string_view <ns>::<name>()` that returns the file's
+# bytes, so the binaries carry their data (reference parameters, bus schema, plot scripts) and need
+# no source tree at run time. <ns> is the embedding module's, e.g. hehpa::emulator::embedded.
 # configure_file() makes CMake re-run, and the file regenerate, whenever the input changes.
 function(hehpa_embed_file output input function_name)
   cmake_parse_arguments(EMBED "" "NAMESPACE" "" ${ARGN})
-  set(HEHPA_EMBED_NAMESPACE "hehpa::embedded")
-  if(EMBED_NAMESPACE)
-    set(HEHPA_EMBED_NAMESPACE "${EMBED_NAMESPACE}")
+  if(NOT EMBED_NAMESPACE)
+    message(FATAL_ERROR "hehpa_embed_file(${function_name}): NAMESPACE is required")
   endif()
+  set(HEHPA_EMBED_NAMESPACE "${EMBED_NAMESPACE}")
   file(READ "${input}" HEHPA_EMBED_CONTENT HEX)
   string(LENGTH "${HEHPA_EMBED_CONTENT}" _hex_length)
   math(EXPR _byte_count "${_hex_length} / 2")

@@ -1,6 +1,7 @@
 # hehpa_emulator: the pure plant model, its parameters, the CVODE integrator and the fixed-step runtime.
 hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
-                 "${PROJECT_SOURCE_DIR}/profiles/params/hehpa_reference.json" ReferenceParametersJson)
+                 "${PROJECT_SOURCE_DIR}/profiles/params/hehpa_reference.json" ReferenceParametersJson
+                 NAMESPACE hehpa::emulator::embedded)
 
 add_library(hehpa_emulator
   src/parameters.cpp
@@ -8,6 +9,8 @@ add_library(hehpa_emulator
   src/plant_integrator.cpp
   src/plant_runtime.cpp
   src/sensors.cpp
+  src/step_clock.cpp
+  src/waveforms.cpp
   src/realtime.cpp
   src/eigen_dense_solver.cpp
   src/fast_serial_vector.cpp

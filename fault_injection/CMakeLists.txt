@@ -2,7 +2,7 @@
 add_library(hehpa_fault_injection
   src/scenario.cpp
   src/injector.cpp
-  src/campaign.cpp)
+  src/campaign_spec.cpp)
 add_library(hehpa::fault_injection ALIAS hehpa_fault_injection)
 target_include_directories(hehpa_fault_injection PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 # yaml-cpp's archive, so hehpa-emu stays one static executable (Debian's CMake package names only the

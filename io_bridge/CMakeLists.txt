@@ -2,10 +2,10 @@
 # the HEHPA protocol endpoints, the CAN transports (SocketCAN, in-memory loopback, candump logging) and
 # the DDS transport (Cyclone DDS, C types from hehpa.idl by idlc).
 hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/bus_schema_json.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/bus_schema.json"
-                 BusSchemaJson NAMESPACE hehpa::bus::embedded)
+                 BusSchemaJson NAMESPACE hehpa::io_bridge::embedded)
 hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/dds_loopback_config.cpp"
                  "${CMAKE_CURRENT_SOURCE_DIR}/dds/cyclonedds-loopback.xml" LoopbackDdsConfigXml
-                 NAMESPACE hehpa::bus::embedded)
+                 NAMESPACE hehpa::io_bridge::embedded)
 
 
 add_library(hehpa_io_bridge
@@ -19,7 +19,7 @@ add_library(hehpa_io_bridge
   src/socketcan.cpp
   src/can_log.cpp
   src/bus_load.cpp
-  src/bus_faults.cpp
+  src/message_gate.cpp
   src/dds_options.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/bus_schema_json.cpp"
   "${CMAKE_CURRENT_BINARY_DIR}/dds_loopback_config.cpp")

@@ -1,7 +1,8 @@
 // The asynchronous trace sink delivers every row, in order, from another thread.
 #include <gtest/gtest.h>
 
-#include "hehpa/apps/async_sink.h"
+#include "hehpa/hil/async_sink.h"
+#include "test_support.h"
 
 namespace hehpa {
 namespace {

@@ -15,9 +15,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "hehpa/apps/campaign.h"
+#include "hehpa/campaign/campaign.h"
 #include "hehpa/emulator/errors.h"
-#include "hehpa/fault_injection/campaign.h"
+#include "hehpa/fault_injection/campaign_spec.h"
 #include "hehpa/fault_injection/scenario.h"
 #include "test_support.h"
 
@@ -43,7 +43,7 @@ acceptance:
 
 std::string ErrorOf(const std::string& yaml) {
   try {
-    faults::ParseCampaignSpec(yaml, "c.yaml", "");
+    fault_injection::ParseCampaignSpec(yaml, "c.yaml", "");
   } catch (const ConfigError& e) {
     return e.what();
   }
@@ -51,17 +51,17 @@ std::string ErrorOf(const std::string& yaml) {
 }
 
 TEST(CampaignSpecTest, GridCrossesTheAxesLastFastest) {
-  const faults::CampaignSpec spec = faults::ParseCampaignSpec(kGridSpec, "c.yaml", "");
-  ASSERT_EQ(faults::RunCount(spec), 18);
-  const faults::CampaignRun run = faults::MaterializeRun(spec, 7);
+  const fault_injection::CampaignSpec spec = fault_injection::ParseCampaignSpec(kGridSpec, "c.yaml", "");
+  ASSERT_EQ(fault_injection::RunCount(spec), 18);
+  const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, 7);
   // Index 7: mu_d digit 7 / 6 = 1, ramp digit (7 / 2) % 3 = 0, controller 7 % 2 = 1.
   EXPECT_EQ(run.values[0].second, "0.3");
   EXPECT_EQ(run.values[1].second, "10 ms");
   EXPECT_EQ(run.controller, "smc");
-  const faults::Scenario scenario = faults::ParseScenario(run.scenario_yaml, "run 7");
-  EXPECT_DOUBLE_EQ(std::get<faults::PadWearFault>(scenario.faults[0].what).ramp_s, 0.01);
+  const fault_injection::Scenario scenario = fault_injection::ParseScenario(run.scenario_yaml, "run 7");
+  EXPECT_DOUBLE_EQ(std::get<fault_injection::PadWearFault>(scenario.faults[0].what).ramp_s, 0.01);
   std::set<std::vector<std::pair<std::string, std::string>>> distinct;
-  for (std::int64_t i = 0; i < 18; ++i) distinct.insert(faults::MaterializeRun(spec, i).values);
+  for (std::int64_t i = 0; i < 18; ++i) distinct.insert(fault_injection::MaterializeRun(spec, i).values);
   EXPECT_EQ(distinct.size(), 18u);
 }
 
@@ -76,16 +76,16 @@ vary:
     - {path: "faults[0].amplitude", range: [100 N, 500 N]}
     - {path: seed, values: [1, 2, 3]}
 )";
-  const faults::CampaignSpec a = faults::ParseCampaignSpec(yaml, "a", ""), b = faults::ParseCampaignSpec(yaml, "b", "");
-  EXPECT_EQ(faults::RunCount(a), 50);
+  const fault_injection::CampaignSpec a = fault_injection::ParseCampaignSpec(yaml, "a", ""), b = fault_injection::ParseCampaignSpec(yaml, "b", "");
+  EXPECT_EQ(fault_injection::RunCount(a), 50);
   for (std::int64_t i = 0; i < 50; ++i) {
-    const auto ra = faults::MaterializeRun(a, i), rb = faults::MaterializeRun(b, i);
+    const auto ra = fault_injection::MaterializeRun(a, i), rb = fault_injection::MaterializeRun(b, i);
     EXPECT_EQ(ra.scenario_yaml, rb.scenario_yaml);
     const double amplitude = std::stod(ra.values[0].second);
     EXPECT_GE(amplitude, 100);
     EXPECT_LE(amplitude, 500);
   }
-  EXPECT_NE(faults::MaterializeRun(a, 0).values, faults::MaterializeRun(a, 1).values);
+  EXPECT_NE(fault_injection::MaterializeRun(a, 0).values, fault_injection::MaterializeRun(a, 1).values);
 }
 
 TEST(CampaignSpecTest, RejectsBadSpecsNamingTheKeyAndValue) {
@@ -102,9 +102,9 @@ TEST(CampaignSpecTest, RejectsBadSpecsNamingTheKeyAndValue) {
   EXPECT_THAT(ErrorOf("vary:\n  mode: random\n  axes:\n    - {path: seed, values: [1]}\n"), HasSubstr("needs 'samples'"));
   EXPECT_THAT(ErrorOf("acceptance:\n  a_error_max: 3 bar\n"), HasSubstr("unit 'bar' does not measure m/s^2"));
   EXPECT_THAT(ErrorOf("scenario: /nonexistent.yaml\n"), HasSubstr("'/nonexistent.yaml': cannot be read"));
-  EXPECT_THROW(faults::ParseShard("3/3"), ConfigError);
-  EXPECT_THROW(faults::ParseShard("1"), ConfigError);
-  EXPECT_EQ(faults::ParseShard("2/5").index, 2);
+  EXPECT_THROW(fault_injection::ParseShard("3/3"), ConfigError);
+  EXPECT_THROW(fault_injection::ParseShard("1"), ConfigError);
+  EXPECT_EQ(fault_injection::ParseShard("2/5").index, 2);
 }
 
 // The results of a directory, keyed by run, without the wall time (the only figure that is not
@@ -232,7 +232,7 @@ TEST_F(CampaignCliTest, BadSpecExitsTwoBeforeRunning) {
 TEST(CampaignShippedTest, ShippedCampaignsLoad) {
   for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/campaigns"))) {
     if (entry.path().extension() != ".yaml") continue;
-    EXPECT_NO_THROW(faults::LoadCampaignSpec(entry.path().string())) << entry.path();
+    EXPECT_NO_THROW(fault_injection::LoadCampaignSpec(entry.path().string())) << entry.path();
   }
 }
 

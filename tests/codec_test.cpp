@@ -5,8 +5,9 @@
 #include <limits>
 
 #include "hehpa/io_bridge/codec.h"
+#include "test_support.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace {
 
 const BusSchema& Schema() { return BusSchema::Builtin(); }
@@ -174,4 +175,4 @@ TEST(CodecTest, SchemaParserRejectsBrokenContracts) {
 }
 
 }  // namespace
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -5,10 +5,13 @@
 
 #include <cmath>
 
-#include "hehpa/apps/session.h"
-#include "hehpa/apps/trace.h"
+#include "hehpa/hil/session.h"
+#include "hehpa/hil/metrics.h"
+#include "hehpa/hil/run_summary.h"
+#include "hehpa/hil/trace_csv.h"
 #include "hehpa/controller_ref/reference_controller.h"
 #include "hehpa/controller_ref/sliding_mode.h"
+#include "test_support.h"
 
 namespace hehpa {
 namespace {
@@ -30,7 +33,7 @@ ClosedLoopRun RunClosedLoop(ControllerKind kind, const AccelerationProfile& prof
   SessionConfig config;
   config.duration_s = set.scenario.t_end;
   config.disturbance = disturbance;
-  InProcessControllerDriver driver(kind, set, config.step_ns);
+  ControllerSource driver(kind, set, config.step_ns);
   run.result = RunSession(set, config, profile, driver, {&run.rows, &run.metrics});
   EXPECT_FALSE(run.result.solver_failed);
   return run;

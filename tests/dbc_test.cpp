@@ -4,7 +4,7 @@
 #include "hehpa/io_bridge/dbc.h"
 #include "test_support.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace {
 
 TEST(DbcTest, ShippedFileIsTheOneGeneratedFromTheSchema) {
@@ -47,4 +47,4 @@ TEST(DbcTest, ShippedFileReadsBackAsTheSchema) {
 }
 
 }  // namespace
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -13,9 +13,10 @@
 #include <set>
 #include <thread>
 
-#include "hehpa/apps/controller_node.h"
+#include "hehpa/hil/controller_node.h"
 #include "hehpa/io_bridge/dds_links.h"
 #include "link_cases.h"
+#include "test_support.h"
 
 namespace hehpa::testing {
 namespace {
@@ -30,30 +31,30 @@ std::uint32_t TestDomain() {
   return 1 + static_cast<std::uint32_t>(std::hash<std::string>{}(name) % 200);
 }
 
-bus::DdsOptions Options(double lease_s = 1.0, bool ros2_names = false) {
-  bus::DdsOptions options;
+io_bridge::DdsOptions Options(double lease_s = 1.0, bool ros2_names = false) {
+  io_bridge::DdsOptions options;
   options.domain_id = TestDomain();
   options.lease_s = lease_s;
   options.ros2_names = ros2_names;
   return options;
 }
 
-LinkPair DdsLinks(bus::RunMode mode, double watchdog_s) {
+LinkPair DdsLinks(io_bridge::RunMode mode, double watchdog_s) {
   LinkPair links;
-  links.plant = std::make_unique<bus::DdsPlantLink>(Options(), mode, watchdog_s);
-  links.controller = std::make_unique<bus::DdsControllerLink>(Options(), 100'000);
+  links.plant = std::make_unique<io_bridge::DdsPlantLink>(Options(), mode, watchdog_s);
+  links.controller = std::make_unique<io_bridge::DdsControllerLink>(Options(), 100'000);
   return links;
 }
 
 // A DDS round trip is ~0.1 ms at the median and ~1 ms at worst on a loaded 2-CPU machine.
 INSTANTIATE_TEST_SUITE_P(Dds, LinkProtocolTest,
                          ::testing::Values(Transport{"dds", DdsLinks, 3e-3,
-                                                     [](LinkPair& links, bus::BusFaultGate& gate) {
+                                                     [](LinkPair& links, io_bridge::MessageGate& gate) {
                                                        links.plant->SetFaultGate(&gate);
                                                      }}),
                          TransportName);
 
-std::uint64_t Counter(const bus::LinkCounters& counters, const std::string& key) {
+std::uint64_t Counter(const io_bridge::LinkCounters& counters, const std::string& key) {
   for (const auto& [k, v] : counters) {
     if (k == key) return v;
   }
@@ -89,9 +90,9 @@ std::set<std::pair<std::string, std::string>> DiscoveredWriters(std::uint32_t do
 }
 
 TEST(DdsTest, Ros2NamesAreWhatOtherDdsParticipantsDiscover) {
-  bus::DdsPlantLink plant(Options(1.0, /*ros2_names=*/true), bus::RunMode::kRealtime, 250e-6);
-  bus::DdsControllerLink controller(Options(1.0, true), 100'000);
-  Connect(plant, controller, bus::RunMode::kRealtime);
+  io_bridge::DdsPlantLink plant(Options(1.0, /*ros2_names=*/true), io_bridge::RunMode::kRealtime, 250e-6);
+  io_bridge::DdsControllerLink controller(Options(1.0, true), 100'000);
+  Connect(plant, controller, io_bridge::RunMode::kRealtime);
   const auto writers = DiscoveredWriters(TestDomain(), 6);
   EXPECT_TRUE(writers.count({"rt/hehpa/sensors", "hehpa::msg::dds_::Sensors_"}));
   EXPECT_TRUE(writers.count({"rt/hehpa/status", "hehpa::msg::dds_::Status_"}));
@@ -102,15 +103,15 @@ TEST(DdsTest, Ros2NamesAreWhatOtherDdsParticipantsDiscover) {
 }
 
 TEST(DdsTest, PlainNamesByDefaultAndTheTwoNamingsDoNotMatch) {
-  bus::DdsPlantLink plant(Options(), bus::RunMode::kLockstep, 250e-6);
+  io_bridge::DdsPlantLink plant(Options(), io_bridge::RunMode::kLockstep, 250e-6);
   {
     const auto writers = DiscoveredWriters(TestDomain(), 3);  // the plant's: sensors, status, diagnostics
     EXPECT_TRUE(writers.count({"hehpa/sensors", "hehpa::Sensors"}));
     EXPECT_TRUE(writers.count({"hehpa/status", "hehpa::Status"}));
   }
-  bus::DdsControllerLink ros2_controller(Options(1.0, /*ros2_names=*/true), 100'000);
-  bus::PlantStatus waiting;
-  waiting.mode = bus::RunMode::kLockstep;
+  io_bridge::DdsControllerLink ros2_controller(Options(1.0, /*ros2_names=*/true), 100'000);
+  io_bridge::PlantStatus waiting;
+  waiting.mode = io_bridge::RunMode::kLockstep;
   const auto until = Clock::now() + std::chrono::milliseconds(800);
   bool heard = false;
   while (Clock::now() < until) {
@@ -122,20 +123,20 @@ TEST(DdsTest, PlainNamesByDefaultAndTheTwoNamingsDoNotMatch) {
 }
 
 TEST(DdsTest, SamplesWithBadValuesAreRejectedCountedAndNeverApplied) {
-  bus::DdsPlantLink plant(Options(), bus::RunMode::kLockstep, 250e-6);
-  bus::DdsRawControllerWriter raw(Options());
+  io_bridge::DdsPlantLink plant(Options(), io_bridge::RunMode::kLockstep, 250e-6);
+  io_bridge::DdsRawControllerWriter raw(Options());
   const auto give_up = Clock::now() + std::chrono::seconds(10);
   while (!raw.Matched() && Clock::now() < give_up) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ASSERT_TRUE(raw.Matched());
 
   // One sample at a time (the command reader keeps only the newest): write, then take it.
-  bus::PlantInbox all;
+  io_bridge::PlantInbox all;
   const auto deliver = [&](const std::function<void()>& write) {
     const std::uint64_t before = Counter(plant.counters(), "received");
     write();
     const auto until = Clock::now() + std::chrono::seconds(5);
     while (Counter(plant.counters(), "received") == before && Clock::now() < until) {
-      const bus::PlantInbox inbox = plant.Poll(microseconds(10'000));
+      const io_bridge::PlantInbox inbox = plant.Poll(microseconds(10'000));
       if (inbox.command) all.command = inbox.command;
       all.controls.insert(all.controls.end(), inbox.controls.begin(), inbox.controls.end());
       all.ticks.insert(all.ticks.end(), inbox.ticks.begin(), inbox.ticks.end());
@@ -155,25 +156,25 @@ TEST(DdsTest, SamplesWithBadValuesAreRejectedCountedAndNeverApplied) {
   EXPECT_EQ(all.command->u_s, 1.0);  // the one valid command, never a rejected one
   EXPECT_EQ(all.command->u_PC, 5.0);
   ASSERT_EQ(all.controls.size(), 1u);
-  EXPECT_EQ(all.controls[0], bus::ControlCommand::kStart);
+  EXPECT_EQ(all.controls[0], io_bridge::ControlCommand::kStart);
   ASSERT_EQ(all.ticks.size(), 1u);
   EXPECT_EQ(all.ticks[0], 3u);
-  EXPECT_EQ(plant.rejections()[bus::RejectReason::kOutOfRange], 4u);
-  EXPECT_EQ(plant.rejections()[bus::RejectReason::kBadCounter], 1u);
+  EXPECT_EQ(plant.rejections()[io_bridge::RejectReason::kOutOfRange], 4u);
+  EXPECT_EQ(plant.rejections()[io_bridge::RejectReason::kBadCounter], 1u);
   EXPECT_EQ(plant.rejections().total(), 5u);
 }
 
 TEST(DdsTest, AMissedCommandDeadlineTripsTheWatchdog) {
   // The plant's own watchdog is set out of reach (10 s): only the DDS deadline (1 ms) can trip it.
-  BusDriverOptions options;
-  options.mode = bus::RunMode::kRealtime;
+  PlantBusNodeOptions options;
+  options.mode = io_bridge::RunMode::kRealtime;
   options.watchdog_s = 10;
   LinkPair links;
-  links.plant = std::make_unique<bus::DdsPlantLink>(Options(), bus::RunMode::kRealtime, 1e-3);
-  links.controller = std::make_unique<bus::DdsControllerLink>(Options(), 100'000);
-  bus::PlantLink& plant = *links.plant;
+  links.plant = std::make_unique<io_bridge::DdsPlantLink>(Options(), io_bridge::RunMode::kRealtime, 1e-3);
+  links.controller = std::make_unique<io_bridge::DdsControllerLink>(Options(), 100'000);
+  io_bridge::PlantLink& plant = *links.plant;
   const BusRun run = RunAgainst(std::move(links), ControllerFallingSilentAfter(99), 0.05, options);
-  EXPECT_EQ(run.driver->watchdog_trips(), 1u);
+  EXPECT_EQ(run.node->watchdog_trips(), 1u);
   EXPECT_TRUE(HasEvent(run.result, "deadline")) << "the watchdog tripped, but not on the DDS deadline";
   EXPECT_GE(Counter(plant.counters(), "deadline_missed"), 1u);
   EXPECT_EQ(run.rows.rows.back().valves.u_s, 0.0);
@@ -182,16 +183,16 @@ TEST(DdsTest, AMissedCommandDeadlineTripsTheWatchdog) {
 
 TEST(DdsTest, LapsedLivelinessPutsARealtimePlantInItsSafeState) {
   // Deadline and watchdog out of reach: the controller's going away is seen through liveliness.
-  BusDriverOptions options;
-  options.mode = bus::RunMode::kRealtime;
+  PlantBusNodeOptions options;
+  options.mode = io_bridge::RunMode::kRealtime;
   options.watchdog_s = 10;
   LinkPair links;
-  links.plant = std::make_unique<bus::DdsPlantLink>(Options(0.2), bus::RunMode::kRealtime, 10.0);
-  links.controller = std::make_unique<bus::DdsControllerLink>(Options(0.2), 100'000);
-  bus::PlantLink& plant = *links.plant;
+  links.plant = std::make_unique<io_bridge::DdsPlantLink>(Options(0.2), io_bridge::RunMode::kRealtime, 10.0);
+  links.controller = std::make_unique<io_bridge::DdsControllerLink>(Options(0.2), 100'000);
+  io_bridge::PlantLink& plant = *links.plant;
   const BusRun run = RunAgainst(
       std::move(links),
-      [](bus::ControllerLink& link) {
+      [](io_bridge::ControllerLink& link) {
         ScriptedController(
             link, [](std::uint32_t) { return std::optional<ValveInputs>(ValveInputs{1.0, 5.0}); }, nullptr,
             /*tick=*/false, [](std::uint32_t k) { return k >= 100; });
@@ -199,52 +200,53 @@ TEST(DdsTest, LapsedLivelinessPutsARealtimePlantInItsSafeState) {
       0.5, options);
   EXPECT_TRUE(HasEvent(run.result, "liveliness")) << "the plant did not see the controller go";
   EXPECT_EQ(Counter(plant.counters(), "liveliness_lost"), 1u);
-  EXPECT_EQ(run.driver->watchdog_trips(), 1u);
+  EXPECT_EQ(run.node->watchdog_trips(), 1u);
   EXPECT_EQ(run.rows.rows.back().valves.u_s, 0.0);
   EXPECT_EQ(run.rows.rows.back().valves.u_PC, 0.0);
-  EXPECT_FALSE(run.driver->lost_controller());  // realtime goes on, safe, until stopped or reset
+  EXPECT_FALSE(run.node->lost_controller());  // realtime goes on, safe, until stopped or reset
 }
 
 TEST(DdsTest, LapsedLivelinessEndsALockstepRunAsALostController) {
-  BusDriverOptions options = Lockstep();
+  PlantBusNodeOptions options = Lockstep();
   options.lockstep_timeout_s = 30;  // far beyond the test's bound: liveliness must end it
   LinkPair links;
-  links.plant = std::make_unique<bus::DdsPlantLink>(Options(0.2), bus::RunMode::kLockstep, 250e-6);
-  links.controller = std::make_unique<bus::DdsControllerLink>(Options(0.2), 100'000);
+  links.plant = std::make_unique<io_bridge::DdsPlantLink>(Options(0.2), io_bridge::RunMode::kLockstep, 250e-6);
+  links.controller = std::make_unique<io_bridge::DdsControllerLink>(Options(0.2), 100'000);
   const auto started = Clock::now();
   const BusRun run = RunAgainst(
       std::move(links),
-      [](bus::ControllerLink& link) {
+      [](io_bridge::ControllerLink& link) {
         ScriptedController(
             link, [](std::uint32_t) { return std::optional<ValveInputs>(ValveInputs{1.0, 5.0}); }, nullptr,
             /*tick=*/true, [](std::uint32_t k) { return k >= 50; });
       },
       0.1, options);
   EXPECT_LT(std::chrono::duration<double>(Clock::now() - started).count(), 10.0);
-  EXPECT_TRUE(run.driver->lost_controller());
+  EXPECT_TRUE(run.node->lost_controller());
   EXPECT_TRUE(HasEvent(run.result, "liveliness"));
   EXPECT_EQ(run.rows.rows.size(), 51u);  // samples 0..50: the controller left without answering 50
 }
 
 TEST(DdsTest, AnIncompatibleDeadlineIsNamedWhenNoControllerCanStart) {
   // The plant asks for a command every 50 us; the controller offers one per 100 us step: no match.
-  bus::DdsPlantLink plant(Options(), bus::RunMode::kRealtime, 50e-6);
+  io_bridge::DdsPlantLink plant(Options(), io_bridge::RunMode::kRealtime, 50e-6);
   std::atomic<bool> done{false};
   std::thread controller([&] {
-    bus::DdsControllerLink link(Options(), 100'000);
+    io_bridge::DdsControllerLink link(Options(), 100'000);
     while (!done) {
       for (const auto& sample : link.Poll(microseconds(20'000))) {
-        if (sample.status.state == bus::PlantRunState::kWaiting) link.SendControl(bus::ControlCommand::kStart);
+        if (sample.status.state == io_bridge::PlantRunState::kWaiting) link.SendControl(io_bridge::ControlCommand::kStart);
       }
     }
   });
-  BusDriverOptions options;
-  options.mode = bus::RunMode::kRealtime;
+  PlantBusNodeOptions options;
+  options.mode = io_bridge::RunMode::kRealtime;
   options.start_timeout_s = 1.5;
-  BusValveDriver driver(plant, options);
+  PlantBusNode driver(plant, options);
   std::string message;
+  RunContext context;
   try {
-    driver.BeforeRun();
+    driver.BeforeRun(context);
   } catch (const BusPeerError& e) {
     message = e.what();
   }
@@ -254,11 +256,11 @@ TEST(DdsTest, AnIncompatibleDeadlineIsNamedWhenNoControllerCanStart) {
 }
 
 TEST(DdsTest, NotFiniteValuesAreNeverWritten) {
-  LinkPair links = DdsLinks(bus::RunMode::kLockstep, 250e-6);
-  Connect(*links.plant, *links.controller, bus::RunMode::kLockstep);
+  LinkPair links = DdsLinks(io_bridge::RunMode::kLockstep, 250e-6);
+  Connect(*links.plant, *links.controller, io_bridge::RunMode::kLockstep);
   PlantMeasurement y;
   y.p_B = std::nan("");
-  links.plant->SendMeasurement(1, y);
+  links.plant->SendMeasurement(1, y, 0);
   links.controller->SendCommand({std::nan(""), 1.0});
   EXPECT_EQ(Counter(links.plant->counters(), "unsent_not_finite"), 1u);
   EXPECT_EQ(Counter(links.controller->counters(), "unsent_not_finite"), 1u);
@@ -271,30 +273,30 @@ TEST(DdsTest, ControllerOnCanWhileDdsMonitorsEverySample) {
   config.duration_s = set.scenario.t_end;
   const SinusoidProfile profile(set.scenario);
 
-  bus::LoopbackCanBus can_bus;
+  io_bridge::LoopbackCanBus can_bus;
   auto plant_can = can_bus.Attach("plant"), controller_can = can_bus.Attach("controller");
   plant_can->Start();
   controller_can->Start();
-  bus::CanPlantLink can_link(*plant_can);
-  bus::CanControllerLink controller_link(*controller_can);
-  bus::DdsPlantLink dds_link(Options(), bus::RunMode::kLockstep, 250e-6);
-  bus::DdsControllerLink monitor(Options(), 100'000);  // listens only
-  bus::PlantLinkGroup links({&can_link, &dds_link});
+  io_bridge::CanPlantLink can_link(*plant_can);
+  io_bridge::CanControllerLink controller_link(*controller_can);
+  io_bridge::DdsPlantLink dds_link(Options(), io_bridge::RunMode::kLockstep, 250e-6);
+  io_bridge::DdsControllerLink monitor(Options(), 100'000);  // listens only
+  io_bridge::PlantLinkGroup links({&can_link, &dds_link});
 
-  std::vector<bus::ControllerSample> seen;
+  std::vector<io_bridge::ControllerSample> seen;
   std::thread monitoring([&] {
     const auto give_up = Clock::now() + std::chrono::seconds(20);
     while (Clock::now() < give_up) {
       for (const auto& sample : monitor.Poll(microseconds(50'000))) {
-        if (sample.status.state == bus::PlantRunState::kStopped) return;
-        if (sample.status.state != bus::PlantRunState::kWaiting) seen.push_back(sample);
+        if (sample.status.state == io_bridge::PlantRunState::kStopped) return;
+        if (sample.status.state != io_bridge::PlantRunState::kWaiting) seen.push_back(sample);
       }
     }
   });
   // The monitor must be listening before the run begins (volatile durability: no history); it
   // learns the run's mode from Status(waiting).
-  bus::PlantStatus waiting;
-  waiting.mode = bus::RunMode::kLockstep;
+  io_bridge::PlantStatus waiting;
+  waiting.mode = io_bridge::RunMode::kLockstep;
   const auto give_up = Clock::now() + std::chrono::seconds(10);
   while (!dds_link.ReadyToStart() && Clock::now() < give_up) {
     dds_link.SendStatus(waiting);
@@ -304,7 +306,7 @@ TEST(DdsTest, ControllerOnCanWhileDdsMonitorsEverySample) {
   ControllerNodeResult node;
   std::thread controller(
       [&] { node = RunControllerNode(controller_link, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10}); });
-  BusValveDriver driver(links, Lockstep());
+  PlantBusNode driver(links, Lockstep());
   Rows rows;
   RunSession(set, config, profile, driver, {&rows});
   controller.join();
@@ -313,7 +315,7 @@ TEST(DdsTest, ControllerOnCanWhileDdsMonitorsEverySample) {
   EXPECT_TRUE(node.plant_stopped) << node.error;
   EXPECT_EQ(links.name(), can_link.name() + "+dds:" + std::to_string(TestDomain()));
   ASSERT_EQ(seen.size(), rows.rows.size());
-  const bus::BusQuantizer quantizer;
+  const io_bridge::BusQuantizer quantizer;
   for (std::size_t k = 0; k < seen.size(); ++k) {
     ASSERT_TRUE(seen[k].complete) << k;
     ASSERT_EQ(seen[k].status.step, k);

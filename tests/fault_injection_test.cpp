@@ -7,10 +7,11 @@
 #include <optional>
 #include <nlohmann/json.hpp>
 
-#include "hehpa/apps/session.h"
+#include "hehpa/hil/session.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/fault_injection/injector.h"
 #include "hehpa/fault_injection/scenario.h"
+#include "hehpa/hil/fault_binding.h"
 #include "test_support.h"
 
 namespace hehpa {
@@ -30,15 +31,16 @@ struct FaultRun {
 
 // A 0.1 s closed-loop FTSMC run on the sine without the built-in disturbance, with the scenario.
 FaultRun RunWithFaults(const std::string& yaml, const ParameterSet& set = ReferenceParameters()) {
-  std::optional<faults::Scenario> scenario;
-  if (!yaml.empty()) scenario = faults::ParseScenario(yaml, "test");
+  std::optional<fault_injection::Scenario> scenario;
+  if (!yaml.empty()) scenario = fault_injection::ParseScenario(yaml, "test");
   FaultRun run;
   SessionConfig config;
   config.duration_s = set.scenario.t_end;
   config.disturbance = false;
-  if (scenario) config.scenario = &*scenario;
+  std::optional<ScenarioBinding> faults;
+  if (scenario) config.faults = &faults.emplace(*scenario, set, config.step_ns);
   const SinusoidProfile profile(set.scenario);
-  InProcessControllerDriver driver(ControllerKind::kFtsmc, set, config.step_ns);
+  ControllerSource driver(ControllerKind::kFtsmc, set, config.step_ns);
   run.result = RunSession(set, config, profile, driver, {&run.rows});
   EXPECT_FALSE(run.result.solver_failed);
   return run;
@@ -47,12 +49,12 @@ FaultRun RunWithFaults(const std::string& yaml, const ParameterSet& set = Refere
 // An injector bound to a runtime of the reference plant, stepped by hand.
 struct BoundInjector {
   explicit BoundInjector(const std::string& yaml)
-      : scenario(faults::ParseScenario(yaml, "t")),
+      : scenario(fault_injection::ParseScenario(yaml, "t")),
         injector(scenario, set, 100'000),
         runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario)) {}
   const ParameterSet set = ReferenceParameters();
-  const faults::Scenario scenario;
-  faults::FaultInjector injector;
+  const fault_injection::Scenario scenario;
+  fault_injection::FaultInjector injector;
   PlantRuntime runtime;
   const PlantParameters& At(std::int64_t k) {
     injector.BeginStep(k, runtime);
@@ -79,7 +81,7 @@ void ExpectUntouchedBefore(const FaultRun& run, std::int64_t k) {
 }
 
 TEST(ScenarioTest, ReadsQuantitiesWithTheirUnits) {
-  const faults::Scenario s = faults::ParseScenario(R"(
+  const fault_injection::Scenario s = fault_injection::ParseScenario(R"(
 seed: 42
 faults:
   - kind: disturbance
@@ -97,17 +99,17 @@ faults:
   ASSERT_EQ(s.faults.size(), 2u);
   EXPECT_DOUBLE_EQ(s.faults[0].start_s, 0.03);
   EXPECT_DOUBLE_EQ(s.faults[0].end_s, 0.05);
-  const auto& d = std::get<faults::DisturbanceFault>(s.faults[0].what);
+  const auto& d = std::get<fault_injection::DisturbanceFault>(s.faults[0].what);
   EXPECT_DOUBLE_EQ(d.rise_s, 0.002);
   EXPECT_DOUBLE_EQ(d.amplitude_N, 400);
-  EXPECT_EQ(s.faults[1].end_s, faults::kForever);
-  EXPECT_DOUBLE_EQ(std::get<faults::SensorFault>(s.faults[1].what).rate, 2e5);
+  EXPECT_EQ(s.faults[1].end_s, fault_injection::kForever);
+  EXPECT_DOUBLE_EQ(std::get<fault_injection::SensorFault>(s.faults[1].what).rate, 2e5);
 }
 
 TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
   const auto error_of = [](const std::string& yaml) -> std::string {
     try {
-      faults::ParseScenario(yaml, "s.yaml");
+      fault_injection::ParseScenario(yaml, "s.yaml");
     } catch (const ConfigError& e) {
       return e.what();
     }
@@ -141,7 +143,7 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
 
 TEST(ScenarioTest, UnreadableFileIsNamed) {
   try {
-    faults::LoadScenario("/nonexistent/s.yaml");
+    fault_injection::LoadScenario("/nonexistent/s.yaml");
     FAIL() << "accepted";
   } catch (const ConfigError& e) {
     EXPECT_THAT(e.what(), HasSubstr("'/nonexistent/s.yaml': cannot be read"));
@@ -354,7 +356,7 @@ faults:
   - {kind: sensor, signal: p_B, mode: bias, start: 0, value: 1 bar}
 )");
   const ParameterSet& set = b.set;
-  faults::FaultInjector& injector = b.injector;
+  fault_injection::FaultInjector& injector = b.injector;
   PlantRuntime& runtime = b.runtime;
   injector.Attach(runtime);
   injector.BeginStep(150, runtime);
@@ -430,7 +432,7 @@ TEST(FaultCliTest, BadScenarioExitsTwoBeforeRunning) {
 TEST(FaultCliTest, ShippedScenariosLoad) {
   for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/scenarios"))) {
     if (entry.path().extension() != ".yaml") continue;
-    EXPECT_NO_THROW(faults::LoadScenario(entry.path().string())) << entry.path();
+    EXPECT_NO_THROW(fault_injection::LoadScenario(entry.path().string())) << entry.path();
   }
 }
 

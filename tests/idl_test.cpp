@@ -8,7 +8,7 @@
 #include "hehpa/io_bridge/idl.h"
 #include "test_support.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace {
 
 TEST(IdlTest, ShippedIdlIsTheOneGeneratedFromTheSchema) {
@@ -112,4 +112,4 @@ TEST(IdlTest, CliPrintsTheShippedIdl) {
 }
 
 }  // namespace
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -10,8 +10,9 @@
 #include <cmath>
 #include <limits>
 
-#include "hehpa/apps/session.h"
+#include "hehpa/hil/session.h"
 #include "hehpa/emulator/plant_runtime.h"
+#include "test_support.h"
 
 namespace hehpa {
 namespace {
@@ -31,7 +32,7 @@ struct Recorder final : TraceSink {
 Recorder RecordClosedLoopRun(const ParameterSet& set) {
   SessionConfig config;
   config.duration_s = set.scenario.t_end;
-  InProcessControllerDriver driver(ControllerKind::kFtsmc, set, config.step_ns);
+  ControllerSource driver(ControllerKind::kFtsmc, set, config.step_ns);
   SinusoidProfile profile(set.scenario);
   Recorder recorder;
   const SessionResult result = RunSession(set, config, profile, driver, {&recorder});
@@ -230,12 +231,10 @@ TEST(IntegratorTest, NonFiniteValveInputIsRejectedByName) {
   EXPECT_NE(status.message.find("u_PC = nan"), std::string::npos) << status.message;
 }
 
-// A driver whose firmware breaks at 5 ms.
-struct FailingDriver final : ValveDriver {
-  ValveInputs Drive(std::int64_t k, double, const PlantMeasurement&, const ReferenceSample&,
-                    ControllerTargets& targets) override {
-    targets = NoTargets();
-    return {k >= 50 ? std::numeric_limits<double>::infinity() : 0.0, 5.0};
+// A valve source whose firmware breaks at 5 ms.
+struct FailingSource final : ValveSource {
+  StepOutput Step(const StepInput& step, RunContext& /*context*/) override {
+    return {{step.k >= 50 ? std::numeric_limits<double>::infinity() : 0.0, 5.0}};
   }
 };
 
@@ -243,7 +242,7 @@ TEST(IntegratorTest, SessionKeepsEveryRowUpToASolverFailure) {
   const ParameterSet set = ReferenceParameters();
   SessionConfig config;
   SinusoidProfile profile(set.scenario);
-  FailingDriver driver;
+  FailingSource driver;
   Recorder recorder;
   const SessionResult result = RunSession(set, config, profile, driver, {&recorder});
   EXPECT_TRUE(result.solver_failed);

@@ -6,17 +6,19 @@
 #include <cmath>
 #include <thread>
 
-#include "hehpa/apps/controller_node.h"
+#include "hehpa/fault_injection/scenario.h"
+#include "hehpa/hil/controller_node.h"
 #include "hehpa/emulator/signals.h"
+#include "test_support.h"
 
 namespace hehpa::testing {
 
 using Clock = std::chrono::steady_clock;
 using std::chrono::microseconds;
 
-BusDriverOptions Lockstep() {
-  BusDriverOptions o;
-  o.mode = bus::RunMode::kLockstep;
+PlantBusNodeOptions Lockstep() {
+  PlantBusNodeOptions o;
+  o.mode = io_bridge::RunMode::kLockstep;
   o.start_timeout_s = 10;
   o.lockstep_timeout_s = 10;
   return o;
@@ -29,32 +31,32 @@ bool HasEvent(const SessionResult& result, const std::string& fragment) {
   return false;
 }
 
-void Connect(bus::PlantLink& plant, bus::ControllerLink& controller, bus::RunMode mode) {
-  bus::PlantStatus waiting;
+void Connect(io_bridge::PlantLink& plant, io_bridge::ControllerLink& controller, io_bridge::RunMode mode) {
+  io_bridge::PlantStatus waiting;
   waiting.mode = mode;
-  waiting.state = bus::PlantRunState::kWaiting;
+  waiting.state = io_bridge::PlantRunState::kWaiting;
   const auto give_up = Clock::now() + std::chrono::seconds(10);
   bool heard = false;
   while (Clock::now() < give_up) {
     plant.SendStatus(waiting);
-    for (const auto& sample : controller.Poll(microseconds(20'000))) heard |= sample.status.state == bus::PlantRunState::kWaiting;
+    for (const auto& sample : controller.Poll(microseconds(20'000))) heard |= sample.status.state == io_bridge::PlantRunState::kWaiting;
     plant.Poll(microseconds(0));
     if (heard && plant.ReadyToStart()) return;
   }
   ADD_FAILURE() << "the two ends did not connect within 10 s";
 }
 
-void ScriptedController(bus::ControllerLink& link, std::function<std::optional<ValveInputs>(std::uint32_t)> command,
-                        std::function<std::optional<bus::ControlCommand>(std::uint32_t)> extra, bool tick,
+void ScriptedController(io_bridge::ControllerLink& link, std::function<std::optional<ValveInputs>(std::uint32_t)> command,
+                        std::function<std::optional<io_bridge::ControlCommand>(std::uint32_t)> extra, bool tick,
                         std::function<bool(std::uint32_t)> until) {
   const auto give_up = Clock::now() + std::chrono::seconds(20);
   while (Clock::now() < give_up) {
     for (const auto& sample : link.Poll(microseconds(50'000))) {
-      if (sample.status.state == bus::PlantRunState::kWaiting) {
-        link.SendControl(bus::ControlCommand::kStart);
+      if (sample.status.state == io_bridge::PlantRunState::kWaiting) {
+        link.SendControl(io_bridge::ControlCommand::kStart);
         continue;
       }
-      if (sample.status.state == bus::PlantRunState::kStopped) return;
+      if (sample.status.state == io_bridge::PlantRunState::kStopped) return;
       const std::uint32_t k = sample.status.step;
       if (until && until(k)) return;
       if (const auto u = command(k)) link.SendCommand(*u);
@@ -66,8 +68,8 @@ void ScriptedController(bus::ControllerLink& link, std::function<std::optional<V
   }
 }
 
-std::function<void(bus::ControllerLink&)> ControllerFallingSilentAfter(std::uint32_t last) {
-  return [last](bus::ControllerLink& link) {
+std::function<void(io_bridge::ControllerLink&)> ControllerFallingSilentAfter(std::uint32_t last) {
+  return [last](io_bridge::ControllerLink& link) {
     ScriptedController(
         link, [last](std::uint32_t k) -> std::optional<ValveInputs> {
           if (k <= last) return ValveInputs{1.0, 5.0};
@@ -77,24 +79,25 @@ std::function<void(bus::ControllerLink&)> ControllerFallingSilentAfter(std::uint
   };
 }
 
-BusRun RunAgainst(LinkPair links, const std::function<void(bus::ControllerLink&)>& controller_body, double duration_s,
-                  BusDriverOptions options) {
+BusRun RunAgainst(LinkPair links, const std::function<void(io_bridge::ControllerLink&)>& controller_body, double duration_s,
+                  PlantBusNodeOptions options, ScenarioBinding* faults) {
   ParameterSet set = ReferenceParameters();
   set.scenario.t_end = duration_s;
   SessionConfig config;
   config.duration_s = duration_s;
-  config.realtime = options.mode == bus::RunMode::kRealtime;
+  config.realtime = options.mode == io_bridge::RunMode::kRealtime;
   config.on_overrun = OverrunPolicy::kWarn;
+  config.faults = faults;
   const SinusoidProfile profile(set.scenario);
-  std::unique_ptr<bus::ControllerLink> controller_link = std::move(links.controller);
+  std::unique_ptr<io_bridge::ControllerLink> controller_link = std::move(links.controller);
   std::thread controller([&] {
     controller_body(*controller_link);
     controller_link.reset();  // the controller is gone
   });
   BusRun run;
   run.links = std::move(links);
-  run.driver = std::make_unique<BusValveDriver>(*run.links.plant, options);
-  run.result = RunSession(set, config, profile, *run.driver, {&run.rows});
+  run.node = std::make_unique<PlantBusNode>(*run.links.plant, options);
+  run.result = RunSession(set, config, profile, *run.node, {&run.rows});
   controller.join();
   return run;
 }
@@ -116,53 +119,53 @@ PlantMeasurement SomeMeasurement() {
 }
 
 TEST_P(LinkProtocolTest, SensorsArriveAsTheBusQuantizerPredicts) {
-  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 250e-6);
-  Connect(*links.plant, *links.controller, bus::RunMode::kLockstep);
+  LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);
+  Connect(*links.plant, *links.controller, io_bridge::RunMode::kLockstep);
   const PlantMeasurement y = SomeMeasurement();
-  links.plant->SendMeasurement(42, y);
-  bus::PlantStatus status;
+  links.plant->SendMeasurement(42, y, 0);
+  io_bridge::PlantStatus status;
   status.step = 42;
-  status.mode = bus::RunMode::kLockstep;
-  status.state = bus::PlantRunState::kRunning;
+  status.mode = io_bridge::RunMode::kLockstep;
+  status.state = io_bridge::PlantRunState::kRunning;
   links.plant->SendStatus(status);
-  std::vector<bus::ControllerSample> samples;
+  std::vector<io_bridge::ControllerSample> samples;
   for (int i = 0; i < 100 && samples.empty(); ++i) samples = links.controller->Poll(microseconds(50'000));
   ASSERT_EQ(samples.size(), 1u);
   EXPECT_TRUE(samples[0].complete);
   EXPECT_EQ(samples[0].status.step, 42u);
-  EXPECT_EQ(samples[0].status.mode, bus::RunMode::kLockstep);
-  const PlantMeasurement q = bus::BusQuantizer().Measurement(y);
+  EXPECT_EQ(samples[0].status.mode, io_bridge::RunMode::kLockstep);
+  const PlantMeasurement q = io_bridge::BusQuantizer().Measurement(y);
   const PlantMeasurement& r = samples[0].measurement;
-  for (std::size_t i = 0; i < kSensorChannelNames.size(); ++i) {
-    const auto field = SensorChannelField(i);
-    EXPECT_EQ(r.*field, q.*field) << kSensorChannelNames[i];                                   // bit for bit
-    EXPECT_NEAR(r.*field, y.*field, 1e-4 * std::abs(y.*field) + 1e-9) << kSensorChannelNames[i];  // and close
+  for (std::size_t i = 0; i < kSensorChannelCount; ++i) {
+    const auto field = kSensorChannels[i].field;
+    EXPECT_EQ(r.*field, q.*field) << kSensorChannels[i].name;                                   // bit for bit
+    EXPECT_NEAR(r.*field, y.*field, 1e-4 * std::abs(y.*field) + 1e-9) << kSensorChannels[i].name;  // and close
   }
   EXPECT_NEAR(r.x_P, y.x_P, 5e-9);  // 10 nm resolution
   EXPECT_EQ(links.controller->rejections().total(), 0u);
 }
 
 TEST_P(LinkProtocolTest, CommandsTicksAndControlReachThePlant) {
-  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 250e-6);
-  Connect(*links.plant, *links.controller, bus::RunMode::kLockstep);
-  links.controller->SendControl(bus::ControlCommand::kStart);
+  LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);
+  Connect(*links.plant, *links.controller, io_bridge::RunMode::kLockstep);
+  links.controller->SendControl(io_bridge::ControlCommand::kStart);
   links.controller->SendCommand({1.234567, 5.0});
   links.controller->SendCommand({-2.5, 4.0});
   links.controller->SendTick(7);
-  bus::PlantInbox received;
+  io_bridge::PlantInbox received;
   for (int i = 0; i < 100 && received.ticks.empty(); ++i) {
-    bus::PlantInbox more = links.plant->Poll(microseconds(50'000));
+    io_bridge::PlantInbox more = links.plant->Poll(microseconds(50'000));
     if (more.command) received.command = more.command;
     received.ticks.insert(received.ticks.end(), more.ticks.begin(), more.ticks.end());
     received.controls.insert(received.controls.end(), more.controls.begin(), more.controls.end());
   }
   ASSERT_TRUE(received.command);
-  EXPECT_EQ(received.command->u_s, bus::BusQuantizer().Command({-2.5, 4.0}).u_s);  // the latest one
+  EXPECT_EQ(received.command->u_s, io_bridge::BusQuantizer().Command({-2.5, 4.0}).u_s);  // the latest one
   EXPECT_NEAR(received.command->u_PC, 4.0, 1e-6);
   ASSERT_EQ(received.ticks.size(), 1u);
   EXPECT_EQ(received.ticks[0], 7u);
   ASSERT_EQ(received.controls.size(), 1u);
-  EXPECT_EQ(received.controls[0], bus::ControlCommand::kStart);
+  EXPECT_EQ(received.controls[0], io_bridge::ControlCommand::kStart);
   EXPECT_EQ(links.plant->rejections().total(), 0u);
 }
 
@@ -174,17 +177,17 @@ TEST_P(LinkProtocolTest, LockstepIsIdenticalToSimWithBusQuantization) {
   const SinusoidProfile profile(set.scenario);
 
   // In-process, with the codec's scaling applied to sensors and commands.
-  InProcessControllerDriver in_process(ControllerKind::kFtsmc, set, config.step_ns);
-  BusQuantizingDriver quantized(in_process);
+  ControllerSource in_process(ControllerKind::kFtsmc, set, config.step_ns);
+  QuantizingSource quantized(in_process);
   Rows expected;
   RunSession(set, config, profile, quantized, {&expected});
 
   // Over the transport: the plant here, the controller node on another thread.
-  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 250e-6);
+  LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);
   ControllerNodeResult node;
   std::thread controller(
       [&] { node = RunControllerNode(*links.controller, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10}); });
-  BusValveDriver driver(*links.plant, Lockstep());
+  PlantBusNode driver(*links.plant, Lockstep());
   Rows actual;
   const SessionResult result = RunSession(set, config, profile, driver, {&actual});
   controller.join();
@@ -206,15 +209,15 @@ TEST_P(LinkProtocolTest, WatchdogTripsAfterTwoAndAHalfPeriodsWithoutCommandAndOn
   // Commands at every step except 10..14; a reset at step 20. Lockstep counts virtual time: the last
   // command came with step 9, so at step 12 it is 300 us old (> 250 us): safe state from step 12.
   const BusRun run = RunAgainst(
-      GetParam().make(bus::RunMode::kLockstep, 250e-6),
-      [](bus::ControllerLink& link) {
+      GetParam().make(io_bridge::RunMode::kLockstep, 250e-6),
+      [](io_bridge::ControllerLink& link) {
         ScriptedController(
             link, [](std::uint32_t k) -> std::optional<ValveInputs> {
               if (k >= 10 && k < 15) return std::nullopt;
               return ValveInputs{1.0, 5.0};
             },
-            [](std::uint32_t k) -> std::optional<bus::ControlCommand> {
-              if (k == 20) return bus::ControlCommand::kReset;
+            [](std::uint32_t k) -> std::optional<io_bridge::ControlCommand> {
+              if (k == 20) return io_bridge::ControlCommand::kReset;
               return std::nullopt;
             });
       },
@@ -226,19 +229,19 @@ TEST_P(LinkProtocolTest, WatchdogTripsAfterTwoAndAHalfPeriodsWithoutCommandAndOn
   EXPECT_EQ(u_s(16), 0.0);          // commands are back, but the plant stays safe...
   EXPECT_EQ(u_s(19), 0.0);
   EXPECT_NEAR(u_s(20), 1.0, 1e-5);  // ...until the reset
-  EXPECT_EQ(run.driver->watchdog_trips(), 1u);
+  EXPECT_EQ(run.node->watchdog_trips(), 1u);
   EXPECT_TRUE(HasEvent(run.result, "watchdog"));
   EXPECT_TRUE(HasEvent(run.result, "reset"));
 }
 
 TEST_P(LinkProtocolTest, StopMessageEndsTheRun) {
   const BusRun run = RunAgainst(
-      GetParam().make(bus::RunMode::kLockstep, 250e-6),
-      [](bus::ControllerLink& link) {
+      GetParam().make(io_bridge::RunMode::kLockstep, 250e-6),
+      [](io_bridge::ControllerLink& link) {
         ScriptedController(
             link, [](std::uint32_t) { return std::optional<ValveInputs>(ValveInputs{0, 5}); },
-            [](std::uint32_t k) -> std::optional<bus::ControlCommand> {
-              if (k == 30) return bus::ControlCommand::kStop;
+            [](std::uint32_t k) -> std::optional<io_bridge::ControlCommand> {
+              if (k == 30) return io_bridge::ControlCommand::kStop;
               return std::nullopt;
             });
       },
@@ -248,23 +251,24 @@ TEST_P(LinkProtocolTest, StopMessageEndsTheRun) {
 }
 
 TEST_P(LinkProtocolTest, NoStartWithinTheTimeoutIsABusPeerError) {
-  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 250e-6);  // a controller that never answers
-  BusDriverOptions options = Lockstep();
+  LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);  // a controller that never answers
+  PlantBusNodeOptions options = Lockstep();
   options.start_timeout_s = 0.3;
-  BusValveDriver driver(*links.plant, options);
-  EXPECT_THROW(driver.BeforeRun(), BusPeerError);
+  PlantBusNode driver(*links.plant, options);
+  RunContext context;
+  EXPECT_THROW(driver.BeforeRun(context), BusPeerError);
 }
 
 TEST_P(LinkProtocolTest, RealtimeWatchdogTripsWhenTheControllerFallsSilent) {
   // Realtime: the controller answers the first 100 samples, then nothing. The plant must de-energise
   // within a few steps of the watchdog period (wall clock; generous bound).
-  BusDriverOptions options;
-  options.mode = bus::RunMode::kRealtime;
+  PlantBusNodeOptions options;
+  options.mode = io_bridge::RunMode::kRealtime;
   options.watchdog_s = GetParam().realtime_watchdog_s;
   const BusRun run =
-      RunAgainst(GetParam().make(bus::RunMode::kRealtime, options.watchdog_s), ControllerFallingSilentAfter(99), 0.05, options);
+      RunAgainst(GetParam().make(io_bridge::RunMode::kRealtime, options.watchdog_s), ControllerFallingSilentAfter(99), 0.05, options);
   ASSERT_EQ(run.rows.rows.size(), 501u);
-  EXPECT_EQ(run.driver->watchdog_trips(), 1u);
+  EXPECT_EQ(run.node->watchdog_trips(), 1u);
   std::size_t tripped_at = 0;
   for (const TraceRow& row : run.rows.rows) {
     if (row.k > 100 && row.valves.u_s == 0.0) {
@@ -280,24 +284,29 @@ TEST_P(LinkProtocolTest, RealtimeWatchdogTripsWhenTheControllerFallsSilent) {
 TEST_P(LinkProtocolTest, BusFaultsHitTheirMessagesOnlyInTheirWindow) {
   // Lockstep, 40 steps. Sensors corrupted at steps 5-9, Status sent twice at 12-14, commands lost on
   // their way in at 20-29 (with a watchdog long enough not to trip: the plant holds the last command).
-  bus::BusFaultGate gate(
-      {{bus::FaultedMessage::kSensors, bus::BusFaultKind::kCorrupt, 5, 10},
-       {bus::FaultedMessage::kStatus, bus::BusFaultKind::kDuplicate, 12, 15},
-       {bus::FaultedMessage::kCommand, bus::BusFaultKind::kDrop, 20, 30}},
-      /*seed=*/1, 100'000);
-  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 1.0);
+  const Scenario scenario = ParseScenario(R"(
+seed: 1
+faults:
+  - {kind: bus, message: sensors, mode: corrupt, start: 0.5 ms, end: 1.0 ms}
+  - {kind: bus, message: status, mode: duplicate, start: 1.2 ms, end: 1.5 ms}
+  - {kind: bus, message: command, mode: drop, start: 2 ms, end: 3 ms}
+)", "bus-faults");
+  ParameterSet set = ReferenceParameters();
+  set.scenario.t_end = 0.004;
+  ScenarioBinding faults(scenario, set, 100'000);
+  BusFaultGate& gate = *faults.EnableBusFaults(/*controller_on_can=*/true);
+  LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 1.0);
   GetParam().add_faults(links, gate);
-  BusDriverOptions options = Lockstep();
+  PlantBusNodeOptions options = Lockstep();
   options.watchdog_s = 1.0;
-  options.fault_gate = &gate;
-  bus::RejectionCounts seen_by_controller;
+  io_bridge::RejectionCounts seen_by_controller;
   const BusRun run = RunAgainst(
       std::move(links),
-      [&](bus::ControllerLink& link) {
+      [&](io_bridge::ControllerLink& link) {
         ScriptedController(link, [](std::uint32_t k) { return std::optional<ValveInputs>({0.01 * k, 5.0}); });
         seen_by_controller = link.rejections();
       },
-      0.004, options);
+      0.004, options, &faults);
   ASSERT_FALSE(run.result.solver_failed);
   ASSERT_EQ(run.rows.rows.size(), 41u);
   for (const TraceRow& row : run.rows.rows) {
@@ -309,27 +318,27 @@ TEST_P(LinkProtocolTest, BusFaultsHitTheirMessagesOnlyInTheirWindow) {
   }
   // Corrupted samples fail the receiver's check (CAN: the CRC; DDS: the value check), repeated
   // Status its counter check.
-  EXPECT_GE(seen_by_controller[bus::RejectReason::kBadCrc] + seen_by_controller[bus::RejectReason::kOutOfRange], 5u);
-  EXPECT_GE(seen_by_controller[bus::RejectReason::kBadCounter], 3u);
+  EXPECT_GE(seen_by_controller[io_bridge::RejectReason::kBadCrc] + seen_by_controller[io_bridge::RejectReason::kOutOfRange], 5u);
+  EXPECT_GE(seen_by_controller[io_bridge::RejectReason::kBadCounter], 3u);
   std::map<std::string, std::uint64_t> counters;
   for (const auto& [key, value] : gate.counters()) counters[key] = value;
   EXPECT_EQ(counters["fault_dropped"], 10u);
   EXPECT_EQ(counters["fault_duplicated"], 3u);
   EXPECT_GE(counters["fault_corrupted"], 5u);
-  EXPECT_EQ(run.driver->watchdog_trips(), 0u);
+  EXPECT_EQ(run.node->watchdog_trips(), 0u);
 }
 
 TEST_P(LinkProtocolTest, FaultCommandsReachThePlant) {
-  LinkPair links = GetParam().make(bus::RunMode::kLockstep, 1.0);
-  Connect(*links.plant, *links.controller, bus::RunMode::kLockstep);
+  LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 1.0);
+  Connect(*links.plant, *links.controller, io_bridge::RunMode::kLockstep);
   links.controller->SendFaultCommand({3, true});
   links.controller->SendFaultCommand({3, false});
-  std::vector<bus::FaultCommand> received;
+  std::vector<io_bridge::FaultCommand> received;
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
   while (received.size() < 2 && std::chrono::steady_clock::now() < give_up) {
     for (const auto& f : links.plant->Poll(std::chrono::microseconds(10'000)).faults) received.push_back(f);
   }
-  EXPECT_EQ(received, (std::vector<bus::FaultCommand>{{3, true}, {3, false}}));
+  EXPECT_EQ(received, (std::vector<io_bridge::FaultCommand>{{3, true}, {3, false}}));
 }
 
 }  // namespace

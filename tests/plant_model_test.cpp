@@ -1,4 +1,5 @@
-// Physical facts of the plant model (spec section 1), and its analytic Jacobian.
+// Physical facts of the plant model (docs/model.md section 1), and its analytic Jacobian.
+#include <numbers>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,11 +8,11 @@
 
 #include "hehpa/emulator/plant_model.h"
 #include "hehpa/emulator/plant_runtime.h"
+#include "test_support.h"
 
 namespace hehpa {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 PlantParameters Plant() { return ReferenceParameters().plant; }
 
@@ -129,7 +130,7 @@ TEST(PlantModelTest, SupplyEquilibriumHoldsOpenLoop) {
   const PlantParameters& p = set.plant;
   const PlantState x0 = InitialState(p, set.scenario);
   const double x_PC0 = x0[kPressureControlSpoolPosition];
-  const double u_PC = (-p.c_PC * x_PC0 + 0.25 * kPi * p.C_f * p.D_PC * p.D_PC * (set.scenario.pS0 - p.p_h3)) /
+  const double u_PC = (-p.c_PC * x_PC0 + 0.25 * std::numbers::pi * p.C_f * p.D_PC * p.D_PC * (set.scenario.pS0 - p.p_h3)) /
                       (p.m_PC * p.K_PC);
   PlantRuntime runtime(p, set.solver, 100'000, x0);
   runtime.SetValveInputs({0.0, u_PC});

@@ -5,25 +5,26 @@
 
 #include "hehpa/emulator/realtime.h"
 #include "hehpa/emulator/sensors.h"
+#include "test_support.h"
 
 namespace hehpa {
 namespace {
 
 PlantMeasurement Truth(std::int64_t k) {
   PlantMeasurement y;
-  for (std::size_t i = 0; i < kSensorChannelNames.size(); ++i) y.*SensorChannelField(i) = 0.001 * (k + 1) * (i + 1);
+  for (std::size_t i = 0; i < kSensorChannelCount; ++i) y.*kSensorChannels[i].field = 0.001 * (k + 1) * (i + 1);
   return y;
 }
 
 constexpr std::size_t kPosition = 2;  // x_P
-static_assert(std::string_view(kSensorChannelNames[kPosition]) == "x_P");
+static_assert(std::string_view(kSensorChannels[kPosition].name) == "x_P");
 
 TEST(SensorsTest, IdealByDefault) {
   SensorBank bank(ReferenceParameters().sensors);
   for (std::int64_t k = 0; k < 50; ++k) {
     const PlantMeasurement truth = Truth(k), reading = bank.Read(k, truth);
-    for (std::size_t i = 0; i < kSensorChannelNames.size(); ++i) {
-      EXPECT_EQ(reading.*SensorChannelField(i), truth.*SensorChannelField(i)) << kSensorChannelNames[i];
+    for (std::size_t i = 0; i < kSensorChannelCount; ++i) {
+      EXPECT_EQ(reading.*kSensorChannels[i].field, truth.*kSensorChannels[i].field) << kSensorChannels[i].name;
     }
   }
 }

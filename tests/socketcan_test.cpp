@@ -6,8 +6,9 @@
 
 #include "hehpa/io_bridge/codec.h"
 #include "hehpa/io_bridge/socketcan.h"
+#include "test_support.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace {
 
 constexpr const char* kInterface = "vcan0";
@@ -134,4 +135,4 @@ TEST(SocketCanTest, E2eProtectedMessagesValidateAcrossTheKernel) {
 }
 
 }  // namespace
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -8,6 +8,24 @@
 #include <string>
 #include <vector>
 
+namespace hehpa {
+namespace emulator {}
+namespace io_bridge {}
+namespace fault_injection {}
+namespace controller_ref {}
+namespace profiles {}
+namespace hil {}
+namespace campaign {}
+// The tests name each module's types unqualified: they read as the facts they check.
+using namespace emulator;         // NOLINT(google-build-using-namespace)
+using namespace io_bridge;        // NOLINT(google-build-using-namespace)
+using namespace fault_injection;  // NOLINT(google-build-using-namespace)
+using namespace controller_ref;   // NOLINT(google-build-using-namespace)
+using namespace profiles;         // NOLINT(google-build-using-namespace)
+using namespace hil;              // NOLINT(google-build-using-namespace)
+using namespace campaign;         // NOLINT(google-build-using-namespace)
+}  // namespace hehpa
+
 namespace hehpa::testing {
 
 /// A fresh directory under the system temp dir, removed with the object.

@@ -3,6 +3,6 @@
 #include "hehpa/io_bridge/dds_links.h"
 
 int main(int argc, char** argv) {
-  hehpa::bus::RegisterDdsTransport();
-  return hehpa::RunHehpaCtrl(argc, argv);
+  hehpa::io_bridge::RegisterDdsTransport();
+  return hehpa::apps::RunHehpaCtrl(argc, argv);
 }

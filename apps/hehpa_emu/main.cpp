@@ -7,7 +7,7 @@
 
 int main(int argc, char** argv) {
 #ifdef HEHPA_WITH_DDS
-  hehpa::bus::RegisterDdsTransport();
+  hehpa::io_bridge::RegisterDdsTransport();
 #endif
-  return hehpa::RunHehpaEmu(argc, argv);
+  return hehpa::apps::RunHehpaEmu(argc, argv);
 }

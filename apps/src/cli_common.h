@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Pieces the command lines of hehpa-emu and hehpa-ctrl share.
 
@@ -14,7 +15,7 @@
 #include "hehpa/io_bridge/can_bus.h"
 #include "hehpa/io_bridge/dds_options.h"
 
-namespace hehpa::cli {
+namespace hehpa::apps::cli {
 
 using json = nlohmann::ordered_json;
 
@@ -28,7 +29,7 @@ struct ParameterOptions {
   void AddTo(CLI::App& command, bool with_duration);
   std::int64_t step_ns() const { return static_cast<std::int64_t>(step_us) * 1000; }
   /// The reference set, the file, the overrides, the duration; validated. Throws ConfigError.
-  ParameterSet Load() const;
+  emulator::ParameterSet Load() const;
 };
 
 /// Options of a CAN transport.
@@ -39,7 +40,7 @@ struct CanOptions {
 
   void AddTo(CLI::App& command, bool required);
   /// SocketCAN on the interface, wrapped in a candump logger with --can-log. Throws TransportError.
-  std::unique_ptr<bus::CanController> Open() const;
+  std::unique_ptr<io_bridge::CanController> Open() const;
 };
 
 /// Options of the DDS transport.
@@ -52,16 +53,10 @@ struct DdsCliOptions {
   void AddTo(CLI::App& command);
   /// --dds-config's file, else CYCLONEDDS_URI, else the built-in loopback configuration. Throws
   /// ConfigError for a file that cannot be read.
-  bus::DdsOptions Resolve() const;
+  io_bridge::DdsOptions Resolve() const;
 };
-
-/// The readable summary on the terminal, one column per run.
-void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, json>>& runs);
-
-void WriteJsonFile(const std::filesystem::path& path, const json& value);
-void WriteTextFile(const std::filesystem::path& path, const std::string& text);
 
 /// CLI11's parse; returns an exit code when the program should end now (help, usage error).
 bool ParseCommandLine(CLI::App& app, int argc, char** argv, const char* program, int& exit_code);
 
-}  // namespace hehpa::cli
+}  // namespace hehpa::apps::cli

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "hehpa/apps/plots.h"
 
 #include <fcntl.h>
@@ -12,7 +13,7 @@
 
 extern char** environ;
 
-namespace hehpa {
+namespace hehpa::apps {
 namespace embedded {
 std::string_view PlotTraceScript();     // generated from apps/plot/plot_trace.py
 std::string_view PlotCampaignScript();  // generated from apps/plot/plot_campaign.py
@@ -87,5 +88,5 @@ void RenderCampaignPlots(const std::string& out_dir, const std::string& results_
   RunPlotScript(embedded::PlotCampaignScript(), args);
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::apps
 

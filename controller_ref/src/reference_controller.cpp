@@ -1,18 +1,18 @@
 #include "hehpa/controller_ref/reference_controller.h"
 
+#include <numbers>
 #include <algorithm>
 #include <cmath>
 
 #include "hehpa/emulator/plant_model.h"
 
-namespace hehpa {
+namespace hehpa::controller_ref {
 namespace {
 
 using sliding_mode::CommandFilter;
 using sliding_mode::Ftsmc;
 using sliding_mode::IsmcDelta;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kMinimumOrificeDrop = 1e5;  // 1 bar floor under the square roots of theta (spec 2)
 constexpr double kPcTargetMax = 0.2e-3;      // upper clamp of chi_PCT [m] (spec 2): a little closed
 
@@ -24,8 +24,8 @@ double ClampTo(double x, double lo, double hi) { return std::min(std::max(x, lo)
 
 std::string_view ToString(ControllerKind kind) { return kind == ControllerKind::kFtsmc ? "ftsmc" : "smc"; }
 
-ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const ControllerParameters& c,
-                                                    const PlantParameters& model) {
+ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const emulator::ControllerParameters& c,
+                                                    const emulator::PlantParameters& model) {
   ReferenceControllerDesign d(kind, c, model);
   d.piston = sliding_mode::MakeFtsmcGains(c.beta1_P, c.eref_P, c.alpha_P, c.gamma_P, c.mu1_P, c.zref_P, c.eps_P,
                                           c.mu3_P, c.bl_P, c.emin_P);
@@ -46,11 +46,11 @@ ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const C
 }
 
 ControllerStepResult StepReferenceController(const ReferenceControllerDesign& d,
-                                             const ReferenceControllerState& state, const PlantMeasurement& y,
-                                             const ReferenceSample& ref) {
-  const ControllerParameters& c = d.parameters;
-  const PlantModel& model = d.model;
-  const PlantParameters& m = model.parameters();
+                                             const ReferenceControllerState& state, const emulator::PlantMeasurement& y,
+                                             const emulator::ReferenceSample& ref) {
+  const emulator::ControllerParameters& c = d.parameters;
+  const emulator::PlantModel& model = d.model;
+  const emulator::PlantParameters& m = model.parameters();
   const bool first = !state.started;
   const bool integral_action = d.kind == ControllerKind::kFtsmc;
   ControllerStepResult result;
@@ -107,7 +107,7 @@ ControllerStepResult StepReferenceController(const ReferenceControllerDesign& d,
   const double supply_capacity = m.beta_E / m.V_S;
   const double supply_phi =
       supply_capacity * (model.FlowControllerInflow(y.p_S) - model.ServoValveFillFlow(y.x_SV, y.p_B, y.p_S));
-  const double supply_theta = supply_capacity * m.C_d2 * kPi * m.D_PC *
+  const double supply_theta = supply_capacity * m.C_d2 * std::numbers::pi * m.D_PC *
                               std::sqrt(std::max(y.p_S - m.p_h3, kMinimumOrificeDrop) / m.rho_H);
   const double supply_delta = IsmcDelta(d.supply, supply_error, next.supply_integral, 0.0, supply_phi);
   const double chi_PCT_raw = supply_delta / supply_theta;
@@ -117,7 +117,7 @@ ControllerStepResult StepReferenceController(const ReferenceControllerDesign& d,
   if (first) next.pc_spool = CommandFilter{targets.chi_PCT_cmd, 0.0};
   const CommandFilter pc_target = next.pc_spool;
   targets.chi_PCT = pc_target.r;
-  const double pc_phi = (-m.b_PC * y.dx_PC - m.c_PC * y.x_PC + 0.25 * kPi * m.C_f * m.D_PC * m.D_PC * (y.p_S - m.p_h3)) /
+  const double pc_phi = (-m.b_PC * y.dx_PC - m.c_PC * y.x_PC + 0.25 * std::numbers::pi * m.C_f * m.D_PC * m.D_PC * (y.p_S - m.p_h3)) /
                         m.m_PC;
   const double pc_theta = -m.K_PC;
   const double pc_delta = Ftsmc(d.pc_spool, y.x_PC - pc_target.r, y.dx_PC - pc_target.dr,
@@ -128,4 +128,4 @@ ControllerStepResult StepReferenceController(const ReferenceControllerDesign& d,
   return result;
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::controller_ref

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace hehpa::sliding_mode {
+namespace hehpa::controller_ref::sliding_mode {
 
 double SignedPower(double x, double p) {
   if (x == 0) return 0;
@@ -61,4 +61,4 @@ CommandFilter CommandFilter::Advanced(double target, double w, double T) const {
   return next;
 }
 
-}  // namespace hehpa::sliding_mode
+}  // namespace hehpa::controller_ref::sliding_mode

@@ -6,7 +6,7 @@
 #include <nvector/nvector_serial.h>
 #include <sunlinsol/sunlinsol_dense.h>  // SUNLS_LUFACT_FAIL
 
-namespace hehpa::detail {
+namespace hehpa::emulator::detail {
 namespace {
 
 struct MatrixContent {
@@ -120,4 +120,4 @@ SUNLinearSolver NewEigenLuSolver(SUNContext context) {
   return s;
 }
 
-}  // namespace hehpa::detail
+}  // namespace hehpa::emulator::detail

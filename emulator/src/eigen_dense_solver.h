@@ -10,7 +10,7 @@
 
 #include "hehpa/emulator/plant_model.h"
 
-namespace hehpa::detail {
+namespace hehpa::emulator::detail {
 
 /// A new zero 8x8 SUNMatrix (SUNMATRIX_CUSTOM), or null when out of memory.
 SUNMatrix NewEigenMatrix(SUNContext context);
@@ -20,4 +20,4 @@ PlantJacobian& EigenMatrixData(SUNMatrix matrix);
 /// A direct linear solver (SUNLINEARSOLVER_DIRECT) for matrices made by NewEigenMatrix, or null.
 SUNLinearSolver NewEigenLuSolver(SUNContext context);
 
-}  // namespace hehpa::detail
+}  // namespace hehpa::emulator::detail

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace hehpa::detail {
+namespace hehpa::emulator::detail {
 namespace {
 
 // Element access for the serial content layout.
@@ -175,4 +175,4 @@ N_Vector NewFastSerialVector(sunindextype length, SUNContext context) {
   return v;
 }
 
-}  // namespace hehpa::detail
+}  // namespace hehpa::emulator::detail

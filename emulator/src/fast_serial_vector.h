@@ -7,9 +7,9 @@
 
 #include <nvector/nvector_serial.h>
 
-namespace hehpa::detail {
+namespace hehpa::emulator::detail {
 
 /// N_VNew_Serial with the optimised operations installed, or null when out of memory.
 N_Vector NewFastSerialVector(sunindextype length, SUNContext context);
 
-}  // namespace hehpa::detail
+}  // namespace hehpa::emulator::detail

@@ -16,7 +16,7 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
 
-namespace hehpa {
+namespace hehpa::emulator {
 namespace embedded {
 std::string_view ReferenceParametersJson();  // generated from profiles/params/hehpa_reference.json
 }  // namespace embedded
@@ -26,11 +26,11 @@ namespace {
 using json = nlohmann::ordered_json;
 
 // "<channel>_period_steps" ... for each sensor channel, built once.
-const std::array<std::array<std::string, 6>, kSensorChannelNames.size()>& SensorKeys() {
+const std::array<std::array<std::string, 6>, kSensorChannelCount>& SensorKeys() {
   static const auto keys = [] {
-    std::array<std::array<std::string, 6>, kSensorChannelNames.size()> k;
+    std::array<std::array<std::string, 6>, kSensorChannelCount> k;
     for (std::size_t i = 0; i < k.size(); ++i) {
-      const std::string n = kSensorChannelNames[i];
+      const std::string n = kSensorChannels[i].name;
       k[i] = {n + "_period_steps", n + "_noise", n + "_quantum", n + "_min", n + "_max", n + "_latency_steps"};
     }
     return k;
@@ -580,12 +580,22 @@ void ValidateParameterSet(const ParameterSet& set) {
   const auto& s = set.scenario;
   require(s.pulse_t_on <= s.pulse_t_off, "'scenario.pulse_t_on' = " + n(s.pulse_t_on) +
                                              " must not be after 'scenario.pulse_t_off' = " + n(s.pulse_t_off));
-  for (std::size_t i = 0; i < kSensorChannelNames.size(); ++i) {
+  for (std::size_t i = 0; i < kSensorChannelCount; ++i) {
     const auto& channel = set.sensors.channels[i];
-    const std::string name = kSensorChannelNames[i];
+    const std::string name = kSensorChannels[i].name;
     require(channel.min < channel.max, "'sensors." + name + "_min' = " + n(channel.min) +
                                            " must be below 'sensors." + name + "_max' = " + n(channel.max));
   }
+}
+
+ParameterSet LoadParameterSet(const std::string& parameter_file, const std::vector<std::string>& overrides,
+                              std::optional<double> t_end_s) {
+  ParameterSet set = ReferenceParameters();
+  if (!parameter_file.empty()) ApplyParameterFile(set, parameter_file);
+  for (const std::string& o : overrides) ApplyParameterOverride(set, o);
+  if (t_end_s) set.scenario.t_end = *t_end_s;
+  ValidateParameterSet(set);
+  return set;
 }
 
 nlohmann::ordered_json ParameterSetToJson(const ParameterSet& set) {
@@ -615,4 +625,4 @@ std::string_view ToString(EtaMode mode) { return EnumName(mode); }
 std::string_view ToString(FlowForceMode mode) { return EnumName(mode); }
 std::string_view ToString(LinearSolverKind kind) { return EnumName(kind); }
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

@@ -14,7 +14,7 @@
 #include "fast_serial_vector.h"
 #include "hehpa/emulator/errors.h"
 
-namespace hehpa {
+namespace hehpa::emulator {
 
 struct PlantIntegrator::Impl {
   explicit Impl(const PlantParameters& parameters) : model(parameters) {}
@@ -256,4 +256,4 @@ SolverStatistics PlantIntegrator::statistics() const {
   return s;
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

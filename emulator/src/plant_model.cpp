@@ -1,12 +1,12 @@
 #include "hehpa/emulator/plant_model.h"
 
+#include <numbers>
 #include <algorithm>
 #include <cmath>
 
-namespace hehpa {
+namespace hehpa::emulator {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // A function value and its derivative with respect to its one argument.
 struct Slope {
@@ -69,16 +69,16 @@ PlantModel::PlantModel(const PlantParameters& parameters)
       pneumatic_force_(p_.a_P * p_.p_p2 - (p_.a_P - p_.a_R) * p_.p_p1),
       fill_orifice_(p_.C_d3 * p_.w_SV * std::sqrt(2.0 / p_.rho_H)),
       vent_orifice_(p_.C_d4 * p_.w_SV * std::sqrt(2.0 / p_.rho_H)),
-      relief_orifice_(p_.C_d2 * kPi * p_.D_PC * std::sqrt(1.0 / p_.rho_H)),
+      relief_orifice_(p_.C_d2 * std::numbers::pi * p_.D_PC * std::sqrt(1.0 / p_.rho_H)),
       inflow_orifice_(p_.C_d1 * p_.A_F * std::sqrt(2.0 / p_.rho_H)),
       // F_f = 2 lambda_1 dp C_d3^2 A_o cos(theta_v), A_o = 2 D_S x_SV asin(H_S / D_S).
       flow_force_gain_(2.0 * p_.lambda_1 * p_.C_d3 * p_.C_d3 * 2.0 * p_.D_S * std::asin(p_.H_S / p_.D_S) *
-                       std::cos(p_.theta_v * kPi / 180.0)),
+                       std::cos(p_.theta_v * std::numbers::pi / 180.0)),
       flow_force_compliance_(FlowForceCompliance(p_)),
       // Blasius turbulent pipe loss 1.79 mu^.25 rho^.75 q^1.75 l / (pi^1.75 d^4.75) (the printed 4.57 is a typo).
       blasius_loss_(1.79 * std::pow(p_.mu_visc, 0.25) * std::pow(p_.rho_H, 0.75) * p_.l_p1 /
-                    (std::pow(kPi, 1.75) * std::pow(p_.d_p, 4.75))),
-      pc_pressure_gain_(0.25 * kPi * p_.C_f * p_.D_PC * p_.D_PC / p_.m_PC) {}
+                    (std::pow(std::numbers::pi, 1.75) * std::pow(p_.d_p, 4.75))),
+      pc_pressure_gain_(0.25 * std::numbers::pi * p_.C_f * p_.D_PC * p_.D_PC / p_.m_PC) {}
 
 PlantModel::Terms PlantModel::EvaluateTerms(const PlantState& x) const {
   const PlantParameters& p = p_;
@@ -268,19 +268,6 @@ double PlantModel::ReliefFlowPerOpening(double p_S) const {
   return relief_orifice_ * SignedSqrtSlope(p_S - p_.p_h3, p_.dp_reg).value;
 }
 
-PlantState ComputeStateDerivatives(double t, const PlantState& x, const PlantInputs& u,
-                                   const PlantParameters& p) {
-  return PlantModel(p).Derivatives(t, x, u);
-}
-
-PlantJacobian ComputeStateJacobian(double t, const PlantState& x, const PlantInputs& u, const PlantParameters& p) {
-  return PlantModel(p).Jacobian(t, x, u);
-}
-
-PlantOutputs ComputeOutputs(double t, const PlantState& x, const PlantInputs& u, const PlantParameters& p) {
-  return PlantModel(p).Outputs(t, x, u);
-}
-
 PlantMeasurement IdealMeasurement(const PlantState& x, const PlantOutputs& outputs) {
   PlantMeasurement y;
   y.a_P = outputs.a_P;
@@ -311,4 +298,4 @@ PlantState InitialState(const PlantParameters& p, const ScenarioParameters& s) {
   return x;
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

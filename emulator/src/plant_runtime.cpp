@@ -9,7 +9,7 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
 
-namespace hehpa {
+namespace hehpa::emulator {
 namespace {
 std::int64_t CheckedStep(std::int64_t step_ns) {
   if (step_ns <= 0) throw ConfigError("I/O step = " + std::to_string(step_ns) + " ns must be positive");
@@ -49,4 +49,4 @@ AdvanceStatus PlantRuntime::Step() {
   return status;
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

@@ -9,7 +9,7 @@
 #include <cstring>
 #include <ctime>
 
-namespace hehpa {
+namespace hehpa::emulator {
 namespace {
 
 constexpr std::int64_t kLeadInNs = 1'000'000;
@@ -106,4 +106,4 @@ RealtimePacer::Statistics RealtimePacer::ComputeStatistics() const {
   return s;
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

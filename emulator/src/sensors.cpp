@@ -5,29 +5,15 @@
 
 #include "hehpa/emulator/random.h"
 
-namespace hehpa {
-namespace {
-
-constexpr double PlantMeasurement::*kFields[] = {
-    &PlantMeasurement::a_P,   &PlantMeasurement::v_P,  &PlantMeasurement::x_P,
-    &PlantMeasurement::p_B,   &PlantMeasurement::p_S,  &PlantMeasurement::x_SV,
-    &PlantMeasurement::dx_SV, &PlantMeasurement::x_PC, &PlantMeasurement::dx_PC,
-};
-static_assert(std::size(kFields) == kSensorChannelNames.size());
-
-}  // namespace
-
-double PlantMeasurement::* SensorChannelField(std::size_t channel) { return kFields[channel]; }
+namespace hehpa::emulator {
 
 SensorBank::SensorBank(const SensorParameters& parameters) : parameters_(parameters) {
-  channels_.resize(kSensorChannelNames.size());
+  channels_.resize(kSensorChannelCount);
   for (std::size_t i = 0; i < channels_.size(); ++i) {
     channels_[i].noise.seed(StreamSeed(static_cast<std::uint64_t>(parameters.seed), i));
     channels_[i].history.reserve(static_cast<std::size_t>(parameters.channels[i].latency_steps) + 1);
   }
 }
-
-void SensorBank::SetParameters(const SensorParameters& parameters) { parameters_ = parameters; }
 
 PlantMeasurement SensorBank::Read(std::int64_t k, const PlantMeasurement& truth) {
   PlantMeasurement reading = truth;
@@ -35,7 +21,7 @@ PlantMeasurement SensorBank::Read(std::int64_t k, const PlantMeasurement& truth)
     const SensorChannelParameters& p = parameters_.channels[i];
     Channel& c = channels_[i];
     if (k % p.period_steps == 0) {
-      double value = truth.*kFields[i];
+      double value = truth.*kSensorChannels[i].field;
       if (p.noise > 0) value += p.noise * StandardGaussian(c.noise);
       value = std::clamp(value, p.min, p.max);
       if (p.quantum > 0) value = std::round(value / p.quantum) * p.quantum;
@@ -45,9 +31,9 @@ PlantMeasurement SensorBank::Read(std::int64_t k, const PlantMeasurement& truth)
     if (c.history.size() != depth) c.history.assign(depth, c.held);  // (re)filled with the current reading
     c.history[static_cast<std::size_t>(k) % depth] = c.held;
     // The reading latency_steps ago is the slot the next step will overwrite.
-    reading.*kFields[i] = c.history[static_cast<std::size_t>(k + 1) % depth];
+    reading.*kSensorChannels[i].field = c.history[static_cast<std::size_t>(k + 1) % depth];
   }
   return reading;
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

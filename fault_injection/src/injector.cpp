@@ -9,16 +9,14 @@
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/emulator/random.h"
 #include "hehpa/emulator/sensors.h"
+#include "hehpa/emulator/waveforms.h"
 
-namespace hehpa::faults {
+namespace hehpa::fault_injection {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-std::int64_t StepAt(double t_s, std::int64_t step_ns) {
-  if (!std::isfinite(t_s)) return kNeverStep;
-  return std::llround(t_s * 1e9 / static_cast<double>(step_ns));
-}
+using emulator::kNeverStep;
+using emulator::StepAt;
+using emulator::TimeOfStep;
 
 
 // One pulse of force, acting over the steps [start, end).
@@ -26,18 +24,7 @@ struct Pulse {
   std::size_t fault = 0;
   StepWindow scheduled;  // relative to its fault's scheduled window (bus-triggered: shifted on trigger)
   StepWindow steps;
-  double t0 = 0, t1 = 0;  // the pulse's times [s] (t1 infinite for a step)
-  double amplitude = 0;
-  double rise = 0;  // 0: rectangular
-  bool half_sine = false;
-  double At(double t) const {
-    t = std::clamp(t, t0, t1);
-    if (half_sine) return amplitude * std::sin(kPi * (t - t0) / (t1 - t0));
-    if (rise <= 0) return amplitude;
-    return amplitude * std::clamp(std::min(t - t0, t1 - t) / rise, 0.0, 1.0);
-  }
-  // Jumps where it starts or ends (a rectangle, a step), so the solver restarts there.
-  bool Discontinuous() const { return rise <= 0 && !half_sine; }
+  emulator::TrapezoidPulse shape;  // t1 infinite for a step
 };
 
 std::string Describe(const Fault& f) {
@@ -46,16 +33,16 @@ std::string Describe(const Fault& f) {
       [&](const auto& what) {
         using T = std::decay_t<decltype(what)>;
         if constexpr (std::is_same_v<T, DisturbanceFault>) {
-          text += " " + std::string(ToString(what.shape)) + " " + FormatNumber(what.amplitude_N) + " N";
+          text += " " + std::string(ToString(what.shape)) + " " + emulator::FormatNumber(what.amplitude_N) + " N";
         } else if constexpr (std::is_same_v<T, ParameterFault>) {
-          text += " " + what.key + (what.relative ? " x" : " -> ") + FormatNumber(what.value);
+          text += " " + what.key + (what.relative ? " x" : " -> ") + emulator::FormatNumber(what.value);
         } else if constexpr (std::is_same_v<T, ViscosityFault>) {
-          text += what.by_temperature ? " to " + FormatNumber(what.temperature_to_C) + " degC"
-                                      : " mu_visc -> " + FormatNumber(what.mu_visc) + " Pa s";
+          text += what.by_temperature ? " to " + emulator::FormatNumber(what.temperature_to_C) + " degC"
+                                      : " mu_visc -> " + emulator::FormatNumber(what.mu_visc) + " Pa s";
         } else if constexpr (std::is_same_v<T, PadWearFault>) {
-          text += " mu_d0 -> " + FormatNumber(what.mu_d);
+          text += " mu_d0 -> " + emulator::FormatNumber(what.mu_d);
         } else if constexpr (std::is_same_v<T, SensorFault>) {
-          text += " " + std::string(kSensorChannelNames[static_cast<std::size_t>(what.channel)]) + " " +
+          text += " " + std::string(emulator::kSensorChannels[static_cast<std::size_t>(what.channel)].name) + " " +
                   std::string(ToString(what.mode));
         } else {
           text += " " + std::string(ToString(what.message)) + " " + std::string(ToString(what.mode));
@@ -68,7 +55,7 @@ std::string Describe(const Fault& f) {
 }  // namespace
 
 StepWindow ToSteps(const Fault& fault, std::int64_t step_ns) {
-  StepWindow w{StepAt(fault.start_s, step_ns), StepAt(fault.end_s, step_ns)};
+  StepWindow w{emulator::StepAt(fault.start_s, step_ns), emulator::StepAt(fault.end_s, step_ns)};
   if (w.end <= w.start) w.end = w.start + 1;  // shorter than a step: it acts for one step
   return w;
 }
@@ -78,7 +65,7 @@ struct FaultInjector::Track {
   std::size_t fault = 0;
   StepWindow steps;
   std::int64_t ramp_steps = 0;  // 0: a step
-  std::function<void(PlantParameters&, double level)> apply;
+  std::function<void(emulator::PlantParameters&, double level)> apply;
   double LevelAt(std::int64_t k) const {
     if (!steps.Contains(k)) return -1;  // inactive: nominal
     if (ramp_steps <= 0) return 1;
@@ -94,35 +81,35 @@ struct FaultInjector::SensorState {
   double stuck = std::numeric_limits<double>::quiet_NaN();
 };
 
-class FaultInjector::Force final : public ExternalForce {
+class FaultInjector::Force final : public emulator::ExternalForce {
  public:
   std::vector<Pulse> pulses;
   std::int64_t step = 0;  // set between steps, read inside the integration of that step
   double ForceAt(double t) const override {
     double total = 0;
     for (const Pulse& p : pulses) {
-      if (p.steps.Contains(step)) total += p.At(t);
+      if (p.steps.Contains(step)) total += p.shape.At(t);
     }
     return total;
   }
   bool JumpsAt(std::int64_t k) const {
     for (const Pulse& p : pulses) {
-      if (p.Discontinuous() && (p.steps.start == k || p.steps.end == k)) return true;
+      if (p.shape.Discontinuous() && (p.steps.start == k || p.steps.end == k)) return true;
     }
     return false;
   }
 };
 
-FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nominal, std::int64_t step_ns)
+FaultInjector::FaultInjector(const Scenario& scenario, const emulator::ParameterSet& nominal, std::int64_t step_ns)
     : scenario_(scenario), nominal_(nominal), current_(nominal), step_ns_(step_ns), force_(std::make_shared<Force>()) {
   if (scenario_.faults.size() > kMaxFaults) {
-    throw ConfigError(scenario_.origin + ": " + std::to_string(scenario_.faults.size()) + " faults; at most " +
+    throw emulator::ConfigError(scenario_.origin + ": " + std::to_string(scenario_.faults.size()) + " faults; at most " +
                       std::to_string(kMaxFaults) + " per scenario");
   }
   const double step_s = static_cast<double>(step_ns) / 1e9;
-  const auto steps_of = [&](double seconds) { return StepAt(seconds, step_ns); };
-  const auto time_of = [&](std::int64_t k) { return k == kNeverStep ? kForever : TimeOfStep(k, step_ns); };
-  const PlantParameters p0 = nominal.plant;
+  const auto steps_of = [&](double seconds) { return emulator::StepAt(seconds, step_ns); };
+  const auto time_of = [&](std::int64_t k) { return k == emulator::kNeverStep ? kForever : emulator::TimeOfStep(k, step_ns); };
+  const emulator::PlantParameters p0 = nominal.plant;
   for (std::size_t i = 0; i < scenario_.faults.size(); ++i) {
     const Fault& f = scenario_.faults[i];
     const StepWindow w = ToSteps(f, step_ns);
@@ -131,7 +118,10 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
     if (const auto* d = std::get_if<DisturbanceFault>(&f.what)) {
       const auto add = [&](StepWindow pw, double amplitude, double rise, bool half_sine) {
         if (pw.end <= pw.start) pw.end = pw.start + 1;
-        force_->pulses.push_back({i, pw, pw, time_of(pw.start), time_of(pw.end), amplitude, rise, half_sine});
+        using Edges = emulator::TrapezoidPulse::Edges;
+        force_->pulses.push_back({i, pw, pw,
+                                  {time_of(pw.start), time_of(pw.end), amplitude, rise,
+                                   half_sine ? Edges::kHalfSine : Edges::kLinear}});
       };
       switch (d->shape) {
         case Shape::kStep: add({w.start, w.end}, d->amplitude_N, 0, false); break;
@@ -145,10 +135,10 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
           break;
         }
         case Shape::kRandom: {
-          std::mt19937_64 rng(StreamSeed(scenario_.seed, i));
+          std::mt19937_64 rng(emulator::StreamSeed(scenario_.seed, i));
           for (int n = 0; n < d->count; ++n) {
-            const double t = f.start_s + UniformDouble(rng) * (f.end_s - f.start_s - d->width_s);
-            const double amplitude = d->amplitude_min_N + UniformDouble(rng) * (d->amplitude_N - d->amplitude_min_N);
+            const double t = f.start_s + emulator::UniformDouble(rng) * (f.end_s - f.start_s - d->width_s);
+            const double amplitude = d->amplitude_min_N + emulator::UniformDouble(rng) * (d->amplitude_N - d->amplitude_min_N);
             add({steps_of(t), std::min(steps_of(t + d->width_s), w.end)}, amplitude, d->rise_s, false);
           }
           break;
@@ -156,14 +146,14 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
         case Shape::kRamp: break;  // not a disturbance shape (rejected on load)
       }
     } else if (const auto* pf = std::get_if<ParameterFault>(&f.what)) {
-      double& field = RealParameter(current_, "plant." + pf->key, where);
-      const double start_value = RealParameter(nominal_, "plant." + pf->key, where);
+      double& field = emulator::RealParameter(current_, "plant." + pf->key, where);
+      const double start_value = emulator::RealParameter(nominal_, "plant." + pf->key, where);
       const double target = pf->relative ? start_value * pf->value : pf->value;
       // The target must be a value the parameter may take; a linear ramp then stays inside its range.
-      ParameterSet probe = nominal_;
-      SetRealParameter(probe, "plant." + pf->key, target, where);
+      emulator::ParameterSet probe = nominal_;
+      emulator::SetRealParameter(probe, "plant." + pf->key, target, where);
       double* field_ptr = &field;
-      tracks_.push_back({i, w, steps_of(pf->ramp_s), [field_ptr, start_value, target](PlantParameters&, double level) {
+      tracks_.push_back({i, w, steps_of(pf->ramp_s), [field_ptr, start_value, target](emulator::PlantParameters&, double level) {
                            *field_ptr = start_value + (target - start_value) * level;
                          }});
     } else if (const auto* v = std::get_if<ViscosityFault>(&f.what)) {
@@ -174,10 +164,10 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
         return p0.mu_visc * std::exp(spec.andrade_B_K * (1.0 / (celsius + 273.15) - 1.0 / (spec.reference_temperature_C + 273.15)));
       };
       for (double level : {0.0, 1.0}) {
-        ParameterSet probe = nominal_;
-        SetRealParameter(probe, "plant.mu_visc", viscosity_at(level), where + ": viscosity");
+        emulator::ParameterSet probe = nominal_;
+        emulator::SetRealParameter(probe, "plant.mu_visc", viscosity_at(level), where + ": viscosity");
       }
-      tracks_.push_back({i, w, steps_of(spec.ramp_s), [viscosity_at, p0](PlantParameters& p, double level) {
+      tracks_.push_back({i, w, steps_of(spec.ramp_s), [viscosity_at, p0](emulator::PlantParameters& p, double level) {
                            p.mu_visc = viscosity_at(level);
                            // Blasius: the loss is proportional to mu^(1/4) at the same flow.
                            const double loss = (1.0 - p0.eta_H) * std::pow(p.mu_visc / p0.mu_visc, 0.25);
@@ -185,10 +175,10 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
                          }});
     } else if (const auto* pw = std::get_if<PadWearFault>(&f.what)) {
       const PadWearFault spec = *pw;
-      ParameterSet probe = nominal_;
-      SetRealParameter(probe, "plant.mu_d0", spec.mu_d, where + ": mu_d");
-      SetRealParameter(probe, "plant.V_B", p0.V_B * spec.volume_factor, where + ": volume_factor");
-      tracks_.push_back({i, w, steps_of(spec.ramp_s), [spec, p0](PlantParameters& p, double level) {
+      emulator::ParameterSet probe = nominal_;
+      emulator::SetRealParameter(probe, "plant.mu_d0", spec.mu_d, where + ": mu_d");
+      emulator::SetRealParameter(probe, "plant.V_B", p0.V_B * spec.volume_factor, where + ": volume_factor");
+      tracks_.push_back({i, w, steps_of(spec.ramp_s), [spec, p0](emulator::PlantParameters& p, double level) {
                            p.mu_d0 = p0.mu_d0 + (spec.mu_d - p0.mu_d0) * level;
                            p.V_B = p0.V_B * (1.0 + (spec.volume_factor - 1.0) * level);
                          }});
@@ -197,7 +187,7 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
       state.fault = i;
       state.spec = *s;
       state.steps = w;
-      state.rng.seed(StreamSeed(scenario_.seed, i));
+      state.rng.seed(emulator::StreamSeed(scenario_.seed, i));
       sensors_.push_back(std::move(state));
     }
   }
@@ -206,16 +196,16 @@ FaultInjector::FaultInjector(const Scenario& scenario, const ParameterSet& nomin
   // A bus-triggered fault is scheduled as if it started at step 0, and waits, inactive, for its
   // trigger.
   for (std::size_t i = 0; i < scenario_.faults.size(); ++i) {
-    if (scenario_.faults[i].bus_trigger) SetWindow(i, StepWindow{kNeverStep, kNeverStep});
+    if (scenario_.faults[i].bus_trigger) SetWindow(i, StepWindow{emulator::kNeverStep, emulator::kNeverStep});
   }
 }
 
 void FaultInjector::SetWindow(std::size_t fault, StepWindow w) {
   windows_[fault] = w;
-  const std::int64_t shift = w.start == kNeverStep ? 0 : w.start - nominal_windows_[fault].start;
+  const std::int64_t shift = w.start == emulator::kNeverStep ? 0 : w.start - nominal_windows_[fault].start;
   const auto moved = [&](StepWindow scheduled) {
-    if (w.start == kNeverStep) return StepWindow{kNeverStep, kNeverStep};
-    StepWindow m{scheduled.start + shift, scheduled.end == kNeverStep ? kNeverStep : scheduled.end + shift};
+    if (w.start == emulator::kNeverStep) return StepWindow{emulator::kNeverStep, emulator::kNeverStep};
+    StepWindow m{scheduled.start + shift, scheduled.end == emulator::kNeverStep ? emulator::kNeverStep : scheduled.end + shift};
     m.end = std::min(m.end, w.end);
     return m;
   };
@@ -228,17 +218,17 @@ void FaultInjector::SetWindow(std::size_t fault, StepWindow w) {
   for (Pulse& p : force_->pulses) {
     if (p.fault != fault) continue;
     p.steps = moved(p.scheduled);
-    if (p.steps.start != kNeverStep) {
-      p.t0 = TimeOfStep(p.steps.start, step_ns_);
+    if (p.steps.start != emulator::kNeverStep) {
+      p.shape.t0 = emulator::TimeOfStep(p.steps.start, step_ns_);
       // A pulse cut short by a stop keeps its shape's length (it is truncated, not squeezed).
-      const std::int64_t scheduled_end = p.scheduled.end == kNeverStep ? kNeverStep : p.scheduled.end + shift;
-      p.t1 = scheduled_end == kNeverStep ? kForever : TimeOfStep(scheduled_end, step_ns_);
+      const std::int64_t scheduled_end = p.scheduled.end == emulator::kNeverStep ? emulator::kNeverStep : p.scheduled.end + shift;
+      p.shape.t1 = scheduled_end == emulator::kNeverStep ? kForever : emulator::TimeOfStep(scheduled_end, step_ns_);
     }
   }
 }
 
 bool FaultInjector::Trigger(int fault, bool start, std::int64_t k) {
-  const double t = TimeOfStep(k, step_ns_);
+  const double t = emulator::TimeOfStep(k, step_ns_);
   if (fault < 0 || static_cast<std::size_t>(fault) >= scenario_.faults.size() ||
       !scenario_.faults[static_cast<std::size_t>(fault)].bus_trigger) {
     events_.push_back({k, t, "fault command ignored: the scenario has no bus-triggered fault " + std::to_string(fault)});
@@ -247,8 +237,8 @@ bool FaultInjector::Trigger(int fault, bool start, std::int64_t k) {
   const auto i = static_cast<std::size_t>(fault);
   const StepWindow nominal = nominal_windows_[i];
   if (start) {
-    SetWindow(i, {k, nominal.end == kNeverStep ? kNeverStep : k + (nominal.end - nominal.start)});
-  } else if (windows_[i].start != kNeverStep) {
+    SetWindow(i, {k, nominal.end == emulator::kNeverStep ? emulator::kNeverStep : k + (nominal.end - nominal.start)});
+  } else if (windows_[i].start != emulator::kNeverStep) {
     SetWindow(i, {windows_[i].start, std::min(windows_[i].end, std::max(k, windows_[i].start))});
   }
   events_.push_back({k, t, std::string("fault command: ") + (start ? "start " : "stop ") + scenario_.faults[i].name});
@@ -257,17 +247,17 @@ bool FaultInjector::Trigger(int fault, bool start, std::int64_t k) {
 
 FaultInjector::~FaultInjector() = default;
 
-void FaultInjector::Attach(PlantRuntime& runtime) {
+void FaultInjector::Attach(emulator::PlantRuntime& runtime) {
   if (!force_->pulses.empty()) runtime.AddForce(force_);
 }
 
-void FaultInjector::BeginStep(std::int64_t k, PlantRuntime& runtime) {
+void FaultInjector::BeginStep(std::int64_t k, emulator::PlantRuntime& runtime) {
   // Window starts and ends, for the log and the trace's faults column.
   std::uint64_t mask = 0;
   for (std::size_t i = 0; i < windows_.size(); ++i) {
     if (windows_[i].Contains(k)) mask |= std::uint64_t{1} << i;
   }
-  const double t = TimeOfStep(k, step_ns_);
+  const double t = emulator::TimeOfStep(k, step_ns_);
   for (std::size_t i = 0; i < windows_.size(); ++i) {
     const std::uint64_t bit = std::uint64_t{1} << i;
     if ((mask & bit) != (active_mask_ & bit) || (k == 0 && (mask & bit))) {
@@ -295,13 +285,17 @@ void FaultInjector::BeginStep(std::int64_t k, PlantRuntime& runtime) {
   force_->step = k;
 }
 
-std::uint32_t FaultInjector::ApplySensorFaults(std::int64_t k, PlantMeasurement& reading) {
-  std::uint32_t dropped = 0;
-  const double t = TimeOfStep(k, step_ns_);
+emulator::ChannelMask FaultInjector::ApplySensorFaults(std::int64_t k, emulator::PlantMeasurement& reading) {
+  if (!has_delivered_) {
+    delivered_ = reading;
+    has_delivered_ = true;
+  }
+  emulator::ChannelMask dropped = 0;
+  const double t = emulator::TimeOfStep(k, step_ns_);
   for (SensorState& s : sensors_) {
     if (!s.steps.Contains(k)) continue;
-    double& value = reading.*SensorChannelField(static_cast<std::size_t>(s.spec.channel));
-    const double onset_t = TimeOfStep(s.steps.start, step_ns_);  // the window is active: start is a step
+    double& value = reading.*emulator::kSensorChannels[static_cast<std::size_t>(s.spec.channel)].field;
+    const double onset_t = emulator::TimeOfStep(s.steps.start, step_ns_);  // the window is active: start is a step
     switch (s.spec.mode) {
       case SensorFaultMode::kBias: value += s.spec.value; break;
       case SensorFaultMode::kDrift: value += s.spec.rate * (t - onset_t); break;
@@ -310,13 +304,22 @@ std::uint32_t FaultInjector::ApplySensorFaults(std::int64_t k, PlantMeasurement&
         if (k == s.steps.start) s.stuck = std::isnan(s.spec.value) ? value : s.spec.value;
         value = s.stuck;
         break;
-      case SensorFaultMode::kNoise: value += s.spec.sigma * StandardGaussian(s.rng); break;
+      case SensorFaultMode::kNoise: value += s.spec.sigma * emulator::StandardGaussian(s.rng); break;
       case SensorFaultMode::kSpikes: {
-        const double u = UniformDouble(s.rng), sign = UniformDouble(s.rng) < 0.5 ? -1.0 : 1.0;
+        const double u = emulator::UniformDouble(s.rng), sign = emulator::UniformDouble(s.rng) < 0.5 ? -1.0 : 1.0;
         if (u < s.spec.probability) value += sign * s.spec.amplitude;
         break;
       }
-      case SensorFaultMode::kDropout: dropped |= std::uint32_t{1} << s.spec.channel; break;
+      case SensorFaultMode::kDropout: dropped |= emulator::ChannelBit(static_cast<std::size_t>(s.spec.channel)); break;
+    }
+  }
+  // A dropped channel delivers nothing: the reading keeps the last one that was delivered.
+  for (std::size_t i = 0; i < emulator::kSensorChannelCount; ++i) {
+    double emulator::PlantMeasurement::*field = emulator::kSensorChannels[i].field;
+    if (dropped & emulator::ChannelBit(i)) {
+      reading.*field = delivered_.*field;
+    } else {
+      delivered_.*field = reading.*field;
     }
   }
   return dropped;
@@ -328,4 +331,4 @@ std::vector<FaultEvent> FaultInjector::TakeEvents() {
   return out;
 }
 
-}  // namespace hehpa::faults
+}  // namespace hehpa::fault_injection

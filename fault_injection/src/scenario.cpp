@@ -21,7 +21,7 @@
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/emulator/parameters.h"
 
-namespace hehpa::faults {
+namespace hehpa::fault_injection {
 namespace {
 
 constexpr double kNoValueForRequired() { return detail::kRequired(); }
@@ -126,7 +126,7 @@ DisturbanceFault ReadDisturbance(MapReader& r, const Fault& f) {
   }
   if (d.shape == Shape::kTrain || d.shape == Shape::kRandom) {
     d.width_s = r.Quantity("width", "s", kNoValueForRequired(), 0, 1e6, true);
-    if (d.width_s > window) r.Fail("'width' = " + FormatNumber(d.width_s) + " s is longer than the window");
+    if (d.width_s > window) r.Fail("'width' = " + emulator::FormatNumber(d.width_s) + " s is longer than the window");
   }
   if (d.shape == Shape::kTrain) {
     d.period_s = r.Quantity("period", "s", kNoValueForRequired(), 0, 1e6, true);
@@ -137,7 +137,7 @@ DisturbanceFault ReadDisturbance(MapReader& r, const Fault& f) {
     d.amplitude_min_N = r.Quantity("amplitude_min", "N", 0, -1e6, 1e6);
   }
   const double edge_room = d.shape == Shape::kTrapezoid ? window : d.width_s;
-  if (2 * d.rise_s > edge_room + 1e-15) r.Fail("'rise' = " + FormatNumber(d.rise_s) + " s: two edges do not fit the pulse");
+  if (2 * d.rise_s > edge_room + 1e-15) r.Fail("'rise' = " + emulator::FormatNumber(d.rise_s) + " s: two edges do not fit the pulse");
   return d;
 }
 
@@ -148,10 +148,10 @@ ParameterFault ReadParameter(MapReader& r, const Fault& f) {
     r.Fail("'key' = '" + p.key + "': only plant parameters can be faulted");
   }
   if (p.key.rfind("plant.", 0) == 0) p.key = p.key.substr(6);
-  ParameterSet probe = ReferenceParameters();
+  emulator::ParameterSet probe = emulator::ReferenceParameters();
   try {
-    RealParameter(probe, "plant." + p.key, "'key'");
-  } catch (const ConfigError& e) {
+    emulator::RealParameter(probe, "plant." + p.key, "'key'");
+  } catch (const emulator::ConfigError& e) {
     r.Fail(e.what());
   }
   p.shape = ReadShape(r, Shape::kStep, {Shape::kStep, Shape::kRamp});
@@ -162,7 +162,7 @@ ParameterFault ReadParameter(MapReader& r, const Fault& f) {
     p.relative = true;
     p.value = r.Quantity("factor", "-", 1, 0, 1e6);
   } else {
-    const auto& schema = ParameterSchema();
+    const auto& schema = emulator::ParameterSchema();
     std::string unit = "-";
     for (const auto& info : schema) {
       if (info.section == "plant" && info.key == p.key) unit = info.unit;
@@ -170,8 +170,8 @@ ParameterFault ReadParameter(MapReader& r, const Fault& f) {
     const std::string text = r.Scalar("value");
     p.value = ParseQuantity(text, UnitTable().count(unit) ? unit : "-", "'value'");
     try {
-      SetRealParameter(probe, "plant." + p.key, p.value, "'value'");  // within the parameter's own range
-    } catch (const ConfigError& e) {
+      emulator::SetRealParameter(probe, "plant." + p.key, p.value, "'value'");  // within the parameter's own range
+    } catch (const emulator::ConfigError& e) {
       r.Fail(e.what());
     }
   }
@@ -225,9 +225,9 @@ SensorFault ReadSensor(MapReader& r) {
   const std::string signal = r.Scalar("signal");
   std::string list;
   s.channel = -1;
-  for (std::size_t i = 0; i < kSensorChannelNames.size(); ++i) {
-    if (signal == kSensorChannelNames[i]) s.channel = static_cast<int>(i);
-    list += (list.empty() ? "" : ", ") + std::string(kSensorChannelNames[i]);
+  for (std::size_t i = 0; i < emulator::kSensorChannelCount; ++i) {
+    if (signal == emulator::kSensorChannels[i].name) s.channel = static_cast<int>(i);
+    list += (list.empty() ? "" : ", ") + std::string(emulator::kSensorChannels[i].name);
   }
   if (s.channel < 0) r.Fail("'signal' = '" + signal + "' is not one of: " + list);
   const std::string unit = ChannelUnits().at(signal);
@@ -298,13 +298,13 @@ double ParseQuantity(const std::string& raw, const std::string& si_unit, const s
   const std::string text = Trim(raw);
   if (text == "nan" || text == "NaN" || text == ".nan" || text == ".NaN" || text == "inf" || text == ".inf" ||
       text == "-.inf") {
-    throw ConfigError(where + " = " + text + " is not finite");
+    throw emulator::ConfigError(where + " = " + text + " is not finite");
   }
   std::size_t split = 0;
   while (split < text.size() && !std::isspace(static_cast<unsigned char>(text[split]))) ++split;
-  const auto number = ParseNumber(std::string_view(text).substr(0, split));
-  if (!number) throw ConfigError(where + " expects a number with an optional unit, got '" + text + "'");
-  if (!std::isfinite(*number)) throw ConfigError(where + " = " + text + " is not finite");
+  const auto number = emulator::ParseNumber(std::string_view(text).substr(0, split));
+  if (!number) throw emulator::ConfigError(where + " expects a number with an optional unit, got '" + text + "'");
+  if (!std::isfinite(*number)) throw emulator::ConfigError(where + " = " + text + " is not finite");
   std::string unit = Trim(text.substr(split));
   if (unit.empty()) return *number;
   const auto& table = UnitTable();
@@ -314,12 +314,12 @@ double ParseQuantity(const std::string& raw, const std::string& si_unit, const s
     const bool rate = unit.size() > 2 && unit.compare(unit.size() - 2, 2, "/s") == 0;
     it = rate ? table.find(unit.substr(0, unit.size() - 2)) : table.end();
     if (it == table.end() || it->second.first + "/s" != si_unit) {
-      throw ConfigError(where + " = '" + text + "': unit '" + unit + "' does not measure " +
+      throw emulator::ConfigError(where + " = '" + text + "': unit '" + unit + "' does not measure " +
                         (si_unit == "-" ? std::string("a plain number") : si_unit));
     }
   }
   const double value = *number * it->second.second;
-  if (!std::isfinite(value)) throw ConfigError(where + " = " + text + " is not finite");
+  if (!std::isfinite(value)) throw emulator::ConfigError(where + " = " + text + " is not finite");
   return value;
 }
 
@@ -329,11 +329,11 @@ static Scenario ParseScenarioDocument(const std::string& yaml_text, const std::s
   try {
     root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(origin + ": not valid YAML: " + e.what());
+    throw emulator::ConfigError(origin + ": not valid YAML: " + e.what());
   }
   Scenario scenario;
   scenario.origin = origin;
-  if (!root || root.IsNull()) throw ConfigError(origin + ": empty scenario (expects 'seed' and 'faults')");
+  if (!root || root.IsNull()) throw emulator::ConfigError(origin + ": empty scenario (expects 'seed' and 'faults')");
   MapReader top(root, origin);
   scenario.seed = static_cast<std::uint64_t>(top.Integer("seed", 1, 0, std::numeric_limits<long long>::max()));
   if (top.Has("faults")) {
@@ -388,7 +388,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& origin) 
   try {
     return ParseScenarioDocument(yaml_text, origin);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(origin + ": " + e.what());  // a node of an unexpected kind the checks missed
+    throw emulator::ConfigError(origin + ": " + e.what());  // a node of an unexpected kind the checks missed
   }
 }
 
@@ -401,4 +401,4 @@ std::string_view ToString(SensorFaultMode mode) { return NameOf(mode); }
 std::string_view ToString(BusMessage message) { return NameOf(message); }
 std::string_view ToString(BusFaultMode mode) { return NameOf(mode); }
 
-}  // namespace hehpa::faults
+}  // namespace hehpa::fault_injection

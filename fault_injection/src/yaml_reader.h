@@ -23,17 +23,17 @@
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/fault_injection/scenario.h"
 
-namespace hehpa::faults::detail {
+namespace hehpa::fault_injection::detail {
 
 // The whole of a scenario or campaign file; `what` names it in errors ("scenario file"). A FIFO or a
 // device is refused rather than read forever.
 inline std::string ReadTextFile(const std::string& path, const std::string& what) {
   std::error_code error;
   if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error)) {
-    throw ConfigError(what + " '" + path + "': not a regular file");
+    throw emulator::ConfigError(what + " '" + path + "': not a regular file");
   }
   std::ifstream in(path);
-  if (!in) throw ConfigError(what + " '" + path + "': cannot be read: " + std::strerror(errno));
+  if (!in) throw emulator::ConfigError(what + " '" + path + "': cannot be read: " + std::strerror(errno));
   std::stringstream text;
   text << in.rdbuf();
   return text.str();
@@ -56,7 +56,7 @@ class MapReader {
   }
   [[noreturn]] void Fail(const std::string& message) const {
     const auto mark = node_.Mark();
-    throw ConfigError(where_ + (mark.line >= 0 ? " (line " + std::to_string(mark.line + 1) + ")" : "") + ": " + message);
+    throw emulator::ConfigError(where_ + (mark.line >= 0 ? " (line " + std::to_string(mark.line + 1) + ")" : "") + ": " + message);
   }
   bool Has(const std::string& key) {
     known_.insert(key);
@@ -79,8 +79,8 @@ class MapReader {
     const std::string text = Scalar(key);
     const double value = ParseQuantity(text, unit, where_ + ": '" + key + "'");
     if (!(lo_open ? value > lo : value >= lo) || !(value <= hi)) {
-      Fail("'" + key + "' = " + text + " is out of range " + (lo_open ? "(" : "[") + FormatNumber(lo) + ", " +
-           FormatNumber(hi) + "]" + (unit == "-" ? "" : " " + unit));
+      Fail("'" + key + "' = " + text + " is out of range " + (lo_open ? "(" : "[") + emulator::FormatNumber(lo) + ", " +
+           emulator::FormatNumber(hi) + "]" + (unit == "-" ? "" : " " + unit));
     }
     return value;
   }
@@ -135,4 +135,4 @@ class MapReader {
 };
 
 
-}  // namespace hehpa::faults::detail
+}  // namespace hehpa::fault_injection::detail

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 int ClassicFrameBitsWorstCase(int bytes) {
   // SOF 1, id 11, RTR 1, IDE 1, r0 1, DLC 4, data 8n, CRC 15: 34 + 8n bits exposed to stuffing; CRC
@@ -47,4 +47,4 @@ BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, do
   return report;
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -9,7 +9,7 @@
 
 #include "hehpa/emulator/errors.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace embedded {
 std::string_view BusSchemaJson();  // generated from io_bridge/bus_schema.json
 }  // namespace embedded
@@ -28,7 +28,7 @@ std::int64_t RawLimit(bool is_signed, int length, bool upper) {
 }
 
 void Require(bool ok, const std::string& where, const std::string& what) {
-  if (!ok) throw ConfigError("bus schema: " + where + ": " + what);
+  if (!ok) throw emulator::ConfigError("bus schema: " + where + ": " + what);
 }
 
 SignalSpec ParseSignal(const json& j, const std::string& where_message) {
@@ -88,7 +88,7 @@ BusSchema BusSchema::Parse(std::string_view json_text) {
   try {
     document = json::parse(json_text);
   } catch (const json::exception& e) {
-    throw ConfigError(std::string("bus schema: not valid JSON: ") + e.what());
+    throw emulator::ConfigError(std::string("bus schema: not valid JSON: ") + e.what());
   }
   BusSchema schema;
   try {
@@ -130,9 +130,9 @@ BusSchema BusSchema::Parse(std::string_view json_text) {
       schema.messages_.push_back(std::move(message));
     }
   } catch (const json::exception& e) {
-    throw ConfigError(std::string("bus schema: ") + e.what());
+    throw emulator::ConfigError(std::string("bus schema: ") + e.what());
   } catch (const std::out_of_range& e) {
-    throw ConfigError(std::string("bus schema: ") + e.what());
+    throw emulator::ConfigError(std::string("bus schema: ") + e.what());
   }
   return schema;
 }
@@ -156,4 +156,4 @@ const MessageSpec& BusSchema::Message(std::string_view message_name) const {
   throw std::out_of_range("bus schema has no message " + std::string(message_name));
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

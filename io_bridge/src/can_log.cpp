@@ -4,7 +4,7 @@
 #include <cstring>
 #include <ctime>
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace {
 
 std::int64_t RealtimeNowNs() {
@@ -63,4 +63,4 @@ void LoggingCanController::Write(const CanFrame& frame, std::int64_t timestamp_n
   std::fprintf(log_, "%s\n", line.c_str());
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 std::uint8_t Crc8SaeJ1850(const std::uint8_t* data, std::size_t length) {
   std::uint8_t crc = 0xFF;
@@ -155,4 +155,4 @@ FrameValidator::Result FrameValidator::Check(const CanFrame& frame) {
   return result;
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -8,7 +8,7 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace {
 
 std::string Quoted(const std::string& text) {
@@ -36,8 +36,8 @@ std::string GenerateDbc(const BusSchema& schema) {
     out << "\nBO_ " << m.id << ' ' << m.name << ": " << m.length << ' ' << m.sender << '\n';
     for (const SignalSpec& s : m.signals) {
       out << " SG_ " << s.name << " : " << s.start_bit << '|' << s.length << '@' << (s.little_endian ? '1' : '0')
-          << (s.is_signed ? '-' : '+') << " (" << FormatNumber(s.factor) << ',' << FormatNumber(s.offset) << ") ["
-          << FormatNumber(s.min) << '|' << FormatNumber(s.max) << "] " << Quoted(s.unit) << ' '
+          << (s.is_signed ? '-' : '+') << " (" << emulator::FormatNumber(s.factor) << ',' << emulator::FormatNumber(s.offset) << ") ["
+          << emulator::FormatNumber(s.min) << '|' << emulator::FormatNumber(s.max) << "] " << Quoted(s.unit) << ' '
           << Receivers(schema, m) << '\n';
     }
   }
@@ -117,7 +117,7 @@ std::vector<DbcMessage> ParseDbc(const std::string& text) {
   std::string line;
   int line_number = 0;
   const auto fail = [&]() -> std::vector<DbcMessage> {
-    throw ConfigError("DBC line " + std::to_string(line_number) + " cannot be read: " + line.substr(0, 200));
+    throw emulator::ConfigError("DBC line " + std::to_string(line_number) + " cannot be read: " + line.substr(0, 200));
   };
   while (std::getline(in, line)) {
     ++line_number;
@@ -185,4 +185,4 @@ std::vector<DbcMessage> ParseDbc(const std::string& text) {
   return messages;
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

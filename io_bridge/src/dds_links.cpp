@@ -9,10 +9,10 @@
 #include <mutex>
 
 #include "hehpa.h"  // idlc's C types for io_bridge/hehpa.idl
-#include "hehpa/io_bridge/bus_faults.h"
+#include "hehpa/io_bridge/message_gate.h"
 #include "hehpa/emulator/number_format.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -249,32 +249,30 @@ std::string PolicyName(dds_qos_policy_id_t policy) {
 // Which field of Sensors_ carries which reading, and the schema signal that gives its range.
 struct SensorField {
   double hehpa_msg_dds__Sensors_::*sample;
-  double PlantMeasurement::*measurement;
+  double emulator::PlantMeasurement::*measurement;
   const SignalSpec* signal;
 };
 
+// Each channel of the table with the member of the IDL's Sensors_ that carries it, and its signal.
 const std::vector<SensorField>& SensorFields() {
   static const std::vector<SensorField> fields = [] {
     using S = hehpa_msg_dds__Sensors_;
-    using M = PlantMeasurement;
-    struct Entry {
-      const char* name;
-      double S::*sample;
-      double M::*measurement;
-    };
-    const Entry entries[] = {{"x_P", &S::x_P, &M::x_P},       {"v_P", &S::v_P, &M::v_P},
-                             {"p_B", &S::p_B, &M::p_B},       {"p_S", &S::p_S, &M::p_S},
-                             {"x_SV", &S::x_SV, &M::x_SV},    {"dx_SV", &S::dx_SV, &M::dx_SV},
-                             {"x_PC", &S::x_PC, &M::x_PC},    {"dx_PC", &S::dx_PC, &M::dx_PC},
-                             {"a_P", &S::a_P, &M::a_P}};
+    const std::pair<const char*, double S::*> members[] = {
+        {"a_P", &S::a_P}, {"v_P", &S::v_P},     {"x_P", &S::x_P},   {"p_B", &S::p_B},    {"p_S", &S::p_S},
+        {"x_SV", &S::x_SV}, {"dx_SV", &S::dx_SV}, {"x_PC", &S::x_PC}, {"dx_PC", &S::dx_PC}};
+    static_assert(std::size(members) == emulator::kSensorChannelCount);
     std::vector<SensorField> out;
-    for (const Entry& e : entries) {
+    for (const emulator::SensorChannel& channel : emulator::kSensorChannels) {
+      double S::*sample = nullptr;
+      for (const auto& [name, member] : members) {
+        if (std::string_view(name) == channel.name) sample = member;
+      }
       const SignalSpec* signal = nullptr;
       for (const MessageSpec& m : BusSchema::Builtin().messages()) {
-        if (m.name.rfind("Sensors", 0) == 0 && m.SignalIndex(e.name) >= 0) signal = &m.Signal(e.name);
+        if (m.name.rfind("Sensors", 0) == 0 && m.SignalIndex(channel.name) >= 0) signal = &m.Signal(channel.name);
       }
-      if (signal == nullptr) throw ConfigError(std::string("bus schema: no sensor signal ") + e.name);
-      out.push_back({e.sample, e.measurement, signal});
+      if (sample == nullptr || signal == nullptr) throw emulator::ConfigError(std::string("bus schema: no sensor signal ") + channel.name);
+      out.push_back({sample, channel.field, signal});
     }
     return out;
   }();
@@ -287,7 +285,7 @@ const std::vector<SensorField>& SensorFields() {
 
 DdsPlantLink::DdsPlantLink(const DdsOptions& options, RunMode mode, double command_deadline_s)
     : options_(options), mode_(mode), dds_(std::make_unique<DdsEntities>(options)) {
-  if (!(options.lease_s > 0)) throw ConfigError("DDS lease " + FormatNumber(options.lease_s) + " s must be positive");
+  if (!(options.lease_s > 0)) throw emulator::ConfigError("DDS lease " + emulator::FormatNumber(options.lease_s) + " s must be positive");
   DdsEntities& d = *dds_;
   CreateTopics(d);
   const bool lockstep = mode == RunMode::kLockstep;
@@ -322,7 +320,7 @@ void Corrupt(hehpa_msg_dds__ValveCommand_& s) { s.u_s = std::nan(""); }
 }  // namespace
 
 template <class T>
-void DdsPlantLink::Emit(FaultedMessage kind, std::int32_t writer, const T& sample) {
+void DdsPlantLink::Emit(MessageClass kind, std::int32_t writer, const T& sample) {
   if (gate_ == nullptr) {
     dds_->Write(writer, sample);
     return;
@@ -335,8 +333,12 @@ void DdsPlantLink::Emit(FaultedMessage kind, std::int32_t writer, const T& sampl
                 });
 }
 
-void DdsPlantLink::SendMeasurement(std::uint32_t step, const PlantMeasurement& y) {
-  const PlantMeasurement q = quantizer_.Measurement(y);
+void DdsPlantLink::SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) {
+  if (dropped != 0) {
+    ++counts_.unsent_not_finite;  // a sensor dropout: one sample carries every channel, so none goes out
+    return;
+  }
+  const emulator::PlantMeasurement q = quantizer_.Measurement(y);
   hehpa_msg_dds__Sensors_ s{};
   s.step = step;
   for (const SensorField& f : SensorFields()) {
@@ -347,7 +349,7 @@ void DdsPlantLink::SendMeasurement(std::uint32_t step, const PlantMeasurement& y
     s.*f.sample = q.*f.measurement;
   }
   s.counter = sensors_counter_++;
-  Emit(FaultedMessage::kSensors, dds_->sensors, s);
+  Emit(MessageClass::kSensors, dds_->sensors, s);
 }
 
 void DdsPlantLink::SendStatus(const PlantStatus& status) {
@@ -359,7 +361,7 @@ void DdsPlantLink::SendStatus(const PlantStatus& status) {
   s.watchdog_tripped = status.watchdog_tripped;
   s.overrun = status.overrun;
   s.fault_active = status.fault_active;
-  Emit(FaultedMessage::kStatus, dds_->status, s);
+  Emit(MessageClass::kStatus, dds_->status, s);
 }
 
 void DdsPlantLink::SendDiagnostics(std::uint64_t overruns) {
@@ -372,7 +374,7 @@ void DdsPlantLink::SendDiagnostics(std::uint64_t overruns) {
   s.rejected_range = saturate(rejections_[RejectReason::kOutOfRange]);
   s.rejected_unknown_id = saturate(rejections_[RejectReason::kUnknownId]);
   s.overruns = saturate(overruns);
-  Emit(FaultedMessage::kStatus, dds_->diagnostics, s);
+  Emit(MessageClass::kStatus, dds_->diagnostics, s);
 }
 
 void DdsPlantLink::Take(PlantInbox& inbox) {
@@ -388,14 +390,14 @@ void DdsPlantLink::Take(PlantInbox& inbox) {
       return Reject(rejections_, RejectReason::kBadCounter);
     }
     if (!InRange(u_s, s.u_s) || !InRange(u_PC, s.u_PC)) return Reject(rejections_, RejectReason::kOutOfRange);
-    gated_command_ = ValveInputs{s.u_s, s.u_PC};
+    gated_command_ = emulator::ValveInputs{s.u_s, s.u_PC};
     fresh_command_ = true;
   };
   if (gate_ != nullptr) gate_->Flush();
   d.TakeAll<hehpa_msg_dds__ValveCommand_>(d.command, [&](const hehpa_msg_dds__ValveCommand_& s) {
     ++counts_.received;
     if (gate_ == nullptr) return accept_command(s);
-    gate_->Submit(FaultedMessage::kCommand, [accept_command, s] { accept_command(s); },
+    gate_->Submit(MessageClass::kCommand, [accept_command, s] { accept_command(s); },
                   [accept_command, s] {
                     hehpa_msg_dds__ValveCommand_ damaged = s;
                     Corrupt(damaged);
@@ -521,7 +523,7 @@ LinkCounters DdsPlantLink::counters() const {
 
 DdsControllerLink::DdsControllerLink(const DdsOptions& options, std::int64_t step_ns)
     : options_(options), step_ns_(step_ns), dds_(std::make_unique<DdsEntities>(options)) {
-  if (!(options.lease_s > 0)) throw ConfigError("DDS lease " + FormatNumber(options.lease_s) + " s must be positive");
+  if (!(options.lease_s > 0)) throw emulator::ConfigError("DDS lease " + emulator::FormatNumber(options.lease_s) + " s must be positive");
   DdsEntities& d = *dds_;
   CreateTopics(d);
   // Deep enough for lockstep (see dds_links.h); in realtime only the newest running sample is kept.
@@ -556,8 +558,8 @@ bool DdsControllerLink::Ready() {
          DdsEntities::Matched(d.status, false);
 }
 
-void DdsControllerLink::SendCommand(const ValveInputs& u) {
-  const ValveInputs q = quantizer_.Command(u);
+void DdsControllerLink::SendCommand(const emulator::ValveInputs& u) {
+  const emulator::ValveInputs q = quantizer_.Command(u);
   if (dds_->command <= 0 || !std::isfinite(q.u_s) || !std::isfinite(q.u_PC)) {
     ++unsent_not_finite_;
     return;
@@ -627,7 +629,7 @@ void DdsControllerLink::Take() {
       if (!CounterAccepted(last_sensors_counter_, s.counter, skipped_counters_)) {
         return Reject(rejections_, RejectReason::kBadCounter);
       }
-      PlantMeasurement y;
+      emulator::PlantMeasurement y;
       for (const SensorField& f : SensorFields()) {
         if (!InRange(*f.signal, s.*f.sample)) return Reject(rejections_, RejectReason::kOutOfRange);
         y.*f.measurement = s.*f.sample;
@@ -747,4 +749,4 @@ LinkCounters DdsControllerLink::counters() const {
           {"skipped_counters", skipped_counters_}};
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -2,7 +2,7 @@
 
 #include <cctype>
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace embedded {
 std::string_view LoopbackDdsConfigXml();  // generated from io_bridge/dds/cyclonedds-loopback.xml
 }
@@ -32,4 +32,4 @@ DdsTransport& RegisteredDdsTransport() {
   return transport;
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

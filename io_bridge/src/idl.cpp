@@ -3,7 +3,7 @@
 #include <cctype>
 #include <sstream>
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace {
 
 bool IsE2e(const SignalSpec& s) { return s.name == "E2E_CRC" || s.name == "E2E_Counter"; }
@@ -107,4 +107,4 @@ std::vector<std::pair<std::string, std::string>> GenerateRos2Messages(const BusS
   return files;
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -1,6 +1,6 @@
 #include "hehpa/io_bridge/links.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 PlantInbox CanPlantLink::Poll(std::chrono::microseconds timeout) {
   can_.Poll(timeout);
@@ -71,4 +71,4 @@ LinkCounters PlantLinkGroup::counters() const {
   return out;
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

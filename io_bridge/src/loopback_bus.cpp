@@ -5,7 +5,7 @@
 
 #include "hehpa/io_bridge/can_bus.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 struct LoopbackCanBus::State {
   struct Node {
@@ -82,4 +82,4 @@ std::unique_ptr<CanController> LoopbackCanBus::Attach(const std::string& name) {
   return std::make_unique<LoopbackController>(state_, name);
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

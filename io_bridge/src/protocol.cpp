@@ -2,48 +2,43 @@
 
 #include <string>
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace {
 
-// The one table of which signal carries which field.
-constexpr std::pair<const char*, double PlantMeasurement::*> kMeasurementSignals[] = {
-    {"a_P", &PlantMeasurement::a_P},   {"v_P", &PlantMeasurement::v_P},     {"x_P", &PlantMeasurement::x_P},
-    {"p_B", &PlantMeasurement::p_B},   {"p_S", &PlantMeasurement::p_S},     {"x_SV", &PlantMeasurement::x_SV},
-    {"dx_SV", &PlantMeasurement::dx_SV}, {"x_PC", &PlantMeasurement::x_PC}, {"dx_PC", &PlantMeasurement::dx_PC},
-};
-constexpr std::pair<const char*, double ValveInputs::*> kCommandSignals[] = {
-    {"u_s", &ValveInputs::u_s},
-    {"u_PC", &ValveInputs::u_PC},
+using emulator::kSensorChannels;
+constexpr std::pair<const char*, double emulator::ValveInputs::*> kCommandSignals[] = {
+    {"u_s", &emulator::ValveInputs::u_s},
+    {"u_PC", &emulator::ValveInputs::u_PC},
 };
 
 bool IsE2e(const SignalSpec& s) { return s.name == "E2E_CRC" || s.name == "E2E_Counter"; }
 
 // The plant's sensor messages and, for each, which signal index carries which field. Throws
 // ConfigError unless every field is carried exactly once and every sensor signal is a field.
-std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double PlantMeasurement::*>>>> SensorLayout(
+std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double emulator::PlantMeasurement::*>>>> SensorLayout(
     const BusSchema& schema) {
-  std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double PlantMeasurement::*>>>> layout;
-  std::vector<int> carried(std::size(kMeasurementSignals), 0);
+  std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double emulator::PlantMeasurement::*>>>> layout;
+  std::vector<int> carried(emulator::kSensorChannels.size(), 0);
   for (const MessageSpec& m : schema.messages()) {
     if (m.sender != kPlantNode || m.name.rfind("Sensors", 0) != 0) continue;
-    std::vector<std::pair<int, double PlantMeasurement::*>> fields;
+    std::vector<std::pair<int, double emulator::PlantMeasurement::*>> fields;
     for (std::size_t i = 0; i < m.signals.size(); ++i) {
       if (IsE2e(m.signals[i])) continue;
       bool found = false;
-      for (std::size_t f = 0; f < std::size(kMeasurementSignals); ++f) {
-        if (m.signals[i].name == kMeasurementSignals[f].first) {
-          fields.emplace_back(static_cast<int>(i), kMeasurementSignals[f].second);
+      for (std::size_t f = 0; f < emulator::kSensorChannels.size(); ++f) {
+        if (m.signals[i].name == emulator::kSensorChannels[f].name) {
+          fields.emplace_back(static_cast<int>(i), emulator::kSensorChannels[f].field);
           ++carried[f];
           found = true;
         }
       }
-      if (!found) throw ConfigError("bus schema: " + m.name + "." + m.signals[i].name + " is no sensor signal");
+      if (!found) throw emulator::ConfigError("bus schema: " + m.name + "." + m.signals[i].name + " is no sensor signal");
     }
     layout.emplace_back(&m, std::move(fields));
   }
   for (std::size_t f = 0; f < carried.size(); ++f) {
     if (carried[f] != 1) {
-      throw ConfigError(std::string("bus schema: sensor ") + kMeasurementSignals[f].first + " is carried " +
+      throw emulator::ConfigError(std::string("bus schema: sensor ") + emulator::kSensorChannels[f].name + " is carried " +
                         std::to_string(carried[f]) + " times (must be once)");
     }
   }
@@ -69,14 +64,14 @@ BusQuantizer::BusQuantizer(const BusSchema& schema) {
   for (const auto& [name, field] : kCommandSignals) commands_.emplace_back(&command.Signal(name), field);
 }
 
-PlantMeasurement BusQuantizer::Measurement(const PlantMeasurement& y) const {
-  PlantMeasurement q = y;
+emulator::PlantMeasurement BusQuantizer::Measurement(const emulator::PlantMeasurement& y) const {
+  emulator::PlantMeasurement q = y;
   for (const auto& [signal, field] : sensors_) q.*field = Quantize(*signal, y.*field);
   return q;
 }
 
-ValveInputs BusQuantizer::Command(const ValveInputs& u) const {
-  ValveInputs q = u;
+emulator::ValveInputs BusQuantizer::Command(const emulator::ValveInputs& u) const {
+  emulator::ValveInputs q = u;
   for (const auto& [signal, field] : commands_) q.*field = Quantize(*signal, u.*field);
   return q;
 }
@@ -91,7 +86,13 @@ PlantBusEndpoint::PlantBusEndpoint(CanController& can, const BusSchema& schema)
       control_(schema.Message("Control")),
       fault_command_(schema.Message("FaultCommand")) {
   validator_.AcceptOnlyFrom(kControllerNode);
-  for (auto& [message, fields] : SensorLayout(schema)) sensors_.push_back({MessageSender(*message), std::move(fields)});
+  for (auto& [message, fields] : SensorLayout(schema)) {
+    emulator::ChannelMask channels = 0;
+    for (const auto& [index, field] : fields) {
+      for (std::size_t c = 0; c < emulator::kSensorChannels.size(); ++c) channels |= emulator::kSensorChannels[c].field == field ? emulator::ChannelBit(c) : 0;
+    }
+    sensors_.push_back({MessageSender(*message), std::move(fields), channels});
+  }
   can_.AddFrameHandler([this](const CanFrame& frame) { OnFrame(frame); });
 }
 
@@ -100,8 +101,12 @@ void PlantBusEndpoint::Send(MessageSender& sender, CanFrame& frame) {
   if (can_.Send(frame) != SendStatus::kSent) ++send_drops_;
 }
 
-void PlantBusEndpoint::SendMeasurement(const PlantMeasurement& y) {
+void PlantBusEndpoint::SendMeasurement(const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) {
   for (SensorMessage& m : sensors_) {
+    if (m.channels & dropped) {
+      ++unsent_;  // a sensor dropout: the receiver sees the frame missing
+      continue;
+    }
     CanFrame frame = m.sender.Begin();
     bool encodable = true;
     for (const auto& [index, field] : m.fields) encodable &= m.sender.Set(frame, index, y.*field) != EncodeStatus::kNotFinite;
@@ -141,7 +146,7 @@ void PlantBusEndpoint::OnFrame(const CanFrame& frame) {
   const FrameValidator::Result r = validator_.Check(frame);
   if (r.rejected || r.message == nullptr) return;
   if (r.message == &command_) {
-    ValveInputs u;
+    emulator::ValveInputs u;
     for (const auto& [name, field] : kCommandSignals) u.*field = Value(command_, frame, name);
     received_.command = u;
   } else if (r.message == &tick_) {
@@ -178,7 +183,7 @@ void ControllerBusEndpoint::Send(MessageSender& sender, CanFrame& frame) {
   if (can_.Send(frame) != SendStatus::kSent) ++send_drops_;
 }
 
-void ControllerBusEndpoint::SendCommand(const ValveInputs& u) {
+void ControllerBusEndpoint::SendCommand(const emulator::ValveInputs& u) {
   CanFrame frame = command_.Begin();
   bool encodable = true;
   for (const auto& [name, field] : kCommandSignals) {
@@ -243,4 +248,4 @@ std::vector<ControllerBusEndpoint::Sample> ControllerBusEndpoint::TakeSamples() 
   return out;
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

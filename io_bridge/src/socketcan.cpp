@@ -14,7 +14,7 @@
 #include <cstring>
 #include <ctime>
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 namespace {
 
 std::string Errno(const char* call) { return std::string(call) + ": " + std::strerror(errno); }
@@ -151,4 +151,4 @@ int SocketCanController::Poll(std::chrono::microseconds timeout) {
   return delivered;
 }
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -9,7 +9,7 @@
 
 #include "hehpa/emulator/errors.h"
 
-namespace hehpa {
+namespace hehpa::profiles {
 namespace {
 
 std::string_view Trim(std::string_view s) {
@@ -34,7 +34,7 @@ std::vector<std::string_view> SplitCells(std::string_view line) {
 
 CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string>& header_cells) {
   std::ifstream in(path);
-  if (!in) throw ConfigError("CSV file '" + path + "': cannot open: " + std::strerror(errno));
+  if (!in) throw emulator::ConfigError("CSV file '" + path + "': cannot open: " + std::strerror(errno));
 
   std::string line;
   int line_number = 0;
@@ -55,7 +55,7 @@ CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string
         if (index == cells.size()) {
           std::string expected;
           for (const auto& h : header_cells) expected += (expected.empty() ? "" : ",") + h;
-          throw ConfigError(where + ": header has no column '" + wanted + "' (expected columns " + expected +
+          throw emulator::ConfigError(where + ": header has no column '" + wanted + "' (expected columns " + expected +
                             "; got '" + std::string(text) + "')");
         }
         selected.push_back(index);
@@ -64,7 +64,7 @@ CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string
       continue;
     }
     if (cells.size() != cell_count) {
-      throw ConfigError(where + ": has " + std::to_string(cells.size()) + " cells, the header has " +
+      throw emulator::ConfigError(where + ": has " + std::to_string(cells.size()) + " cells, the header has " +
                         std::to_string(cell_count));
     }
     for (std::size_t c = 0; c < selected.size(); ++c) {
@@ -72,20 +72,20 @@ CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string
       double value = 0;
       const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
       if (cell.empty() || ec != std::errc() || end != cell.data() + cell.size()) {
-        throw ConfigError(where + ", column '" + header_cells[c] + "': '" + std::string(cell) +
+        throw emulator::ConfigError(where + ", column '" + header_cells[c] + "': '" + std::string(cell) +
                           "' is not a number");
       }
       if (!std::isfinite(value)) {
-        throw ConfigError(where + ", column '" + header_cells[c] + "': " + std::string(cell) + " is not finite");
+        throw emulator::ConfigError(where + ", column '" + header_cells[c] + "': " + std::string(cell) + " is not finite");
       }
       result.columns[c].push_back(value);
     }
     result.line_numbers.push_back(line_number);
   }
-  if (in.bad()) throw ConfigError("CSV file '" + path + "': read error: " + std::strerror(errno));
-  if (selected.empty()) throw ConfigError("CSV file '" + path + "': no header line");
-  if (result.line_numbers.empty()) throw ConfigError("CSV file '" + path + "': no data rows");
+  if (in.bad()) throw emulator::ConfigError("CSV file '" + path + "': read error: " + std::strerror(errno));
+  if (selected.empty()) throw emulator::ConfigError("CSV file '" + path + "': no header line");
+  if (result.line_numbers.empty()) throw emulator::ConfigError("CSV file '" + path + "': no data rows");
   return result;
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::profiles

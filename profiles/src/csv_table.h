@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-namespace hehpa {
+namespace hehpa::profiles {
 
 struct CsvColumns {
   std::vector<std::vector<double>> columns;  // one vector per requested header cell
@@ -16,4 +16,4 @@ struct CsvColumns {
 /// skipped. Throws ConfigError.
 CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string>& header_cells);
 
-}  // namespace hehpa
+}  // namespace hehpa::profiles

@@ -1,5 +1,6 @@
 #include "hehpa/profiles/profiles.h"
 
+#include <numbers>
 #include <algorithm>
 #include <cmath>
 
@@ -7,36 +8,13 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
 
-namespace hehpa {
-namespace {
+namespace hehpa::profiles {
+using emulator::RaisedCosineStepIntegrals;
 
-constexpr double kPi = 3.14159265358979323846;
 
-// S(tau) of duration T and its first two integrals from 0, used for exact v_T and x_T.
-struct StepIntegrals {
-  double s, s1, s2;
-};
-
-StepIntegrals RaisedCosineStepIntegrals(double tau, double T) {
-  if (tau <= 0) return {0, 0, 0};
-  const double k = T / kPi;
-  if (tau < T) {
-    const double phase = kPi * tau / T;
-    return {0.5 * (1 - std::cos(phase)), 0.5 * (tau - k * std::sin(phase)),
-            0.5 * (0.5 * tau * tau + k * k * (std::cos(phase) - 1))};
-  }
-  const double after = tau - T;
-  const double s2_at_T = 0.25 * T * T - k * k;
-  return {1.0, 0.5 * T + after, s2_at_T + 0.5 * T * after + 0.5 * after * after};
-}
-
-}  // namespace
-
-double RaisedCosineStep(double tau, double duration) { return RaisedCosineStepIntegrals(tau, duration).s; }
-
-ReferenceSample SinusoidProfile::At(double t) const {
-  const double w = 2 * kPi * s_.sin_f;
-  ReferenceSample r;
+emulator::ReferenceSample SinusoidProfile::At(double t) const {
+  const double w = 2 * std::numbers::pi * s_.sin_f;
+  emulator::ReferenceSample r;
   r.a_T = s_.sin_A0 + s_.sin_A1 * std::sin(w * t);
   if (w > 0) {
     r.v_T = s_.v0 + s_.sin_A0 * t + s_.sin_A1 / w * (1 - std::cos(w * t));
@@ -48,11 +26,11 @@ ReferenceSample SinusoidProfile::At(double t) const {
   return r;
 }
 
-ReferenceSample PulseProfile::At(double t) const {
+emulator::ReferenceSample PulseProfile::At(double t) const {
   const double height = s_.pulse_peak - s_.pulse_base;
-  const StepIntegrals on = RaisedCosineStepIntegrals(t - s_.pulse_t_on, s_.pulse_t_rise);
-  const StepIntegrals off = RaisedCosineStepIntegrals(t - s_.pulse_t_off, s_.pulse_t_rise);
-  ReferenceSample r;
+  const emulator::RaisedCosineStepValue on = emulator::RaisedCosineStepIntegrals(t - s_.pulse_t_on, s_.pulse_t_rise);
+  const emulator::RaisedCosineStepValue off = emulator::RaisedCosineStepIntegrals(t - s_.pulse_t_off, s_.pulse_t_rise);
+  emulator::ReferenceSample r;
   r.a_T = s_.pulse_base + height * (on.s - off.s);
   r.v_T = s_.v0 + s_.pulse_base * t + height * (on.s1 - off.s1);
   r.x_T = s_.x0 + s_.v0 * t + 0.5 * s_.pulse_base * t * t + height * (on.s2 - off.s2);
@@ -79,25 +57,25 @@ TabulatedAccelerationProfile TabulatedAccelerationProfile::FromCsv(const std::st
     return "CSV profile '" + path + "' line " + std::to_string(csv.line_numbers[row]);
   };
   if (t.front() != 0.0) {
-    throw ConfigError(where(0) + ", column 't[s]': the first row must be at t = 0, got " +
-                      FormatNumber(t.front()));
+    throw emulator::ConfigError(where(0) + ", column 't[s]': the first row must be at t = 0, got " +
+                      emulator::FormatNumber(t.front()));
   }
   for (std::size_t k = 1; k < t.size(); ++k) {
     if (!(t[k] > t[k - 1])) {
-      throw ConfigError(where(k) + ", column 't[s]': " + FormatNumber(t[k]) +
-                        " is not after the previous row's " + FormatNumber(t[k - 1]));
+      throw emulator::ConfigError(where(k) + ", column 't[s]': " + emulator::FormatNumber(t[k]) +
+                        " is not after the previous row's " + emulator::FormatNumber(t[k - 1]));
     }
   }
   return TabulatedAccelerationProfile(std::move(csv.columns[0]), std::move(csv.columns[1]), v0, x0);
 }
 
-ReferenceSample TabulatedAccelerationProfile::At(double t) const {
+emulator::ReferenceSample TabulatedAccelerationProfile::At(double t) const {
   // The knot at or before t (the first knot is at 0; before it, extrapolate from it).
   const auto upper = std::upper_bound(t_.begin(), t_.end(), t);
   const std::size_t k = upper == t_.begin() ? 0 : static_cast<std::size_t>(upper - t_.begin()) - 1;
   const double tau = t - t_[k];
   const double slope = k + 1 < t_.size() ? (a_[k + 1] - a_[k]) / (t_[k + 1] - t_[k]) : 0.0;
-  ReferenceSample r;
+  emulator::ReferenceSample r;
   r.a_T = a_[k] + slope * tau;
   r.v_T = v_[k] + a_[k] * tau + 0.5 * slope * tau * tau;
   r.x_T = x_[k] + v_[k] * tau + 0.5 * a_[k] * tau * tau + slope * tau * tau * tau / 6;
@@ -105,38 +83,35 @@ ReferenceSample TabulatedAccelerationProfile::At(double t) const {
 }
 
 std::unique_ptr<AccelerationProfile> MakeAccelerationProfile(const std::string& name,
-                                                             const ScenarioParameters& s) {
+                                                             const emulator::ScenarioParameters& s) {
   if (name == "sine") return std::make_unique<SinusoidProfile>(s);
   if (name == "pulse") return std::make_unique<PulseProfile>(s);
   if (name.size() > 4 && name.compare(name.size() - 4, 4, ".csv") == 0) {
     return std::make_unique<TabulatedAccelerationProfile>(TabulatedAccelerationProfile::FromCsv(name, s.v0, s.x0));
   }
-  throw ConfigError("--profile '" + name + "': expected sine, pulse, or a .csv file");
+  throw emulator::ConfigError("--profile '" + name + "': expected sine, pulse, or a .csv file");
 }
 
-double TrapezoidDisturbance::ForceAt(double t) const {
-  return s_.dist_amp *
-         (RaisedCosineStep(t - s_.dist_t0, s_.dist_t_rise) - RaisedCosineStep(t - fall_start(), s_.dist_t_rise));
-}
+double TrapezoidDisturbance::ForceAt(double t) const { return pulse_.At(t); }
 
-ValveInputSchedule ValveInputSchedule::FromCsv(const std::string& path, const PlantParameters& plant) {
+ValveInputSchedule ValveInputSchedule::FromCsv(const std::string& path, const emulator::PlantParameters& plant) {
   const CsvColumns csv = ReadCsvColumns(path, {"t[s]", "u_s[V]", "u_PC[V]"});
   ValveInputSchedule schedule;
   const auto& t = csv.columns[0];
   for (std::size_t k = 0; k < t.size(); ++k) {
     const std::string where = "valve input '" + path + "' line " + std::to_string(csv.line_numbers[k]);
     if (k == 0 && t[0] != 0.0) {
-      throw ConfigError(where + ", column 't[s]': the first row must be at t = 0, got " + FormatNumber(t[0]));
+      throw emulator::ConfigError(where + ", column 't[s]': the first row must be at t = 0, got " + emulator::FormatNumber(t[0]));
     }
     if (k > 0 && !(t[k] > t[k - 1])) {
-      throw ConfigError(where + ", column 't[s]': " + FormatNumber(t[k]) + " is not after the previous row's " +
-                        FormatNumber(t[k - 1]));
+      throw emulator::ConfigError(where + ", column 't[s]': " + emulator::FormatNumber(t[k]) + " is not after the previous row's " +
+                        emulator::FormatNumber(t[k - 1]));
     }
-    const ValveInputs u{csv.columns[1][k], csv.columns[2][k]};
+    const emulator::ValveInputs u{csv.columns[1][k], csv.columns[2][k]};
     const auto check = [&](const char* column, double value, double lo, double hi) {
       if (value < lo || value > hi) {
-        throw ConfigError(where + ", column '" + column + "': " + FormatNumber(value) + " V is outside [" +
-                          FormatNumber(lo) + ", " + FormatNumber(hi) + "] V");
+        throw emulator::ConfigError(where + ", column '" + column + "': " + emulator::FormatNumber(value) + " V is outside [" +
+                          emulator::FormatNumber(lo) + ", " + emulator::FormatNumber(hi) + "] V");
       }
     };
     check("u_s[V]", u.u_s, plant.u_s_min, plant.u_s_max);
@@ -147,9 +122,9 @@ ValveInputSchedule ValveInputSchedule::FromCsv(const std::string& path, const Pl
   return schedule;
 }
 
-ValveInputs ValveInputSchedule::At(double t) const {
+emulator::ValveInputs ValveInputSchedule::At(double t) const {
   const auto upper = std::upper_bound(t_.begin(), t_.end(), t);
   return upper == t_.begin() ? inputs_.front() : inputs_[static_cast<std::size_t>(upper - t_.begin()) - 1];
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::profiles

@@ -12,7 +12,7 @@
 
 namespace {
 
-using namespace hehpa::bus;
+using namespace hehpa::io_bridge;
 
 // A CanController that only delivers what the fuzzer hands it.
 class FuzzController final : public CanController {

@@ -7,7 +7,7 @@
 
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/plant_model.h"
-#include "hehpa/fault_injection/campaign.h"
+#include "hehpa/fault_injection/campaign_spec.h"
 #include "hehpa/fault_injection/injector.h"
 #include "hehpa/fault_injection/scenario.h"
 
@@ -15,9 +15,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text(reinterpret_cast<const char*>(data), size);
   using namespace hehpa;
   try {
-    const faults::Scenario scenario = faults::ParseScenario(text, "fuzz");
+    const fault_injection::Scenario scenario = fault_injection::ParseScenario(text, "fuzz");
     static const ParameterSet set = ReferenceParameters();
-    faults::FaultInjector injector(scenario, set, 100'000);
+    fault_injection::FaultInjector injector(scenario, set, 100'000);
     PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
     injector.Attach(runtime);
     for (std::int64_t k = 0; k < 50; ++k) {
@@ -29,9 +29,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const ConfigError&) {
   }
   try {
-    const faults::CampaignSpec spec = faults::ParseCampaignSpec(text, "fuzz", "");
-    const std::int64_t runs = faults::RunCount(spec);
-    for (std::int64_t i = 0; i < runs && i < 20; ++i) faults::MaterializeRun(spec, i);
+    const fault_injection::CampaignSpec spec = fault_injection::ParseCampaignSpec(text, "fuzz", "");
+    const std::int64_t runs = fault_injection::RunCount(spec);
+    for (std::int64_t i = 0; i < runs && i < 20; ++i) fault_injection::MaterializeRun(spec, i);
   } catch (const ConfigError&) {
   }
   return 0;

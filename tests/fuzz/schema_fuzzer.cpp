@@ -11,11 +11,11 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    (void)hehpa::bus::BusSchema::Parse(text);
+    (void)hehpa::io_bridge::BusSchema::Parse(text);
   } catch (const hehpa::ConfigError&) {
   }
   try {
-    (void)hehpa::bus::ParseDbc(text);
+    (void)hehpa::io_bridge::ParseDbc(text);
   } catch (const hehpa::ConfigError&) {
   }
   return 0;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // PNG plots of one or more traces, drawn by the plot script compiled into the binary and run by
 // Debian's python3 with matplotlib (HEHPA_PYTHON overrides the interpreter).
@@ -7,7 +8,9 @@
 #include <utility>
 #include <vector>
 
-namespace hehpa {
+#include "hehpa/campaign/campaign.h"
+
+namespace hehpa::apps {
 
 class PlotError : public std::runtime_error {
  public:
@@ -24,4 +27,14 @@ void RenderCampaignPlots(const std::string& out_dir, const std::string& results_
                          const std::vector<std::string>& plane_axes,
                          const std::vector<std::pair<std::string, std::string>>& worst_traces);
 
-}  // namespace hehpa
+/// The campaign report's plotter, over the two functions above.
+class PythonPlotter final : public campaign::Plotter {
+ public:
+  void DrawTraces(const std::string& out_dir, const campaign::TraceList& traces) override { RenderPlots(out_dir, traces); }
+  void DrawCampaign(const std::string& out_dir, const std::string& results_path,
+                    const std::vector<std::string>& plane_axes, const campaign::TraceList& worst_traces) override {
+    RenderCampaignPlots(out_dir, results_path, plane_axes, worst_traces);
+  }
+};
+
+}  // namespace hehpa::apps

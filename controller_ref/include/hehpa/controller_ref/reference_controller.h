@@ -1,5 +1,5 @@
 #pragma once
-// The paper's multiphase controller (section III) as hehpa-model-spec.md section 2 reads it, and the
+// The paper's multiphase controller (section III) as docs/model.md section 2 reads it, and the
 // conventional SMC baseline it is compared with. Sampled at T_s with zero-order hold on the valves:
 //
 //   Phase 3  piston FTSMC          (x_P, v_P; x_T, v_T, a_T)  -> p_BT
@@ -19,7 +19,7 @@
 #include "hehpa/emulator/plant_model.h"
 #include "hehpa/emulator/signals.h"
 
-namespace hehpa {
+namespace hehpa::controller_ref {
 
 enum class ControllerKind {
   kFtsmc,  ///< the paper's FTSMC/ISMC structure
@@ -48,7 +48,7 @@ struct ControllerTargets {
 };
 
 struct ControllerOutput {
-  ValveInputs command;
+  emulator::ValveInputs command;
   ControllerTargets targets;
 };
 
@@ -59,29 +59,29 @@ struct ControllerStepResult {
 
 /// The controller as designed from a parameter set: the gains of each loop, derived once.
 struct ReferenceControllerDesign {
-  ReferenceControllerDesign(ControllerKind k, const ControllerParameters& c, const PlantParameters& nominal)
+  ReferenceControllerDesign(ControllerKind k, const emulator::ControllerParameters& c, const emulator::PlantParameters& nominal)
       : kind(k), parameters(c), model(nominal) {}
   ControllerKind kind;
-  ControllerParameters parameters;
-  PlantModel model;  ///< the controller's nominal plant model (also p_ST and the valve ranges)
+  emulator::ControllerParameters parameters;
+  emulator::PlantModel model;  ///< the controller's nominal plant model (also p_ST and the valve ranges)
   sliding_mode::FtsmcGains piston, spool, pc_spool;
   sliding_mode::IsmcGains brake, supply;
 };
 
-ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const ControllerParameters& parameters,
-                                                    const PlantParameters& model);
+ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const emulator::ControllerParameters& parameters,
+                                                    const emulator::PlantParameters& model);
 
 /// One controller sample.
 ControllerStepResult StepReferenceController(const ReferenceControllerDesign& design,
                                              const ReferenceControllerState& state,
-                                             const PlantMeasurement& measurement, const ReferenceSample& reference);
+                                             const emulator::PlantMeasurement& measurement, const emulator::ReferenceSample& reference);
 
 /// Holds the state between samples, for callers that want an object.
 class ReferenceController {
  public:
-  ReferenceController(ControllerKind kind, const ControllerParameters& parameters, const PlantParameters& model)
+  ReferenceController(ControllerKind kind, const emulator::ControllerParameters& parameters, const emulator::PlantParameters& model)
       : design_(DesignReferenceController(kind, parameters, model)) {}
-  ControllerOutput Step(const PlantMeasurement& measurement, const ReferenceSample& reference) {
+  ControllerOutput Step(const emulator::PlantMeasurement& measurement, const emulator::ReferenceSample& reference) {
     ControllerStepResult result = StepReferenceController(design_, state_, measurement, reference);
     state_ = result.next_state;
     return result.output;
@@ -96,4 +96,4 @@ class ReferenceController {
   ReferenceControllerState state_;
 };
 
-}  // namespace hehpa
+}  // namespace hehpa::controller_ref

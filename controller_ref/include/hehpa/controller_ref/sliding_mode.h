@@ -1,8 +1,8 @@
 #pragma once
-// Building blocks of the paper's controller, as hehpa-model-spec.md section 2 reads them. Each is a
+// Building blocks of the paper's controller, as docs/model.md section 2 reads them. Each is a
 // pure function of its arguments.
 
-namespace hehpa::sliding_mode {
+namespace hehpa::controller_ref::sliding_mode {
 
 /// sig(x, p) = sgn(x) |x|^p (exact sign; no regularisation).
 double SignedPower(double x, double p);
@@ -69,4 +69,4 @@ struct CommandFilter {
   CommandFilter Advanced(double target, double w, double T) const;
 };
 
-}  // namespace hehpa::sliding_mode
+}  // namespace hehpa::controller_ref::sliding_mode

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace hehpa {
+namespace hehpa::emulator {
 
 /// Base of every error raised while setting a run up. The CLI maps it to exit code 2.
 class SetupError : public std::runtime_error {
@@ -27,4 +27,4 @@ class SolverSetupError : public SetupError {
   explicit SolverSetupError(const std::string& message) : SetupError(message) {}
 };
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-namespace hehpa {
+namespace hehpa::emulator {
 
 inline std::string FormatNumber(double value) {
   char buffer[32];
@@ -28,4 +28,4 @@ inline std::optional<double> ParseNumber(std::string_view text) {
   return value;
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

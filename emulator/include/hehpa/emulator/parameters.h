@@ -1,7 +1,7 @@
 #pragma once
-// The parameter set of a run: plant (spec section 1), reference controller (section 2), scenario
+// The parameter set of a run: plant (docs/model.md section 1), reference controller (section 2), scenario
 // (section 3) and solver settings. Field names are the parameter keys, which are the paper's
-// symbols as hehpa-model-spec.md reads them, so a parameter dump compares key by key with the paper.
+// symbols as docs/model.md reads them, so a parameter dump compares key by key with the paper.
 //
 // The values, units, valid ranges, sources and notes live in one data file,
 // profiles/params/hehpa_reference.json, compiled into the binary: it is both the built-in default
@@ -9,13 +9,16 @@
 // SI units throughout; pressures are gauge (tank = 0).
 
 #include <array>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
-namespace hehpa {
+#include "hehpa/emulator/channels.h"
+
+namespace hehpa::emulator {
 
 /// How the pressure at the servo valve's P port follows the supply pressure.
 enum class EtaMode {
@@ -176,12 +179,10 @@ struct SensorChannelParameters {
   int latency_steps = 0;   ///< steps between sampling and reporting
 };
 
-/// The sensor channels, in the order of PlantMeasurement's fields.
-inline constexpr std::array<const char*, 9> kSensorChannelNames = {"a_P", "v_P", "x_P", "p_B", "p_S",
-                                                                   "x_SV", "dx_SV", "x_PC", "dx_PC"};
+/// The sensor channels' settings, in the order of kSensorChannels.
 struct SensorParameters {
   int seed = 1;
-  std::array<SensorChannelParameters, kSensorChannelNames.size()> channels;
+  std::array<SensorChannelParameters, kSensorChannelCount> channels;
 };
 
 struct ParameterSet {
@@ -232,6 +233,11 @@ void SetRealParameter(ParameterSet& set, std::string_view key, double value, con
 /// Throws ConfigError naming both keys and values.
 void ValidateParameterSet(const ParameterSet& set);
 
+/// The parameters of a run: the reference set, then the file (if any), the "key=value" overrides in
+/// order and the duration (scenario.t_end, if given); validated. Throws ConfigError.
+ParameterSet LoadParameterSet(const std::string& parameter_file, const std::vector<std::string>& overrides,
+                              std::optional<double> t_end_s = std::nullopt);
+
 /// {section: {key: value}} in SI, in schema order.
 nlohmann::ordered_json ParameterSetToJson(const ParameterSet& set);
 
@@ -239,4 +245,4 @@ std::string_view ToString(EtaMode mode);
 std::string_view ToString(FlowForceMode mode);
 std::string_view ToString(LinearSolverKind kind);
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

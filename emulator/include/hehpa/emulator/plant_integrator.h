@@ -10,7 +10,7 @@
 
 #include "hehpa/emulator/plant_model.h"
 
-namespace hehpa {
+namespace hehpa::emulator {
 
 /// A force on the piston as a function of time [N]; enters eq. 1 as Phi_D. Must be smooth within a
 /// step; a jump is a discontinuity and needs PlantIntegrator::Reinitialize at the step boundary.
@@ -74,4 +74,4 @@ class PlantIntegrator {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

@@ -1,6 +1,6 @@
 #pragma once
 // HEHPA plant model: pneumatic cylinder with external mass, hydraulic brake, proportional servo valve
-// and pressure-control valve. The equations are those of hehpa-model-spec.md section 1 (the one
+// and pressure-control valve. The equations are those of docs/model.md section 1 (the one
 // consistent reading of the paper's eq. 1-10); SI units, gauge pressures (tank = 0).
 //
 // State x (the paper's chi_1..chi_8):
@@ -42,7 +42,7 @@
 #include "hehpa/emulator/parameters.h"
 #include "hehpa/emulator/signals.h"
 
-namespace hehpa {
+namespace hehpa::emulator {
 
 inline constexpr int kStateSize = 8;
 using PlantState = Eigen::Matrix<double, kStateSize, 1>;
@@ -142,19 +142,12 @@ class PlantModel {
   double pc_pressure_gain_; ///< (pi/4) C_f D_PC^2 / m_PC
 };
 
-/// Free-function forms over a parameter set (each builds a PlantModel): convenient in tests.
-PlantState ComputeStateDerivatives(double t, const PlantState& x, const PlantInputs& u,
-                                   const PlantParameters& p);
-PlantJacobian ComputeStateJacobian(double t, const PlantState& x, const PlantInputs& u,
-                                   const PlantParameters& p);
-PlantOutputs ComputeOutputs(double t, const PlantState& x, const PlantInputs& u, const PlantParameters& p);
-
 /// The ideal (noise-free, instantaneous) measurement of the state: what every sensor reads before a
 /// sensor model is applied.
 PlantMeasurement IdealMeasurement(const PlantState& x, const PlantOutputs& outputs);
 
-/// The initial state of the scenario (spec section 1): piston at x0 moving at v0, spools at rest at
+/// The initial state of the scenario (docs/model.md section 1): piston at x0 moving at v0, spools at rest at
 /// zero, p_B = pB0, p_S = pS0, and x_PC at the opening that holds p_S with no servo flow (q_in = q_PC).
 PlantState InitialState(const PlantParameters& p, const ScenarioParameters& s);
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

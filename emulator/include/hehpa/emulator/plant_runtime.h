@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The deterministic fixed-step runtime around the plant: time advances in I/O steps t_k = k * step,
 // the valve inputs set before Step() are held over [t_k, t_k+1), and the forces acting as Phi_D are
@@ -9,12 +10,9 @@
 #include <vector>
 
 #include "hehpa/emulator/plant_integrator.h"
+#include "hehpa/emulator/step_clock.h"
 
-namespace hehpa {
-
-/// t_k [s] of a fixed step of `step_ns`: k * step correctly rounded, never accumulated. Every node
-/// (plant, controller on the bus) computes step times with this, so they agree bit for bit.
-inline double TimeOfStep(std::int64_t k, std::int64_t step_ns) { return static_cast<double>(k * step_ns) / 1e9; }
+namespace hehpa::emulator {
 
 /// Phi_D as the sum of every force source (scenario disturbance, fault pulses, ...).
 class ForceSum final : public ExternalForce {
@@ -38,17 +36,16 @@ class PlantRuntime {
                const PlantState& x0);
 
   std::int64_t step_ns() const { return step_ns_; }
-  double step_s() const { return static_cast<double>(step_ns_) / 1e9; }
+  double step_s() const { return StepSeconds(step_ns_); }
   std::int64_t step_index() const { return step_index_; }
   /// t_k [s], computed from the index so it never drifts.
   double time() const { return TimeOfStep(step_index_); }
-  double TimeOfStep(std::int64_t k) const { return hehpa::TimeOfStep(k, step_ns_); }
+  double TimeOfStep(std::int64_t k) const { return emulator::TimeOfStep(k, step_ns_); }
   const PlantState& state() const { return integrator_.state(); }
   const PlantModel& model() const { return integrator_.model(); }
 
   /// Valve voltages applied from t_k on (held until changed).
   void SetValveInputs(const ValveInputs& valves) { valves_ = valves; }
-  const ValveInputs& valve_inputs() const { return valves_; }
 
   /// Adds a force to Phi_D from t_k on. The solver is reinitialized at t_k.
   void AddForce(std::shared_ptr<const ExternalForce> force);
@@ -77,4 +74,4 @@ class PlantRuntime {
   PlantIntegrator integrator_;
 };
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <random>
 
-namespace hehpa {
+namespace hehpa::emulator {
 
 /// splitmix64: the seed of stream `stream`, independent of the others.
 inline std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream) {
@@ -28,4 +28,4 @@ inline double StandardGaussian(std::mt19937_64& rng) {
   return std::sqrt(-2.0 * std::log(1.0 - u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
 }
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace hehpa {
+namespace hehpa::emulator {
 
 struct Percentiles {
   double p50 = 0, p99 = 0, p999 = 0, max = 0;
@@ -57,4 +57,4 @@ class RealtimePacer {
   std::vector<double> execution_us_;
 };
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

@@ -11,16 +11,13 @@
 #include "hehpa/emulator/parameters.h"
 #include "hehpa/emulator/signals.h"
 
-namespace hehpa {
+namespace hehpa::emulator {
 
 class SensorBank {
  public:
   explicit SensorBank(const SensorParameters& parameters);
   /// The reading at step k (call once per step, k = 0, 1, 2, ...).
   PlantMeasurement Read(std::int64_t k, const PlantMeasurement& truth);
-  /// Replaces the settings of the channels (a sensor fault) from the next step on; the noise streams
-  /// and the latency history carry on.
-  void SetParameters(const SensorParameters& parameters);
   const SensorParameters& parameters() const { return parameters_; }
 
  private:
@@ -33,7 +30,4 @@ class SensorBank {
   std::vector<Channel> channels_;
 };
 
-/// The field of PlantMeasurement a channel index stands for (kSensorChannelNames order).
-double PlantMeasurement::* SensorChannelField(std::size_t channel);
-
-}  // namespace hehpa
+}  // namespace hehpa::emulator

@@ -2,7 +2,7 @@
 // Plain data that crosses the boundary between the plant and whatever drives it (the in-process
 // reference controller, a transport, a controller box on the bus). SI units.
 
-namespace hehpa {
+namespace hehpa::emulator {
 
 /// Valve voltages, held over an I/O step (zero-order hold).
 struct ValveInputs {
@@ -31,4 +31,4 @@ struct ReferenceSample {
   double x_T = 0;  ///< target position [m]
 };
 
-}  // namespace hehpa
+}  // namespace hehpa::emulator

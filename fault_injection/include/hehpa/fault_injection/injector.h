@@ -19,9 +19,10 @@
 #include "hehpa/emulator/parameters.h"
 #include "hehpa/emulator/plant_runtime.h"
 #include "hehpa/emulator/signals.h"
+#include "hehpa/emulator/step_clock.h"
 #include "hehpa/fault_injection/scenario.h"
 
-namespace hehpa::faults {
+namespace hehpa::fault_injection {
 
 /// At most this many faults per scenario: the trace's `faults` column is a bit mask held in a double.
 inline constexpr std::size_t kMaxFaults = 52;
@@ -31,9 +32,6 @@ struct FaultEvent {
   double t = 0;
   std::string text;  ///< "start faults[0] (disturbance half_sine)"
 };
-
-/// A window bound that is never reached: a fault without an end, or one still waiting for its trigger.
-inline constexpr std::int64_t kNeverStep = std::numeric_limits<std::int64_t>::max();
 
 /// The first and last step of a fault: it acts at steps start <= k < end.
 struct StepWindow {
@@ -48,19 +46,19 @@ class FaultInjector {
  public:
   /// Binds the scenario to a run: times to steps, random pulses drawn from the seed. Throws
   /// ConfigError if the scenario has too many faults or a target the plant's parameters reject.
-  FaultInjector(const Scenario& scenario, const ParameterSet& nominal, std::int64_t step_ns);
+  FaultInjector(const Scenario& scenario, const emulator::ParameterSet& nominal, std::int64_t step_ns);
   ~FaultInjector();
   FaultInjector(const FaultInjector&) = delete;
   FaultInjector& operator=(const FaultInjector&) = delete;
 
   /// Adds the disturbance faults to the runtime's Phi_D; once, before step 0.
-  void Attach(PlantRuntime& runtime);
+  void Attach(emulator::PlantRuntime& runtime);
   /// At t_k, before the state is measured: the plant parameters of step k and the forces acting over
   /// [t_k, t_k+1); the solver is reinitialized where something jumps.
-  void BeginStep(std::int64_t k, PlantRuntime& runtime);
-  /// The sensor faults of step k on `reading`. Returns the channels not delivered (bit i: channel i
-  /// of kSensorChannelNames).
-  std::uint32_t ApplySensorFaults(std::int64_t k, PlantMeasurement& reading);
+  void BeginStep(std::int64_t k, emulator::PlantRuntime& runtime);
+  /// The sensor faults of step k on `reading` (call once per step, from step 0). Returns the channels
+  /// that deliver nothing at this step (a dropout); `reading` holds their last delivered value.
+  emulator::ChannelMask ApplySensorFaults(std::int64_t k, emulator::PlantMeasurement& reading);
   /// A FaultCommand from the bus: starts (or stops) fault `fault`, a fault with trigger: bus, from step
   /// k on. Returns false (and logs why) for a fault that does not exist or is not bus-triggered.
   bool Trigger(int fault, bool start, std::int64_t k);
@@ -68,7 +66,7 @@ class FaultInjector {
   std::uint64_t active_mask() const { return active_mask_; }
   std::vector<FaultEvent> TakeEvents();
   /// The plant parameters in force at the last BeginStep.
-  const PlantParameters& plant() const { return current_.plant; }
+  const emulator::PlantParameters& plant() const { return current_.plant; }
   const Scenario& scenario() const { return scenario_; }
 
  private:
@@ -77,7 +75,7 @@ class FaultInjector {
   class Force;
   void SetWindow(std::size_t fault, StepWindow w);
   Scenario scenario_;
-  ParameterSet nominal_, current_;
+  emulator::ParameterSet nominal_, current_;
   std::int64_t step_ns_;
   std::vector<StepWindow> windows_;
   std::vector<StepWindow> nominal_windows_;  // as scheduled from t = 0 (bus-triggered: from the trigger)
@@ -87,6 +85,8 @@ class FaultInjector {
   std::shared_ptr<Force> force_;
   std::uint64_t active_mask_ = 0;
   std::vector<FaultEvent> events_;
+  emulator::PlantMeasurement delivered_;  // the last reading of each channel that was delivered
+  bool has_delivered_ = false;
 };
 
-}  // namespace hehpa::faults
+}  // namespace hehpa::fault_injection

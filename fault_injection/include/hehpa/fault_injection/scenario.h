@@ -24,7 +24,7 @@
 #include <variant>
 #include <vector>
 
-namespace hehpa::faults {
+namespace hehpa::fault_injection {
 
 inline constexpr double kForever = std::numeric_limits<double>::infinity();
 
@@ -75,7 +75,7 @@ enum class SensorFaultMode { kBias, kDrift, kScale, kStuck, kNoise, kSpikes, kDr
 
 /// What a sensor reports goes wrong (after the sensor model of the parameters).
 struct SensorFault {
-  int channel = 0;  ///< index into kSensorChannelNames
+  int channel = 0;  ///< index into emulator::kSensorChannels
   SensorFaultMode mode = SensorFaultMode::kBias;
   double value = 0;        ///< bias: offset; stuck: the reading (NaN: the reading at the onset)
   double rate = 0;         ///< drift: offset per second
@@ -133,4 +133,4 @@ std::string_view ToString(SensorFaultMode mode);
 std::string_view ToString(BusMessage message);
 std::string_view ToString(BusFaultMode mode);
 
-}  // namespace hehpa::faults
+}  // namespace hehpa::fault_injection

@@ -7,7 +7,7 @@
 
 #include "hehpa/io_bridge/bus_schema.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 /// Worst-case bits on the wire of a classic CAN data frame with `bytes` of payload: 47 + 8n bits of
 /// frame, one stuff bit per 4 of the 34 + 8n stuffable bits (SOF to CRC), and 3 bits of interframe space.
@@ -36,4 +36,4 @@ struct BusLoadReport {
 
 BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate);
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 struct SignalSpec {
   std::string name;
@@ -69,4 +69,4 @@ inline constexpr int kCrcByte = 0;          ///< CRC-8 in byte 0
 inline constexpr int kCounterStartBit = 8;  ///< alive counter in the low nibble of byte 1
 inline constexpr int kCounterModulo = 15;   ///< 0..14, then 0 again (15 is never sent)
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

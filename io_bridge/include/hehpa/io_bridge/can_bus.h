@@ -11,7 +11,7 @@
 
 #include "hehpa/emulator/errors.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 struct CanFrame {
   std::uint32_t id = 0;  ///< identifier without flag bits (error class for error frames)
@@ -42,9 +42,9 @@ enum class SendStatus {
 };
 
 /// Setup errors of a transport (an interface that does not exist, a socket call refused).
-class TransportError : public SetupError {
+class TransportError : public emulator::SetupError {
  public:
-  explicit TransportError(const std::string& message) : SetupError(message) {}
+  explicit TransportError(const std::string& message) : emulator::SetupError(message) {}
 };
 
 class CanController {
@@ -79,4 +79,4 @@ class LoopbackCanBus {
   std::shared_ptr<State> state_;
 };
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

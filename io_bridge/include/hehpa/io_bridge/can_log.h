@@ -9,7 +9,7 @@
 
 #include "hehpa/io_bridge/can_bus.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 /// One log line, without the newline. `timestamp_ns` is CLOCK_REALTIME.
 std::string CandumpLine(const CanFrame& frame, const std::string& interface, std::int64_t timestamp_ns);
@@ -35,4 +35,4 @@ class LoggingCanController final : public CanController {
   std::vector<FrameHandler> handlers_;
 };
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

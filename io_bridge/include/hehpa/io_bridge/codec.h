@@ -12,7 +12,7 @@
 #include "hehpa/io_bridge/bus_schema.h"
 #include "hehpa/io_bridge/can_bus.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 /// CRC-8/SAE-J1850: polynomial 0x1D, initial 0xFF, final xor 0xFF, not reflected ("123456789" -> 0x4B).
 std::uint8_t Crc8SaeJ1850(const std::uint8_t* data, std::size_t length);
@@ -98,4 +98,4 @@ class FrameValidator {
   RejectionCounts rejections_;
 };
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -7,7 +7,7 @@
 
 #include "hehpa/io_bridge/bus_schema.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 /// The DBC text of a schema: nodes, messages with their signals (little-endian, sign, factor, offset,
 /// range, unit, receiver), comments, value tables, and the attributes CycleTime_us and E2E_DataID.
@@ -34,4 +34,4 @@ struct DbcMessage {
 /// Parses the BO_, SG_ and BA_ lines of a DBC; throws ConfigError on a line it cannot read.
 std::vector<DbcMessage> ParseDbc(const std::string& text);
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

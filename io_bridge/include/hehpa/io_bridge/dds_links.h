@@ -45,11 +45,11 @@
 #include <string>
 #include <vector>
 
-#include "hehpa/io_bridge/bus_faults.h"
+#include "hehpa/io_bridge/message_gate.h"
 #include "hehpa/io_bridge/dds_options.h"
 #include "hehpa/io_bridge/links.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 inline constexpr int kTickHoldMs = 50;
 inline constexpr int kLockstepDepth = 256;
@@ -68,7 +68,7 @@ class DdsPlantLink final : public PlantLink {
   DdsPlantLink(const DdsOptions& options, RunMode mode, double command_deadline_s);
   ~DdsPlantLink() override;
   std::string name() const override;
-  void SendMeasurement(std::uint32_t step, const PlantMeasurement& y) override;
+  void SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) override;
   void SendStatus(const PlantStatus& status) override;
   void SendDiagnostics(std::uint64_t overruns) override;
   PlantInbox Poll(std::chrono::microseconds timeout) override;
@@ -76,14 +76,14 @@ class DdsPlantLink final : public PlantLink {
   std::string Problems() const override;
   const RejectionCounts& rejections() const override { return rejections_; }
   LinkCounters counters() const override;
-  void SetFaultGate(BusFaultGate* gate) override { gate_ = gate; }
+  void SetFaultGate(MessageGate* gate) override { gate_ = gate; }
 
  private:
   void Take(PlantInbox& inbox);
   template <class T>
-  void Emit(FaultedMessage kind, std::int32_t writer, const T& sample);  // writer: a dds_entity_t
-  BusFaultGate* gate_ = nullptr;
-  std::optional<ValveInputs> gated_command_;  ///< a command the fault gate let through
+  void Emit(MessageClass kind, std::int32_t writer, const T& sample);  // writer: a dds_entity_t
+  MessageGate* gate_ = nullptr;
+  std::optional<emulator::ValveInputs> gated_command_;  ///< a command the fault gate let through
   DdsOptions options_;
   RunMode mode_;
   BusQuantizer quantizer_;
@@ -108,7 +108,7 @@ class DdsControllerLink final : public ControllerLink {
   DdsControllerLink(const DdsOptions& options, std::int64_t step_ns);
   ~DdsControllerLink() override;
   std::string name() const override;
-  void SendCommand(const ValveInputs& u) override;
+  void SendCommand(const emulator::ValveInputs& u) override;
   void SendTick(std::uint32_t step) override;
   void SendControl(ControlCommand command) override;
   void SendFaultCommand(const FaultCommand& command) override;
@@ -138,11 +138,11 @@ class DdsControllerLink final : public ControllerLink {
     std::chrono::steady_clock::time_point since;
   };
   std::vector<PendingStatus> pending_;
-  std::map<std::uint32_t, PlantMeasurement> readings_;  ///< the newest valid readings, by step
-  PlantMeasurement last_reading_;                       ///< what an incomplete sample carries
+  std::map<std::uint32_t, emulator::PlantMeasurement> readings_;  ///< the newest valid readings, by step
+  emulator::PlantMeasurement last_reading_;                       ///< what an incomplete sample carries
   RoundTripTimer round_trip_;
   bool plant_alive_ = false, plant_lost_ = false;
-  std::uint64_t written_ = 0, write_failures_ = 0, unsent_not_finite_ = 0, skipped_counters_ = 0;
+  std::uint64_t unsent_not_finite_ = 0, skipped_counters_ = 0;
 };
 
 /// Writes controller-side samples exactly as given: no quantization, no checks, the caller's
@@ -163,4 +163,4 @@ class DdsRawControllerWriter {
   std::unique_ptr<DdsEntities> dds_;
 };
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

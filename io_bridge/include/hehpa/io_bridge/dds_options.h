@@ -11,7 +11,7 @@
 
 #include "hehpa/io_bridge/links.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 /// The shipped Cyclone configuration for loopback only (io_bridge/dds/cyclonedds-loopback.xml).
 const std::string& LoopbackDdsConfig();
@@ -39,4 +39,4 @@ struct DdsTransport {
 /// Empty unless the program linked and registered the DDS transport (RegisterDdsTransport).
 DdsTransport& RegisteredDdsTransport();
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

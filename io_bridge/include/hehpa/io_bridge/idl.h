@@ -14,7 +14,7 @@
 
 #include "hehpa/io_bridge/bus_schema.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 std::string GenerateIdl(const BusSchema& schema);
 
@@ -29,4 +29,4 @@ std::string IdlStructName(const MessageSpec& message);
 /// True for a signal that is a physical quantity (carried as an IDL double).
 bool IsPhysicalSignal(const SignalSpec& signal);
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

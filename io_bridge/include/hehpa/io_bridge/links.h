@@ -14,13 +14,13 @@
 
 #include "hehpa/io_bridge/protocol.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
-class BusFaultGate;
+class MessageGate;
 
 /// What reached the plant since its last Poll.
 struct PlantInbox {
-  std::optional<ValveInputs> command;  ///< the latest valid command
+  std::optional<emulator::ValveInputs> command;  ///< the latest valid command
   std::vector<std::uint32_t> ticks;
   std::vector<ControlCommand> controls;
   std::vector<FaultCommand> faults;    ///< fault commands (scenario faults with trigger: bus)
@@ -35,8 +35,9 @@ class PlantLink {
  public:
   virtual ~PlantLink() = default;
   virtual std::string name() const = 0;
-  /// The sensor readings of sample `step` (a transport without cross-message order carries the step).
-  virtual void SendMeasurement(std::uint32_t step, const PlantMeasurement& y) = 0;
+  /// The sensor readings of sample `step` (a transport without cross-message order carries the step),
+  /// but for the `dropped` channels (a sensor dropout): no frame or sample carrying one goes out.
+  virtual void SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) = 0;
   virtual void SendStatus(const PlantStatus& status) = 0;
   virtual void SendDiagnostics(std::uint64_t overruns) = 0;
   /// Waits up to `timeout` for anything from the controller; returns what arrived.
@@ -51,12 +52,12 @@ class PlantLink {
   virtual LinkCounters counters() const = 0;
   /// Bus faults of a scenario on this link's samples (DDS); a CAN link gets them from a faulty
   /// CanController instead (WithBusFaults), at the frame level. The gate must outlive the link.
-  virtual void SetFaultGate(BusFaultGate* /*gate*/) {}
+  virtual void SetFaultGate(MessageGate* /*gate*/) {}
 };
 
 struct ControllerSample {
   PlantStatus status;
-  PlantMeasurement measurement;
+  emulator::PlantMeasurement measurement;
   bool complete = false;  ///< the readings belong to status.step and all arrived valid
 };
 
@@ -64,7 +65,7 @@ class ControllerLink {
  public:
   virtual ~ControllerLink() = default;
   virtual std::string name() const = 0;
-  virtual void SendCommand(const ValveInputs& u) = 0;
+  virtual void SendCommand(const emulator::ValveInputs& u) = 0;
   virtual void SendTick(std::uint32_t step) = 0;
   virtual void SendControl(ControlCommand command) = 0;
   virtual void SendFaultCommand(const FaultCommand& command) = 0;
@@ -84,7 +85,9 @@ class CanPlantLink final : public PlantLink {
  public:
   explicit CanPlantLink(CanController& can) : can_(can), endpoint_(can) {}
   std::string name() const override { return "can:" + can_.name(); }
-  void SendMeasurement(std::uint32_t /*step*/, const PlantMeasurement& y) override { endpoint_.SendMeasurement(y); }
+  void SendMeasurement(std::uint32_t /*step*/, const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) override {
+    endpoint_.SendMeasurement(y, dropped);
+  }
   void SendStatus(const PlantStatus& status) override { endpoint_.SendStatus(status); }
   void SendDiagnostics(std::uint64_t overruns) override { endpoint_.SendDiagnostics(overruns); }
   PlantInbox Poll(std::chrono::microseconds timeout) override;
@@ -100,7 +103,7 @@ class CanControllerLink final : public ControllerLink {
  public:
   explicit CanControllerLink(CanController& can) : can_(can), endpoint_(can) {}
   std::string name() const override { return "can:" + can_.name(); }
-  void SendCommand(const ValveInputs& u) override { endpoint_.SendCommand(u); }
+  void SendCommand(const emulator::ValveInputs& u) override { endpoint_.SendCommand(u); }
   void SendTick(std::uint32_t step) override { endpoint_.SendTick(step); }
   void SendControl(ControlCommand command) override { endpoint_.SendControl(command); }
   void SendFaultCommand(const FaultCommand& command) override { endpoint_.SendFaultCommand(command); }
@@ -122,8 +125,8 @@ class PlantLinkGroup final : public PlantLink {
  public:
   explicit PlantLinkGroup(std::vector<PlantLink*> links) : links_(std::move(links)) {}
   std::string name() const override;
-  void SendMeasurement(std::uint32_t step, const PlantMeasurement& y) override {
-    for (PlantLink* l : links_) l->SendMeasurement(step, y);
+  void SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) override {
+    for (PlantLink* l : links_) l->SendMeasurement(step, y, dropped);
   }
   void SendStatus(const PlantStatus& status) override {
     for (PlantLink* l : links_) l->SendStatus(status);
@@ -133,7 +136,7 @@ class PlantLinkGroup final : public PlantLink {
   }
   PlantInbox Poll(std::chrono::microseconds timeout) override;
   bool ReadyToStart() override { return links_.front()->ReadyToStart(); }
-  void SetFaultGate(BusFaultGate* gate) override { links_.front()->SetFaultGate(gate); }
+  void SetFaultGate(MessageGate* gate) override { links_.front()->SetFaultGate(gate); }
   std::string Problems() const override { return links_.front()->Problems(); }
   const RejectionCounts& rejections() const override { return links_.front()->rejections(); }
   LinkCounters counters() const override;
@@ -142,4 +145,4 @@ class PlantLinkGroup final : public PlantLink {
   std::vector<PlantLink*> links_;
 };
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

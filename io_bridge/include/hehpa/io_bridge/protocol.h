@@ -12,12 +12,13 @@
 #include <optional>
 #include <vector>
 
+#include "hehpa/emulator/channels.h"
 #include "hehpa/emulator/signals.h"
 #include "hehpa/io_bridge/bus_schema.h"
 #include "hehpa/io_bridge/can_bus.h"
 #include "hehpa/io_bridge/codec.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 inline constexpr const char* kPlantNode = "HEHPA_Plant";
 inline constexpr const char* kControllerNode = "HEHPA_Controller";
@@ -70,12 +71,12 @@ class RoundTripTimer {
 class BusQuantizer {
  public:
   explicit BusQuantizer(const BusSchema& schema = BusSchema::Builtin());
-  PlantMeasurement Measurement(const PlantMeasurement& y) const;
-  ValveInputs Command(const ValveInputs& u) const;
+  emulator::PlantMeasurement Measurement(const emulator::PlantMeasurement& y) const;
+  emulator::ValveInputs Command(const emulator::ValveInputs& u) const;
 
  private:
-  std::vector<std::pair<const SignalSpec*, double PlantMeasurement::*>> sensors_;
-  std::vector<std::pair<const SignalSpec*, double ValveInputs::*>> commands_;
+  std::vector<std::pair<const SignalSpec*, double emulator::PlantMeasurement::*>> sensors_;
+  std::vector<std::pair<const SignalSpec*, double emulator::ValveInputs::*>> commands_;
 };
 
 /// The plant's end: sends sensors, status and diagnostics; receives and validates commands, ticks and
@@ -84,13 +85,14 @@ class PlantBusEndpoint {
  public:
   explicit PlantBusEndpoint(CanController& can, const BusSchema& schema = BusSchema::Builtin());
 
-  /// The sensor messages of one sample. A value that cannot be encoded (NaN) leaves its frame unsent.
-  void SendMeasurement(const PlantMeasurement& y);
+  /// The sensor messages of one sample, but those carrying a `dropped` channel (a sensor dropout). A
+  /// value that cannot be encoded (NaN) leaves its frame unsent too.
+  void SendMeasurement(const emulator::PlantMeasurement& y, emulator::ChannelMask dropped = 0);
   void SendStatus(const PlantStatus& status);
   void SendDiagnostics(std::uint64_t overruns);
 
   struct Received {
-    std::optional<ValveInputs> command;  ///< the latest valid ValveCommand
+    std::optional<emulator::ValveInputs> command;  ///< the latest valid ValveCommand
     std::vector<std::uint32_t> ticks;
     std::vector<ControlCommand> controls;
     std::vector<FaultCommand> faults;
@@ -110,7 +112,8 @@ class PlantBusEndpoint {
   FrameValidator validator_;
   struct SensorMessage {
     MessageSender sender;
-    std::vector<std::pair<int, double PlantMeasurement::*>> fields;
+    std::vector<std::pair<int, double emulator::PlantMeasurement::*>> fields;
+    emulator::ChannelMask channels = 0;  ///< the channels it carries
   };
   std::vector<SensorMessage> sensors_;
   MessageSender status_, diagnostics_;
@@ -127,14 +130,14 @@ class ControllerBusEndpoint {
   explicit ControllerBusEndpoint(CanController& can, const BusSchema& schema = BusSchema::Builtin());
 
   /// A command that cannot be encoded (NaN) is not sent: the plant's watchdog sees it missing.
-  void SendCommand(const ValveInputs& u);
+  void SendCommand(const emulator::ValveInputs& u);
   void SendTick(std::uint32_t step);
   void SendControl(ControlCommand command);
   void SendFaultCommand(const FaultCommand& command);
 
   struct Sample {
     PlantStatus status;
-    PlantMeasurement measurement;
+    emulator::PlantMeasurement measurement;
     bool complete = false;  ///< every sensor message of the sample arrived valid
   };
   /// Samples closed by a Status frame since the last call, oldest first.
@@ -158,16 +161,16 @@ class ControllerBusEndpoint {
   RoundTripTimer round_trip_;
   struct SensorMessage {
     const MessageSpec* spec;
-    std::vector<std::pair<int, double PlantMeasurement::*>> fields;
+    std::vector<std::pair<int, double emulator::PlantMeasurement::*>> fields;
   };
   std::vector<SensorMessage> sensors_;
   const MessageSpec& status_;
   MessageSender command_, tick_, control_, fault_command_;
-  PlantMeasurement current_;
+  emulator::PlantMeasurement current_;
   std::uint32_t received_mask_ = 0;
   std::vector<Sample> samples_;
   std::uint64_t send_drops_ = 0;
   std::uint64_t unsent_ = 0;
 };
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

@@ -9,7 +9,7 @@
 
 #include "hehpa/io_bridge/can_bus.h"
 
-namespace hehpa::bus {
+namespace hehpa::io_bridge {
 
 class SocketCanController final : public CanController {
  public:
@@ -38,4 +38,4 @@ class SocketCanController final : public CanController {
   TransportStatistics stats_;
 };
 
-}  // namespace hehpa::bus
+}  // namespace hehpa::io_bridge

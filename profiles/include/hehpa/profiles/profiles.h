@@ -9,36 +9,34 @@
 #include "hehpa/emulator/parameters.h"
 #include "hehpa/emulator/plant_integrator.h"
 #include "hehpa/emulator/signals.h"
+#include "hehpa/emulator/waveforms.h"
 
-namespace hehpa {
-
-/// Raised-cosine step of the given duration: 0 before 0, 0.5 (1 - cos(pi tau / duration)) on it, 1 after.
-double RaisedCosineStep(double tau, double duration);
+namespace hehpa::profiles {
 
 class AccelerationProfile {
  public:
   virtual ~AccelerationProfile() = default;
-  virtual ReferenceSample At(double t) const = 0;
+  virtual emulator::ReferenceSample At(double t) const = 0;
 };
 
 /// a_T = sin_A0 + sin_A1 sin(2 pi sin_f t).
 class SinusoidProfile final : public AccelerationProfile {
  public:
-  explicit SinusoidProfile(const ScenarioParameters& s) : s_(s) {}
-  ReferenceSample At(double t) const override;
+  explicit SinusoidProfile(const emulator::ScenarioParameters& s) : s_(s) {}
+  emulator::ReferenceSample At(double t) const override;
 
  private:
-  ScenarioParameters s_;
+  emulator::ScenarioParameters s_;
 };
 
 /// a_T = pulse_base + (pulse_peak - pulse_base) [S(t - pulse_t_on) - S(t - pulse_t_off)].
 class PulseProfile final : public AccelerationProfile {
  public:
-  explicit PulseProfile(const ScenarioParameters& s) : s_(s) {}
-  ReferenceSample At(double t) const override;
+  explicit PulseProfile(const emulator::ScenarioParameters& s) : s_(s) {}
+  emulator::ReferenceSample At(double t) const override;
 
  private:
-  ScenarioParameters s_;
+  emulator::ScenarioParameters s_;
 };
 
 /// a_T from a table (t[s], a_T[m/s^2]), linear between rows and held after the last; v_T and x_T are
@@ -49,7 +47,7 @@ class TabulatedAccelerationProfile final : public AccelerationProfile {
   /// Reads a CSV with columns t[s] and a_T[m/s^2] (others ignored). Throws ConfigError naming the
   /// file, line, column and value.
   static TabulatedAccelerationProfile FromCsv(const std::string& path, double v0, double x0);
-  ReferenceSample At(double t) const override;
+  emulator::ReferenceSample At(double t) const override;
 
  private:
   std::vector<double> t_, a_, v_, x_;  // knots and the integrals at each knot
@@ -57,20 +55,22 @@ class TabulatedAccelerationProfile final : public AccelerationProfile {
 
 /// "sine", "pulse", or the path of a CSV profile.
 std::unique_ptr<AccelerationProfile> MakeAccelerationProfile(const std::string& name,
-                                                             const ScenarioParameters& s);
+                                                             const emulator::ScenarioParameters& s);
 
 /// The composite disturbance Phi_D: a trapezoid of height dist_amp with raised-cosine edges of
 /// dist_t_rise, starting at dist_t0 and holding dist_hold.
-class TrapezoidDisturbance final : public ExternalForce {
+class TrapezoidDisturbance final : public emulator::ExternalForce {
  public:
-  explicit TrapezoidDisturbance(const ScenarioParameters& s) : s_(s) {}
+  explicit TrapezoidDisturbance(const emulator::ScenarioParameters& s)
+      : pulse_{s.dist_t0, s.dist_t0 + s.dist_t_rise + s.dist_hold, s.dist_amp, s.dist_t_rise,
+               emulator::TrapezoidPulse::Edges::kRaisedCosine} {}
   double ForceAt(double t) const override;
-  double onset() const { return s_.dist_t0; }
-  double fall_start() const { return s_.dist_t0 + s_.dist_t_rise + s_.dist_hold; }
-  double end() const { return fall_start() + s_.dist_t_rise; }
+  double onset() const { return pulse_.t0; }
+  double fall_start() const { return pulse_.t1; }
+  double end() const { return pulse_.t1 + pulse_.rise; }
 
  private:
-  ScenarioParameters s_;
+  emulator::TrapezoidPulse pulse_;
 };
 
 /// Recorded valve inputs: rows (t, u_s, u_PC), each held until the next row's time.
@@ -78,13 +78,13 @@ class ValveInputSchedule {
  public:
   /// Reads a CSV with columns t[s], u_s[V], u_PC[V] (others ignored, so a trace.csv replays as is).
   /// The first row must be at t = 0, times strictly increasing, voltages within the plant's ranges.
-  static ValveInputSchedule FromCsv(const std::string& path, const PlantParameters& plant);
-  ValveInputs At(double t) const;
+  static ValveInputSchedule FromCsv(const std::string& path, const emulator::PlantParameters& plant);
+  emulator::ValveInputs At(double t) const;
   std::size_t size() const { return t_.size(); }
 
  private:
   std::vector<double> t_;
-  std::vector<ValveInputs> inputs_;
+  std::vector<emulator::ValveInputs> inputs_;
 };
 
-}  // namespace hehpa
+}  // namespace hehpa::profiles

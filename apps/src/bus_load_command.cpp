@@ -1,0 +1,69 @@
+// SPDX-License-Identifier: Apache-2.0
+// hehpa-emu bus-load: the contract's cyclic messages at their cycle times on classic CAN and CAN FD.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "hehpa/apps/exit_codes.h"
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
+#include "hehpa/io_bridge/bus_load.h"
+
+namespace hehpa::apps {
+namespace {
+
+using cli::json;
+
+class BusLoadCommand final : public Subcommand {
+ public:
+  void Register(CLI::App& app) override {
+    command_ = app.add_subcommand("bus-load", "the bus contract's load at its cycle times, classic CAN and CAN FD");
+    command_->add_option("--bitrate", bitrate_, "nominal bit rate [bit/s]")->required();
+    command_->add_option("--data-bitrate", data_bitrate_, "CAN FD data-phase bit rate [bit/s]");
+    command_->add_flag("--json", as_json_, "as JSON");
+  }
+
+  int Run(char** /*argv*/) override {
+    if (!(bitrate_ > 0) || !(data_bitrate_ > 0)) {
+      throw emulator::ConfigError("--bitrate and --data-bitrate must be positive");
+    }
+    const io_bridge::BusLoadReport load =
+        io_bridge::ComputeBusLoad(io_bridge::BusSchema::Builtin(), bitrate_, data_bitrate_);
+    if (as_json_) {
+      json messages = json::array();
+      for (const auto& m : load.messages) {
+        messages.push_back({{"name", m.name}, {"id", m.id}, {"bytes", m.bytes}, {"cycle_time_us", m.cycle_time_us},
+                            {"classic_bits", m.classic_bits}, {"classic_load", m.classic_load}, {"fd_load", m.fd_load}});
+      }
+      std::cout << json{{"bitrate", bitrate_}, {"data_bitrate", data_bitrate_}, {"classic_load", load.classic_load},
+                        {"fd_load", load.fd_load}, {"messages", messages}}
+                       .dump(1)
+                << "\n";
+      return kExitSuccess;
+    }
+    std::printf("bus load at %s bit/s (CAN FD data phase %s bit/s), worst-case bit stuffing\n",
+                emulator::FormatNumber(bitrate_).c_str(), emulator::FormatNumber(data_bitrate_).c_str());
+    std::printf("  %-20s %5s %5s %10s %6s %10s %10s\n", "message", "id", "bytes", "cycle [us]", "bits", "classic", "CAN FD");
+    for (const auto& m : load.messages) {
+      std::printf("  %-20s 0x%03X %5d %10d %6d %9.2f%% %9.2f%%\n", m.name.c_str(), m.id, m.bytes, m.cycle_time_us,
+                  m.classic_bits, 100 * m.classic_load, 100 * m.fd_load);
+    }
+    std::printf("  %-20s %5s %5s %10s %6s %9.2f%% %9.2f%%\n", "total", "", "", "", "", 100 * load.classic_load,
+                100 * load.fd_load);
+    if (load.classic_load > 0.7) std::printf("  classic CAN: above 70%% of the bus\n");
+    if (load.fd_load > 0.7) std::printf("  CAN FD: above 70%% of the bus\n");
+    return kExitSuccess;
+  }
+
+ private:
+  double bitrate_ = 0, data_bitrate_ = 2e6;
+  bool as_json_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<Subcommand> MakeBusLoadCommand() { return std::make_unique<BusLoadCommand>(); }
+
+}  // namespace hehpa::apps

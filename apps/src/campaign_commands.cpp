@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: Apache-2.0
+// hehpa-emu campaign and merge: fault campaigns on forked workers, and the join of their shards.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "hehpa/apps/exit_codes.h"
+#include "hehpa/apps/plots.h"
+#include "hehpa/campaign/campaign.h"
+
+namespace hehpa::apps {
+namespace {
+
+class CampaignCommand final : public Subcommand {
+ public:
+  void Register(CLI::App& app) override {
+    command_ = app.add_subcommand(
+        "campaign", "run a fault campaign: every run of SPEC.yaml on N worker processes, results and a report in OUT");
+    command_->add_option("spec", options_.spec_path, "campaign spec (YAML)")->required();
+    command_->add_option("--out", options_.out_dir, "output directory (results.jsonl, report.html, ...)")->required();
+    command_->add_option("--jobs,-j", options_.jobs, "worker processes")->check(CLI::Range(1, 4096));
+    command_->add_flag("--resume", options_.resume, "run exactly the runs OUT/results.jsonl has no line for");
+    command_->add_option("--shard", options_.shard, "I/N: only the I-th (from 0) of N disjoint slices");
+    command_->add_option("--replay", options_.replay, "run only this run, with its trace and plots, into OUT")
+        ->check(CLI::NonNegativeNumber);
+    command_->add_option("--run-timeout", options_.run_timeout_s, "seconds before a run is killed as hung")
+        ->check(CLI::PositiveNumber);
+    command_->add_option("--worst", options_.worst, "worst runs replayed with traces for the report")
+        ->check(CLI::Range(0, 100));
+    command_->add_flag("--no-plots", no_plots_, "no PNGs in the report (no python3 needed)");
+  }
+
+  int Run(char** /*argv*/) override {
+    PythonPlotter plotter;
+    options_.plotter = no_plots_ ? nullptr : &plotter;
+    return campaign::RunCampaign(options_) ? kExitSuccess : kExitCampaignFailures;
+  }
+
+ private:
+  campaign::CampaignOptions options_;
+  bool no_plots_ = false;
+};
+
+class MergeCommand final : public Subcommand {
+ public:
+  void Register(CLI::App& app) override {
+    command_ = app.add_subcommand("merge", "join the results of a campaign's shards and report");
+    command_->add_option("shards", inputs_, "the shards' --out folders")->required();
+    command_->add_option("--out", out_, "output directory")->required();
+    command_->add_flag("--no-plots", no_plots_, "no PNGs in the report");
+  }
+
+  int Run(char** /*argv*/) override {
+    PythonPlotter plotter;
+    return campaign::RunCampaignMerge(out_, inputs_, no_plots_ ? nullptr : &plotter) ? kExitSuccess
+                                                                                      : kExitCampaignFailures;
+  }
+
+ private:
+  std::string out_;
+  std::vector<std::string> inputs_;
+  bool no_plots_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<Subcommand> MakeCampaignCommand() { return std::make_unique<CampaignCommand>(); }
+std::unique_ptr<Subcommand> MakeMergeCommand() { return std::make_unique<MergeCommand>(); }
+
+}  // namespace hehpa::apps

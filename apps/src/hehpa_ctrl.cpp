@@ -1,0 +1,112 @@
+// SPDX-License-Identifier: Apache-2.0
+// hehpa-ctrl: the reference controller as its own process on the bus, the box a user's firmware
+// replaces.
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cli_common.h"
+#include "hehpa/apps/cli.h"
+#include "hehpa/apps/exit_codes.h"
+#include "hehpa/hil/controller_node.h"
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/realtime.h"
+#include "hehpa/io_bridge/codec.h"
+#include "hehpa/io_bridge/dds_options.h"
+#include "hehpa/io_bridge/links.h"
+
+namespace hehpa::apps {
+
+int RunHehpaCtrl(int argc, char** argv) {
+  CLI::App app{"HEHPA-HIL reference controller as a bus node: reads the plant's sensor frames, sends valve commands "
+               "(and lockstep ticks)"};
+  cli::ParameterOptions parameters;
+  cli::CanOptions can_options;
+  cli::DdsCliOptions dds_options;
+  std::string controller = "ftsmc";
+  std::string profile_name = "sine";
+  double timeout_s = 30;
+  bool round_trip = false;
+  std::vector<std::string> fault_commands;
+  parameters.AddTo(app, false);
+  can_options.AddTo(app, /*required=*/false);
+  dds_options.AddTo(app);
+  app.add_option("--controller", controller, "ftsmc or smc")->check(CLI::IsMember({"ftsmc", "smc"}));
+  app.add_option("--profile", profile_name, "sine, pulse, or a CSV file with columns t[s],a_T[m/s^2] (as the plant's)");
+  app.add_option("--timeout", timeout_s, "give up after this many seconds without a sample from the plant")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--round-trip", round_trip,
+               "benchmark: time each command to the plant's next sensor sample and print percentiles as JSON");
+  app.add_option("--fault-command", fault_commands,
+                 "STEP:FAULT[:stop]: on answering sample STEP, send FaultCommand(start, or stop) for the plant "
+                 "scenario's fault FAULT (one with trigger: bus); repeatable");
+  int exit_code = 0;
+  if (cli::ParseCommandLine(app, argc, argv, "hehpa-ctrl", exit_code)) return exit_code;
+
+  try {
+    const emulator::ParameterSet set = parameters.Load();
+    const std::unique_ptr<profiles::AccelerationProfile> profile = profiles::MakeAccelerationProfile(profile_name, set.scenario);
+    if (can_options.interface.empty() == !dds_options.enabled) {
+      throw emulator::ConfigError("give one transport for the controller: --can IFACE or --dds");
+    }
+    std::unique_ptr<io_bridge::CanController> can;
+    std::unique_ptr<io_bridge::ControllerLink> link;
+    try {
+      if (dds_options.enabled) {
+        if (!io_bridge::RegisteredDdsTransport().available()) throw emulator::ConfigError("--dds: this build has no DDS transport");
+        link = io_bridge::RegisteredDdsTransport().make_controller_link(dds_options.Resolve(), parameters.step_ns());
+      } else {
+        can = can_options.Open();
+        link = std::make_unique<io_bridge::CanControllerLink>(*can);
+      }
+    } catch (const io_bridge::TransportError& e) {
+      throw emulator::ConfigError(e.what());
+    }
+    hil::ControllerNodeOptions options;
+    options.kind = controller == "ftsmc" ? controller_ref::ControllerKind::kFtsmc : controller_ref::ControllerKind::kSmc;
+    for (const std::string& text : fault_commands) {
+      // STEP:FAULT or STEP:FAULT:stop
+      const auto first = text.find(':');
+      const auto second = first == std::string::npos ? std::string::npos : text.find(':', first + 1);
+      const std::string step = text.substr(0, first);
+      const std::string fault = first == std::string::npos ? "" : text.substr(first + 1, second - first - 1);
+      const std::string action = second == std::string::npos ? "start" : text.substr(second + 1);
+      const auto whole = [](const std::string& s) { return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos; };
+      if (!whole(step) || !whole(fault) || fault.size() > 2 || std::stoi(fault) > 51 || (action != "start" && action != "stop")) {
+        throw emulator::ConfigError("--fault-command '" + text + "' expects STEP:FAULT or STEP:FAULT:stop (FAULT 0..51)");
+      }
+      options.fault_commands.push_back({std::stoll(step), io_bridge::FaultCommand{std::stoi(fault), action == "start"}});
+    }
+    options.step_ns = parameters.step_ns();
+    options.idle_timeout_s = timeout_s;
+    options.measure_round_trip = round_trip;
+    hil::ControllerNodeResult result = hil::RunControllerNode(*link, set, *profile, options);
+    if (round_trip) {
+      const std::size_t samples = result.round_trip_us.size();
+      const emulator::Percentiles p = emulator::ComputePercentiles(result.round_trip_us);
+      std::cout << cli::json{{"round_trip_us_p50", p.p50}, {"round_trip_us_p99", p.p99}, {"round_trip_us_p999", p.p999},
+                             {"round_trip_us_max", p.max}, {"samples", samples}, {"link", link->name()}}
+                       .dump()
+                << "\n";
+    }
+    std::cout << "hehpa-ctrl: " << result.samples << " samples answered, " << result.incomplete_samples
+              << " incomplete; rejected:";
+    for (int r = 0; r < io_bridge::kRejectReasonCount; ++r) {
+      std::cout << ' ' << io_bridge::ToString(static_cast<io_bridge::RejectReason>(r)) << '=' << result.rejections.by_reason[static_cast<std::size_t>(r)];
+    }
+    std::cout << "\n";
+    if (!result.plant_stopped) {
+      std::cerr << "hehpa-ctrl: " << result.error << "\n";
+      return kExitBusPeer;
+    }
+    return kExitSuccess;
+  } catch (const emulator::ConfigError& e) {
+    std::cerr << "hehpa-ctrl: " << e.what() << "\n";
+    return kExitUsageError;
+  } catch (const std::exception& e) {
+    std::cerr << "hehpa-ctrl: " << e.what() << "\n";
+    return kExitOtherError;
+  }
+}
+
+}  // namespace hehpa::apps

@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: Apache-2.0
+// hehpa-emu's front door: the subcommands (one file each), parsed with CLI11, and the one mapping of
+// setup errors to exit codes (exit_codes.h).
+#include <csignal>
+#include <iostream>
+#include <memory>
+#include <vector>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "hehpa/apps/cli.h"
+#include "hehpa/apps/exit_codes.h"
+#include "hehpa/apps/plots.h"
+#include "hehpa/emulator/errors.h"
+#include "hehpa/hil/plant_bus_node.h"
+
+namespace hehpa::apps {
+
+int RunHehpaEmu(int argc, char** argv) {
+  std::signal(SIGPIPE, SIG_IGN);  // a closed pipe is a write error to report, not a silent death
+  CLI::App app{"HEHPA-HIL: plant emulator of the hybrid electro-hydraulic/pneumatic actuator"};
+  app.require_subcommand(1);
+  std::vector<std::unique_ptr<Subcommand>> commands;
+  for (auto make : {MakeSimCommand, MakeRunCommand, MakeParamsCommand, MakeBenchCommand, MakeBusLoadCommand,
+                    MakeDbcCommand, MakeIdlCommand, MakeCampaignCommand, MakeMergeCommand}) {
+    commands.push_back(make());
+    commands.back()->Register(app);
+  }
+  int exit_code = 0;
+  if (cli::ParseCommandLine(app, argc, argv, "hehpa-emu", exit_code)) return exit_code;
+
+  try {
+    for (const auto& command : commands) {
+      if (command->chosen()) return command->Run(argv);
+    }
+  } catch (const emulator::ConfigError& e) {
+    std::cerr << "hehpa-emu: " << e.what() << "\n";
+    return kExitUsageError;
+  } catch (const hil::BusPeerError& e) {
+    std::cerr << "hehpa-emu: " << e.what() << "\n";
+    return kExitBusPeer;
+  } catch (const PlotError& e) {
+    std::cerr << "hehpa-emu: plots: " << e.what() << "\n";
+    return kExitOtherError;
+  } catch (const std::exception& e) {
+    std::cerr << "hehpa-emu: " << e.what() << "\n";
+    return kExitOtherError;
+  }
+  return kExitOtherError;
+}
+
+}  // namespace hehpa::apps

@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// What `sim` and `run` share: the options of a run's shape and outputs, one session written into a
+// directory (trace.csv, summary.json, the messages a user needs on failure), and the terminal summary.
+
+#include <filesystem>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cli_common.h"
+#include "hehpa/fault_injection/scenario.h"
+#include "hehpa/hil/session.h"
+#include "hehpa/profiles/profiles.h"
+
+namespace hehpa::apps {
+
+namespace fs = std::filesystem;
+using cli::json;
+
+/// What a sim or run writes, and how it ended.
+struct RunOutputs {
+  json summary;
+  int exit_code = 0;  ///< kExitSuccess, kExitSolverFailure or kExitRealtimeOverrun
+};
+
+/// Options of the outputs and of the run's shape that sim and run share.
+struct RunOptions {
+  cli::ParameterOptions parameters;
+  std::string profile = "sine";
+  std::string disturbance = "on";
+  std::string out_dir;
+  std::string scenario_file;
+  std::string trace = "full";
+  std::string on_overrun = "halt";
+  int spin_us = 30;
+
+  void AddTo(CLI::App& command) {
+    parameters.AddTo(command, true);
+    command.add_option("--profile", profile, "sine, pulse, or a CSV file with columns t[s],a_T[m/s^2]");
+    command.add_option("--disturbance", disturbance, "composite disturbance Phi_D: on or off")
+        ->check(CLI::IsMember({"on", "off"}));
+    command.add_option("--out", out_dir, "output directory (trace.csv, summary.json, plots/)")->required();
+    command.add_option("--scenario", scenario_file, "fault scenario (YAML): disturbances, drifts, sensor and bus faults");
+    command.add_option("--trace", trace, "full: write trace.csv; off: summary only (long real-time runs)")
+        ->check(CLI::IsMember({"full", "off"}));
+    command.add_option("--on-overrun", on_overrun, "real time: halt at the first missed deadline, or warn")
+        ->check(CLI::IsMember({"halt", "warn"}));
+    command.add_option("--spin-us", spin_us, "real time: sleep until this long before each deadline, then spin")
+        ->check(CLI::Range(0, 1000000));
+  }
+
+  /// The scenario of --scenario (validated up front), if any.
+  std::optional<fault_injection::Scenario> LoadScenario() const {
+    if (scenario_file.empty()) return std::nullopt;
+    return fault_injection::LoadScenario(scenario_file);
+  }
+
+  hil::SessionConfig Session(const emulator::ParameterSet& set, bool realtime) const {
+    hil::SessionConfig config;
+    config.step_ns = parameters.step_ns();
+    config.duration_s = set.scenario.t_end;
+    config.disturbance = disturbance == "on";
+    config.realtime = realtime;
+    config.on_overrun = on_overrun == "halt" ? hil::OverrunPolicy::kHalt : hil::OverrunPolicy::kWarn;
+    config.spin_ns = static_cast<std::int64_t>(spin_us) * 1000;
+    return config;
+  }
+};
+
+/// Runs one session into `dir`: trace.csv (unless --trace off), summary.json's content, and the
+/// messages a user needs on failure. `controller` names the run in the summary.
+RunOutputs RunInto(const RunOptions& options, const emulator::ParameterSet& set, const hil::SessionConfig& config,
+                   const std::string& controller, const profiles::AccelerationProfile& profile, hil::ValveSource& source,
+                   bool controller_internal_columns, const fs::path& dir);
+
+/// The readable summary on the terminal, one column per run.
+void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, json>>& runs);
+
+}  // namespace hehpa::apps

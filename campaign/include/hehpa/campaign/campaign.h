@@ -1,0 +1,64 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// Running a fault campaign: every run of a spec in a forked worker process (one crash or hang is
+// that run's verdict, never the campaign's end), each finished run appended at once to
+// OUT/results.jsonl as one whole line, resumable after any kill, sliceable into shards for a
+// cluster, and a report (text, JSON, HTML with plots) that names the command replaying each failure.
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hehpa/fault_injection/campaign_spec.h"
+
+namespace hehpa::campaign {
+
+/// (label, trace.csv path) of the traces a plot draws.
+using TraceList = std::vector<std::pair<std::string, std::string>>;
+
+/// The report's and the replays' plots, drawn by the front end (apps/plots.h). A plotter throws a
+/// std::exception when it cannot draw; the report then says so and goes on without them.
+class Plotter {
+ public:
+  virtual ~Plotter() = default;
+  /// One or more traces into out_dir/*.png (a replay's plots).
+  virtual void DrawTraces(const std::string& out_dir, const TraceList& traces) = 0;
+  /// The report's verdicts.png (each run's verdict over `plane_axes`, or over the run index) and
+  /// worst-runs.png (the worst runs' traces).
+  virtual void DrawCampaign(const std::string& out_dir, const std::string& results_path,
+                            const std::vector<std::string>& plane_axes, const TraceList& worst_traces) = 0;
+};
+
+struct CampaignOptions {
+  std::string spec_path;
+  std::string out_dir;
+  int jobs = 2;
+  bool resume = false;
+  std::string shard = "0/1";
+  std::int64_t replay = -1;     ///< >= 0: run only this one, with its trace, into out_dir
+  double run_timeout_s = 120;   ///< a run still going after this is killed and recorded as "timeout"
+  int worst = 3;                ///< worst runs replayed with traces for the report
+  Plotter* plotter = nullptr;   ///< null: no plots
+};
+
+/// One run in this process: the line results.jsonl gets for it. With `trace_path`, its trace too.
+nlohmann::ordered_json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec,
+                                          const fault_injection::CampaignRun& run, const std::string& trace_path = {});
+
+/// `hehpa-emu campaign`: true when every run (of the shard) has a result and passed. Throws
+/// emulator::ConfigError for a bad spec or option, emulator::SetupError when the results cannot be
+/// written.
+bool RunCampaign(const CampaignOptions& options);
+
+/// `hehpa-emu merge`: joins the results of shards (same spec) into out_dir and reports; true when
+/// every run of the campaign has a result and passed.
+bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>& shard_dirs, Plotter* plotter);
+
+/// The lines of a results file, in file order; a torn last line (a kill in mid-write) is dropped and,
+/// with `repair`, cut off the file. Throws ConfigError for a line that is not a result.
+std::vector<nlohmann::ordered_json> ReadCampaignResults(const std::string& path, bool repair);
+
+}  // namespace hehpa::campaign

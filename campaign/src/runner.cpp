@@ -1,0 +1,354 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "hehpa/campaign/campaign.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <set>
+
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
+#include "hehpa/fault_injection/scenario.h"
+#include "hehpa/hil/fault_binding.h"
+#include "hehpa/hil/metrics.h"
+#include "hehpa/hil/output_files.h"
+#include "hehpa/hil/session.h"
+#include "hehpa/hil/trace_csv.h"
+#include "report.h"
+#include "results_file.h"
+
+namespace hehpa::campaign {
+namespace {
+
+using emulator::ConfigError;
+using emulator::FormatNumber;
+using emulator::SetupError;
+using json = nlohmann::ordered_json;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+json BaseLine(const fault_injection::CampaignRun& run) {
+  json values = json::object();
+  for (const auto& [path, value] : run.values) values[path] = value;
+  return {{"run", run.index}, {"values", values}, {"seed", run.seed}, {"controller", run.controller},
+          {"profile", run.profile}};
+}
+
+// ----- the workers -----
+
+struct Worker {
+  pid_t pid = -1;
+  int fd = -1;
+  std::int64_t run = 0;
+  std::string output;
+  Clock::time_point started;
+  bool killed_for_time = false;
+};
+
+// In the child: run, write the line to the pipe, leave without running the parent's atexit work.
+[[noreturn]] void ChildMain(const fault_injection::CampaignSpec& spec, std::int64_t index, int fd) {
+  std::string text;
+  try {
+    if (const char* crash = std::getenv("HEHPA_CAMPAIGN_CRASH_RUN"); crash && std::to_string(index) == crash) {
+      std::abort();  // test hook: a run that dies the way a real bug would
+    }
+    const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, index);
+    text = ExecuteCampaignRun(spec, run).dump();
+  } catch (const std::exception& e) {
+    json line = {{"run", index}, {"verdict", "invalid"}, {"message", e.what()}};
+    text = line.dump();
+  }
+  try {
+    WriteAll(fd, text, "campaign worker");
+  } catch (...) {
+    _exit(3);
+  }
+  _exit(0);
+}
+
+std::string SignalName(int signal) {
+  const char* name = strsignal(signal);
+  return "signal " + std::to_string(signal) + (name ? std::string(" (") + name + ")" : "");
+}
+
+class Progress {
+ public:
+  Progress(std::size_t total, bool enabled) : total_(total), enabled_(enabled), started_(Clock::now()) {}
+  void Update(std::size_t done, std::size_t failed, bool final = false) {
+    if (!enabled_) return;
+    const auto now = Clock::now();
+    if (!final && now - last_ < std::chrono::milliseconds(200)) return;
+    last_ = now;
+    const double elapsed = std::chrono::duration<double>(now - started_).count();
+    const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0;
+    const double left = rate > 0 ? static_cast<double>(total_ - done) / rate : 0;
+    std::fprintf(stderr, "\rcampaign: %zu/%zu done, %zu failed, %.1f runs/s, %.0f s left   %s", done, total_, failed,
+                 rate, left, final ? "\n" : "");
+    std::fflush(stderr);
+  }
+
+ private:
+  std::size_t total_;
+  bool enabled_;
+  Clock::time_point started_, last_;
+};
+
+void RunWorkers(const fault_injection::CampaignSpec& spec, const std::vector<std::int64_t>& todo, int jobs,
+                double timeout_s, ResultsFile& results, std::size_t& failed) {
+  std::vector<Worker> workers;
+  std::size_t next = 0, done = 0;
+  Progress progress(todo.size(), isatty(STDERR_FILENO) != 0);
+  const auto finish = [&](Worker& w) {
+    int status = 0;
+    while (waitpid(w.pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    json line;
+    bool parsed = false;
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+      try {
+        line = json::parse(w.output);
+        parsed = line.is_object() && line.value("run", std::int64_t{-1}) == w.run;
+      } catch (const json::exception&) {
+      }
+    }
+    if (!parsed) {
+      // The run's own description, from the spec (it is deterministic), with what ended it.
+      try {
+        line = BaseLine(fault_injection::MaterializeRun(spec, w.run));
+      } catch (const std::exception&) {
+        line = {{"run", w.run}};
+      }
+      line["verdict"] = w.killed_for_time ? "timeout" : "crashed";
+      line["message"] = w.killed_for_time ? "killed after " + emulator::FormatNumber(timeout_s) + " s"
+                        : WIFSIGNALED(status) ? "the worker died of " + SignalName(WTERMSIG(status))
+                                              : "the worker exited with status " + std::to_string(WEXITSTATUS(status)) +
+                                                    " without a result";
+    }
+    if (Failed(line)) ++failed;
+    results.Append(line);
+    close(w.fd);
+    ++done;
+    progress.Update(done, failed);
+  };
+  while (next < todo.size() || !workers.empty()) {
+    while (next < todo.size() && static_cast<int>(workers.size()) < jobs) {
+      int fds[2];
+      if (pipe2(fds, O_CLOEXEC) != 0) throw emulator::SetupError(std::string("campaign: pipe: ") + std::strerror(errno));
+      std::fflush(nullptr);  // nothing buffered is written twice by the child
+      const pid_t pid = fork();
+      if (pid < 0) throw emulator::SetupError(std::string("campaign: fork: ") + std::strerror(errno));
+      if (pid == 0) {
+        close(fds[0]);
+        ChildMain(spec, todo[next], fds[1]);
+      }
+      close(fds[1]);
+      workers.push_back({pid, fds[0], todo[next], {}, Clock::now(), false});
+      ++next;
+    }
+    std::vector<pollfd> polls;
+    for (const Worker& w : workers) polls.push_back({w.fd, POLLIN, 0});
+    const int ready = poll(polls.data(), polls.size(), 100);
+    if (ready < 0 && errno != EINTR) throw emulator::SetupError(std::string("campaign: poll: ") + std::strerror(errno));
+    for (std::size_t i = workers.size(); i-- > 0;) {
+      Worker& w = workers[i];
+      bool ended = false;
+      if (polls[i].revents & (POLLIN | POLLHUP | POLLERR)) {
+        char buffer[4096];
+        const ssize_t n = read(w.fd, buffer, sizeof buffer);
+        if (n > 0) {
+          w.output.append(buffer, static_cast<std::size_t>(n));
+        } else if (n == 0 || errno != EINTR) {
+          ended = true;
+        }
+      }
+      if (!ended && !w.killed_for_time && std::chrono::duration<double>(Clock::now() - w.started).count() > timeout_s) {
+        kill(w.pid, SIGKILL);
+        w.killed_for_time = true;
+      }
+      if (ended) {
+        finish(w);
+        workers.erase(workers.begin() + static_cast<std::ptrdiff_t>(i));
+      }
+    }
+  }
+  progress.Update(done, failed, true);
+}
+
+json CampaignInfo(const fault_injection::CampaignSpec& spec, const fault_injection::Shard& shard) {
+  return {{"spec", fs::absolute(spec.path).string()}, {"digest", spec.digest}, {"name", spec.name},
+          {"runs", fault_injection::RunCount(spec)}, {"shard", shard.ToString()}};
+}
+
+}  // namespace
+
+json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run, const std::string& trace_path) {
+  json line = BaseLine(run);
+  const emulator::ParameterSet set = emulator::LoadParameterSet(spec.params_file, run.overrides, spec.duration_s);
+  const fault_injection::Scenario& scenario = run.scenario;
+  if (scenario.HasBusFaults()) {
+    throw emulator::ConfigError(spec.origin + ": bus faults need a transport; campaign runs are in-process (use run --scenario)");
+  }
+  hil::SessionConfig config;
+  config.step_ns = static_cast<std::int64_t>(spec.step_us) * 1000;
+  config.duration_s = set.scenario.t_end;
+  config.disturbance = run.disturbance;
+  std::string profile_name = run.profile;
+  if (profile_name != "sine" && profile_name != "pulse" && !fs::path(profile_name).is_absolute() && !spec.base_dir.empty()) {
+    profile_name = (fs::path(spec.base_dir) / profile_name).string();
+  }
+  const auto profile = profiles::MakeAccelerationProfile(profile_name, set.scenario);
+  hil::ControllerSource controller(
+      run.controller == "smc" ? controller_ref::ControllerKind::kSmc : controller_ref::ControllerKind::kFtsmc, set,
+      config.step_ns);
+  hil::ScenarioBinding faults(scenario, set, config.step_ns);
+  config.faults = &faults;
+  hil::MetricsRecorder metrics;
+  metrics.Reserve(static_cast<std::size_t>(emulator::StepCount(config.duration_s, config.step_ns)) + 1);
+  std::vector<hil::TraceSink*> sinks = {&metrics};
+  std::unique_ptr<hil::CsvTraceWriter> writer;
+  if (!trace_path.empty()) {
+    writer = std::make_unique<hil::CsvTraceWriter>(trace_path);
+    sinks.push_back(writer.get());
+  }
+  const hil::SessionResult result = hil::RunSession(set, config, *profile, controller, sinks);
+  if (writer) writer->Close();
+
+  const hil::AcceptanceFigures f = hil::ComputeAcceptanceFigures(metrics, result, spec.acceptance.settle_after_s);
+  const json figures = {{"a_error_max", f.a_error_max},   {"a_error_rms", f.a_error_rms},
+                        {"p_B_max", f.p_B_max},           {"p_S_min", f.p_S_min},
+                        {"p_S_max", f.p_S_max},           {"solver_failed", f.solver_failed},
+                        {"safe_state_entries", f.safe_state_entries}, {"rows", f.rows}};
+  const std::vector<std::string> failed = hil::FailedCriteria(spec.acceptance, f, result);
+  line["verdict"] = failed.empty() ? "pass" : "fail";
+  if (!failed.empty()) line["failed"] = failed;
+  line["figures"] = figures;
+  line["wall_ms"] = result.wall_time_s * 1e3;
+  return line;
+}
+
+bool RunCampaign(const CampaignOptions& options) {
+  const fault_injection::CampaignSpec spec = fault_injection::LoadCampaignSpec(options.spec_path);
+  const fault_injection::Shard shard = fault_injection::ParseShard(options.shard);
+  if (options.jobs < 1) throw emulator::ConfigError("--jobs " + std::to_string(options.jobs) + " must be at least 1");
+  const std::int64_t total = fault_injection::RunCount(spec);
+  const fs::path dir(options.out_dir);
+  std::error_code error;
+  fs::create_directories(dir, error);
+  if (error) throw emulator::ConfigError("--out '" + options.out_dir + "': " + error.message());
+
+  if (options.replay >= 0) {
+    if (options.replay >= total) {
+      throw emulator::ConfigError("--replay " + std::to_string(options.replay) + ": the campaign has runs 0 to " + std::to_string(total - 1));
+    }
+    const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, options.replay);
+    const json line = ExecuteCampaignRun(spec, run, (dir / "trace.csv").string());
+    hil::WriteJsonFile(dir / "result.json", line);
+    hil::WriteTextFile(dir / "scenario.yaml", run.scenario_yaml);
+    std::cout << line.dump(1) << "\n  trace " << (dir / "trace.csv").string() << "\n";
+    if (options.plotter != nullptr) {
+      options.plotter->DrawTraces((dir / "plots").string(), {{"run " + std::to_string(options.replay), (dir / "trace.csv").string()}});
+    }
+    return !Failed(line);
+  }
+
+  const fs::path info_path = dir / "campaign.json";
+  const fs::path results_path = dir / "results.jsonl";
+  const json info = CampaignInfo(spec, shard);
+  if (fs::exists(results_path) || fs::exists(info_path)) {
+    if (!options.resume) {
+      throw emulator::ConfigError("--out '" + options.out_dir + "' already holds campaign results: add --resume to finish them, or choose another --out");
+    }
+    const json previous = hil::ReadJsonFile(info_path);
+    if (previous.value("digest", "") != spec.digest || previous.value("shard", "") != shard.ToString()) {
+      throw emulator::ConfigError("--resume: '" + options.out_dir + "' holds results of another spec or shard (" +
+                        previous.value("spec", "?") + ", shard " + previous.value("shard", "?") + ")");
+    }
+  }
+  hil::WriteJsonFile(info_path, info);
+  std::set<std::int64_t> done;
+  for (const json& l : ReadCampaignResults(results_path.string(), /*repair=*/true)) done.insert(l["run"].get<std::int64_t>());
+  std::vector<std::int64_t> todo;
+  std::int64_t in_shard = 0;
+  for (std::int64_t i = 0; i < total; ++i) {
+    if (!shard.Contains(i)) continue;
+    ++in_shard;
+    if (!done.count(i)) todo.push_back(i);
+  }
+  if (options.resume && !done.empty()) {
+    std::cerr << "campaign: resuming: " << done.size() << " runs already done, " << todo.size() << " to go\n";
+  }
+  const auto started = Clock::now();
+  std::size_t failed = 0;
+  {
+    ResultsFile results(results_path.string());
+    RunWorkers(spec, todo, options.jobs, options.run_timeout_s, results, failed);
+  }
+  const double wall_s = std::chrono::duration<double>(Clock::now() - started).count();
+  if (!todo.empty()) {
+    std::cerr << "campaign: " << todo.size() << " runs in " << emulator::FormatNumber(std::round(wall_s * 1000) / 1000) << " s ("
+              << emulator::FormatNumber(std::round(static_cast<double>(todo.size()) / wall_s * 10) / 10) << " runs/s on "
+              << options.jobs << " workers)\n";
+  }
+  return WriteReport(options.out_dir, &spec, ReadCampaignResults(results_path.string(), false), in_shard, wall_s,
+                     options.worst, options.plotter);
+}
+
+bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>& shard_dirs, Plotter* plotter) {
+  if (shard_dirs.empty()) throw emulator::ConfigError("merge needs the shards' result folders");
+  std::map<std::int64_t, json> merged;
+  json first_info;
+  for (const std::string& shard_dir : shard_dirs) {
+    const json info = hil::ReadJsonFile(fs::path(shard_dir) / "campaign.json");
+    if (first_info.is_null()) {
+      first_info = info;
+    } else if (info.value("digest", "") != first_info.value("digest", "")) {
+      throw emulator::ConfigError("merge: '" + shard_dir + "' holds results of another spec (" + info.value("spec", "?") + ") than '" +
+                        shard_dirs.front() + "'");
+    }
+    for (json& line : ReadCampaignResults((fs::path(shard_dir) / "results.jsonl").string(), false)) {
+      const std::int64_t run = line["run"].get<std::int64_t>();
+      const auto [it, inserted] = merged.emplace(run, line);
+      if (!inserted) {
+        json a = it->second, b = line;
+        a.erase("wall_ms");
+        b.erase("wall_ms");
+        if (a != b) throw emulator::ConfigError("merge: run " + std::to_string(run) + " has different results in two shards");
+      }
+    }
+  }
+  std::error_code error;
+  fs::create_directories(out_dir, error);
+  if (error) throw emulator::ConfigError("--out '" + out_dir + "': " + error.message());
+  std::string text;
+  std::vector<json> lines;
+  for (auto& [run, line] : merged) {
+    text += line.dump() + "\n";
+    lines.push_back(line);
+  }
+  hil::WriteTextFile(fs::path(out_dir) / "results.jsonl", text);
+  json info = first_info;
+  info["shard"] = "merged";
+  info["merged_from"] = shard_dirs;
+  hil::WriteJsonFile(fs::path(out_dir) / "campaign.json", info);
+  std::optional<fault_injection::CampaignSpec> spec;
+  try {
+    spec = fault_injection::LoadCampaignSpec(info.value("spec", ""));
+    if (spec->digest != info.value("digest", "")) spec.reset();
+  } catch (const emulator::ConfigError&) {
+  }
+  if (!spec) std::cerr << "hehpa-emu: merge: the spec " << info.value("spec", "?") << " is gone or changed: no worst-run traces\n";
+  return WriteReport(out_dir, spec ? &*spec : nullptr, lines, info.value("runs", std::int64_t{0}), 0, 3, plotter);
+}
+
+}  // namespace hehpa::campaign

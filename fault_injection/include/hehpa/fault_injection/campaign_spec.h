@@ -1,0 +1,103 @@
+#pragma once
+// A fault campaign: one base run (profile, controller, parameters, scenario) and the axes it varies,
+// crossed on a grid or sampled at random from a seed, with the acceptance criteria every run is
+// judged by. Run i of a spec is always the same run: the index alone reproduces it.
+//
+//   name: pad-wear-sweep
+//   scenario: pad-wear.yaml        # relative to this file; or `faults:` (and `seed:`) inline
+//   controller: ftsmc
+//   vary:
+//     mode: grid                   # grid | random (then samples: N, seed: S)
+//     axes:
+//       - {path: faults[0].mu_d, values: [0.2, 0.3, 0.4]}
+//       - {path: faults[0].ramp, range: [10 ms, 50 ms], steps: 5}
+//       - {path: controller, values: [ftsmc, smc]}
+//       - {path: set.plant.beta_E, values: [8e8, 1.4e9]}
+//   acceptance:
+//     settle_after: 20 ms
+//     a_error_max: 3 m/s^2
+//
+// Axis paths: faults[i].KEY (a key of the scenario's fault i), seed (the scenario's), controller,
+// profile, disturbance, set.SECTION.KEY (a parameter override).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "hehpa/fault_injection/scenario.h"
+
+namespace hehpa::fault_injection {
+
+struct CampaignAxis {
+  std::string path;
+  std::vector<std::string> values;  ///< grid values, or the choices random sampling picks from
+  bool is_range = false;            ///< values come from [lo, hi]
+  double lo = 0, hi = 0;
+  std::string unit;  ///< the unit the range was written in ("ms"), appended to generated values
+  int steps = 0;     ///< grid points of a range
+  bool integer = false;  ///< both ends written as integers: the values are whole numbers
+};
+
+struct AcceptanceCriteria {
+  double settle_after_s = 0.02;  ///< the error criteria look at t >= this
+  std::optional<double> a_error_max;      ///< max |a_P - a_T| [m/s^2]
+  std::optional<double> a_error_rms_max;  ///< RMS of a_P - a_T [m/s^2]
+  std::optional<double> p_B_max;          ///< brake pressure limit [Pa]
+  std::optional<double> p_S_min, p_S_max; ///< supply pressure band [Pa]
+  bool no_solver_failure = true;
+};
+
+struct CampaignSpec {
+  std::string name;
+  std::string origin;    ///< the file, for messages
+  std::string path;      ///< as given on the command line (for replay commands)
+  std::string base_dir;  ///< relative files are found from here
+  std::string profile = "sine";
+  std::string controller = "ftsmc";
+  bool disturbance = false;  ///< the built-in composite disturbance (the scenario carries the faults)
+  std::optional<double> duration_s;
+  int step_us = 100;
+  std::string params_file;
+  std::vector<std::string> overrides;  ///< "section.key=value"
+  std::string scenario_yaml;           ///< the base scenario, as YAML text
+  bool random = false;
+  std::int64_t samples = 0;
+  std::uint64_t sample_seed = 1;
+  std::vector<CampaignAxis> axes;
+  AcceptanceCriteria acceptance;
+  std::string digest;  ///< of the file's text: results of another spec are not mixed in
+};
+
+/// One run of a campaign, with everything that makes it.
+struct CampaignRun {
+  std::int64_t index = 0;
+  std::vector<std::pair<std::string, std::string>> values;  ///< axis path -> value, in axis order
+  std::string profile, controller;
+  bool disturbance = false;
+  std::vector<std::string> overrides;
+  std::string scenario_yaml;
+  Scenario scenario;  ///< scenario_yaml, parsed and validated
+  std::uint64_t seed = 1;
+};
+
+/// Parses and validates a spec: every run it names is materialized and its scenario and overrides
+/// checked, so a bad axis value is reported before anything runs. Throws ConfigError.
+CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& origin, const std::string& base_dir);
+CampaignSpec LoadCampaignSpec(const std::string& path);
+
+std::int64_t RunCount(const CampaignSpec& spec);
+/// Run `index` (0 <= index < RunCount). Throws ConfigError if its scenario or overrides are invalid.
+CampaignRun MaterializeRun(const CampaignSpec& spec, std::int64_t index);
+
+/// "I/N": the I-th (0-based) of N disjoint slices; run i belongs to slice i mod N.
+struct Shard {
+  std::int64_t index = 0;
+  std::int64_t count = 1;
+  bool Contains(std::int64_t run) const { return run % count == index; }
+  std::string ToString() const { return std::to_string(index) + "/" + std::to_string(count); }
+};
+Shard ParseShard(const std::string& text);
+
+}  // namespace hehpa::fault_injection

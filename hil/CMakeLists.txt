@@ -1,0 +1,20 @@
+# SPDX-License-Identifier: Apache-2.0
+# hehpa_hil: what ties the plant to a controller: the run session (the step loop), the plant's bus
+# node and the controller node, the binding of a fault scenario to a run, the trace and metrics
+# sinks, summary.json, and the output files every front end writes.
+add_library(hehpa_hil
+  src/session.cpp
+  src/plant_bus_node.cpp
+  src/controller_node.cpp
+  src/async_sink.cpp
+  src/trace_csv.cpp
+  src/metrics.cpp
+  src/run_summary.cpp
+  src/fault_binding.cpp
+  src/bus_fault_gate.cpp
+  src/output_files.cpp)
+add_library(hehpa::hil ALIAS hehpa_hil)
+target_include_directories(hehpa_hil PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+find_package(Threads REQUIRED)
+target_link_libraries(hehpa_hil PUBLIC hehpa::controller_ref hehpa::profiles hehpa::io_bridge hehpa::fault_injection
+                                       Threads::Threads)

@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// The reference controller as a bus node (hehpa-ctrl): it answers the plant's Status(waiting) with
+// Control(start), computes the controller on every sample the plant closes with Status(k) (every
+// T_s / step samples; the command is resent every sample in between, as a cyclic message), sends
+// the ValveCommand and, in lockstep, Tick(k); it ends when the plant reports stopped. Over any
+// ControllerLink: CAN frames or DDS samples.
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "hehpa/controller_ref/reference_controller.h"
+#include "hehpa/io_bridge/links.h"
+#include "hehpa/profiles/profiles.h"
+
+namespace hehpa::hil {
+
+struct ControllerNodeOptions {
+  controller_ref::ControllerKind kind = controller_ref::ControllerKind::kFtsmc;
+  std::int64_t step_ns = 100'000;  ///< the plant's I/O step (the step counter's unit)
+  double idle_timeout_s = 30;      ///< give up after this long without a sample from the plant
+  bool measure_round_trip = false; ///< time each command to the plant's next sensor frame
+  /// FaultCommands to send, each on answering the sample of its step (a test bench's fault button).
+  std::vector<std::pair<std::int64_t, io_bridge::FaultCommand>> fault_commands = {};
+};
+
+struct ControllerNodeResult {
+  std::uint64_t samples = 0;             ///< samples answered
+  std::uint64_t incomplete_samples = 0;  ///< samples with a sensor message missing or rejected
+  bool plant_stopped = false;            ///< ended by the plant's Status(stopped)
+  std::string error;                     ///< why it ended otherwise
+  io_bridge::RejectionCounts rejections;
+  std::vector<double> round_trip_us;  ///< with measure_round_trip: command sent -> next sensor frame
+};
+
+/// Throws ConfigError if T_s is not a whole number of steps.
+ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const emulator::ParameterSet& parameters,
+                                       const profiles::AccelerationProfile& profile, const ControllerNodeOptions& options);
+
+}  // namespace hehpa::hil

@@ -1,0 +1,75 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// The plant as a bus node: the valve source of a `run` that publishes the sensors and status of
+// every step and takes the valve command from the bus, over any PlantLink (CAN frames, DDS samples,
+// or both). The session then integrates the step.
+//
+//   start:    before step 0 the plant sends Status(waiting) every 100 ms until a Control(start).
+//   lockstep: at step k it sends the sensors and Status(k), then waits for Tick(k); the last valid
+//             ValveCommand received is applied from t_k. Virtual time: however slow either side is,
+//             the run is the same.
+//   realtime: at each wall-clock deadline it applies the newest valid command received so far (one
+//             step of transport delay, as on a rig), then sends the sensors and Status(k).
+//   watchdog: no valid command for `watchdog_s` (wall clock in realtime, steps in lockstep), or a
+//             command deadline the transport saw missed (DDS), puts the plant in its safe state: both
+//             valves de-energised, flagged in Status, logged; only a Control(reset) leaves it.
+//   lost:     the transport saw the controller go (DDS liveliness): safe state; in lockstep, where
+//             virtual time cannot go on without it, the run ends as with a missing Tick.
+//   stop:     Control(stop), or the duration's end, ends the run with Status(stopped).
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+#include "hehpa/emulator/errors.h"
+#include "hehpa/hil/session.h"
+#include "hehpa/io_bridge/links.h"
+
+namespace hehpa::hil {
+
+struct PlantBusNodeOptions {
+  io_bridge::RunMode mode = io_bridge::RunMode::kLockstep;
+  std::int64_t step_ns = 100'000;
+  double watchdog_s = 250e-6;       ///< 2.5 periods of ValveCommand by default
+  double start_timeout_s = 30;      ///< how long to wait for Control(start)
+  double lockstep_timeout_s = 10;   ///< how long to wait for a Tick before declaring the controller lost
+};
+
+class PlantBusNode final : public ValveSource {
+ public:
+  PlantBusNode(io_bridge::PlantLink& link, const PlantBusNodeOptions& options);
+
+  /// Waits for Control(start); throws BusPeerError when none comes in time.
+  void BeforeRun(RunContext& context) override;
+  /// Publishes step k's sensors and status and takes the command (in lockstep: waits for Tick(k)).
+  StepOutput Step(const StepInput& step, RunContext& context) override;
+  void AfterRun(std::int64_t last_step, std::uint64_t overruns, RunContext& context) override;
+
+  const io_bridge::RejectionCounts& rejections() const { return link_.rejections(); }
+  std::uint64_t watchdog_trips() const { return watchdog_trips_; }
+  bool lost_controller() const { return lost_controller_; }
+
+ private:
+  void Handle(const io_bridge::PlantInbox& received, std::int64_t k, double t, RunContext& context);
+  void TripWatchdog(std::int64_t k, double t, const std::string& why, RunContext& context);
+  void Publish(const StepInput& step);
+
+  io_bridge::PlantLink& link_;
+  PlantBusNodeOptions options_;
+  emulator::ValveInputs command_;                  ///< last valid command; zero until the first arrives
+  std::chrono::steady_clock::time_point last_command_wall_;
+  std::int64_t last_command_step_ = -1;  ///< lockstep: the step whose wait brought the last command
+  bool safe_ = false;
+  bool watchdog_tripped_ = false;
+  std::uint64_t watchdog_trips_ = 0;
+  bool lost_controller_ = false;
+  std::uint64_t overruns_seen_ = 0;      ///< deadlines missed as of the last Status
+};
+
+/// The controller on the other side never started the run, or stopped answering in lockstep.
+class BusPeerError : public emulator::SetupError {
+ public:
+  explicit BusPeerError(const std::string& message) : emulator::SetupError(message) {}
+};
+
+}  // namespace hehpa::hil

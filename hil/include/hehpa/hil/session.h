@@ -1,0 +1,189 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// One run of the plant from t = 0 (the HIL step loop). At each I/O step t_k:
+//
+//   1. the fault binding moves the scenario to step k (plant parameters, forces, bus-fault rules);
+//   2. the plant's state is measured, the sensor bank reads it, the injector applies the sensor
+//      faults (a dropped channel holds its last delivered reading and is flagged in the step's mask);
+//   3. the ValveSource (the in-process controller, a recorded schedule, or the plant's bus node,
+//      which publishes the step's sensors and takes the command from the bus) chooses the inputs held
+//      over [t_k, t_k+1);
+//   4. every TraceSink receives the row; fault commands the source received reach the binding;
+//   5. the runtime integrates the step (paced by the wall clock in real time).
+//
+// See docs/architecture.md for the three data paths through it.
+
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hehpa/controller_ref/reference_controller.h"
+#include "hehpa/emulator/channels.h"
+#include "hehpa/emulator/plant_runtime.h"
+#include "hehpa/emulator/realtime.h"
+#include "hehpa/fault_injection/scenario.h"
+#include "hehpa/io_bridge/protocol.h"
+#include "hehpa/profiles/profiles.h"
+
+namespace hehpa::hil {
+
+using controller_ref::ControllerTargets;
+using emulator::ParameterSet;
+using emulator::PlantMeasurement;
+using emulator::ValveInputs;
+
+inline constexpr double kNoValue = std::numeric_limits<double>::quiet_NaN();
+
+/// Targets of a run without a controller: every field NaN, written as "nan".
+ControllerTargets NoTargets();
+
+/// Something that happened during a run, for summary.json and the log (watchdog trips, resets, ...).
+struct SessionEvent {
+  double t = 0;
+  std::int64_t step = 0;
+  std::string what;
+};
+
+/// One trace row: the state at t_k and the inputs applied from t_k on.
+struct TraceRow {
+  std::int64_t k = 0;
+  double t = 0;
+  emulator::PlantState x = emulator::PlantState::Zero();
+  emulator::PlantOutputs outputs;
+  emulator::PlantMeasurement measurement;  ///< what the sensors delivered at t_k (the truth when they are ideal)
+  emulator::ValveInputs valves;
+  double Phi_D = 0;
+  emulator::ReferenceSample reference;
+  ControllerTargets targets;
+  std::uint64_t faults = 0;  ///< bit i: the scenario's fault i acts over this step
+};
+
+class TraceSink {
+ public:
+  virtual ~TraceSink() = default;
+  virtual void Append(const TraceRow& row) = 0;
+};
+
+/// What a valve source sees of step k.
+struct StepInput {
+  std::int64_t k = 0;
+  double t = 0;
+  const emulator::PlantMeasurement* measurement = nullptr;  ///< the delivered readings (dropped channels hold their last)
+  emulator::ChannelMask dropped = 0;              ///< channels that delivered nothing this step
+  std::uint64_t active_faults = 0;                ///< bit i: the scenario's fault i acts
+  bool bus_faults_active = false;                 ///< some bus-fault rule acts
+  const emulator::ReferenceSample* reference = nullptr;
+  std::uint64_t overruns = 0;  ///< real-time deadlines missed so far
+};
+
+/// The inputs a source chose, and the controller's internal targets (NoTargets() if it has none).
+struct StepOutput {
+  emulator::ValveInputs valves;
+  ControllerTargets targets = NoTargets();
+};
+
+/// The session's side of a run, as a valve source sees it: the log, an early stop, and the fault
+/// commands it received (they start or stop the scenario's bus-triggered faults from the next step).
+class RunContext {
+ public:
+  void Log(std::int64_t k, double t, std::string what) { events_.push_back({t, k, std::move(what)}); }
+  /// Ends the run after this step; the first reason stands (and is logged).
+  void Stop(std::int64_t k, double t, const std::string& reason);
+  void ReceivedFaultCommand(const io_bridge::FaultCommand& command) { fault_commands_.push_back(command); }
+  const std::string& stop_reason() const { return stop_reason_; }
+
+ private:
+  friend class SessionLoop;
+  std::vector<SessionEvent> events_;
+  std::vector<io_bridge::FaultCommand> fault_commands_;
+  std::string stop_reason_;
+};
+
+/// Chooses the valve inputs at each I/O step.
+class ValveSource {
+ public:
+  virtual ~ValveSource() = default;
+  /// Before step 0 (the bus node waits for the controller's start here). Throws SetupError to abort.
+  virtual void BeforeRun(RunContext& /*context*/) {}
+  virtual StepOutput Step(const StepInput& step, RunContext& context) = 0;
+  /// After the last step (`overruns`: the run's missed deadlines).
+  virtual void AfterRun(std::int64_t /*last_step*/, std::uint64_t /*overruns*/, RunContext& /*context*/) {}
+};
+
+/// The reference controller in-process, sampled every T_s (a whole number of I/O steps) and held in
+/// between.
+class ControllerSource final : public ValveSource {
+ public:
+  /// Throws ConfigError if T_s is not a whole multiple of the step.
+  ControllerSource(controller_ref::ControllerKind kind, const emulator::ParameterSet& parameters, std::int64_t step_ns);
+  StepOutput Step(const StepInput& step, RunContext& context) override;
+
+ private:
+  controller_ref::ReferenceController controller_;
+  std::int64_t steps_per_sample_;
+  controller_ref::ControllerOutput held_;
+};
+
+/// Recorded inputs replayed open loop (zero inputs when the schedule is empty).
+class ScheduleSource final : public ValveSource {
+ public:
+  explicit ScheduleSource(const profiles::ValveInputSchedule* schedule) : schedule_(schedule) {}
+  StepOutput Step(const StepInput& step, RunContext& context) override;
+
+ private:
+  const profiles::ValveInputSchedule* schedule_;
+};
+
+/// Wraps another source with what the bus does to values (`sim --bus-quantization`): the measurement
+/// it sees and the command it returns pass through the codec's scaling and saturation.
+class QuantizingSource final : public ValveSource {
+ public:
+  explicit QuantizingSource(ValveSource& inner) : inner_(inner) {}
+  StepOutput Step(const StepInput& step, RunContext& context) override;
+
+ private:
+  ValveSource& inner_;
+  io_bridge::BusQuantizer quantizer_;
+};
+
+enum class OverrunPolicy {
+  kHalt,  ///< a late plant is a wrong plant: end the run at the first missed deadline
+  kWarn,  ///< count it, report it, carry on
+};
+
+class ScenarioBinding;
+
+struct SessionConfig {
+  std::int64_t step_ns = 100'000;
+  double duration_s = 0.1;
+  bool disturbance = true;
+  bool realtime = false;     ///< pace the steps by the wall clock
+  std::int64_t spin_ns = 0;  ///< realtime: spin this long before each deadline instead of sleeping
+  OverrunPolicy on_overrun = OverrunPolicy::kHalt;
+  ScenarioBinding* faults = nullptr;  ///< a fault scenario bound to this run, if any (must outlive it)
+  double step_s() const { return emulator::StepSeconds(step_ns); }
+};
+
+struct SessionResult {
+  bool solver_failed = false;
+  emulator::AdvanceStatus failure;  ///< when solver_failed
+  emulator::SolverStatistics solver;
+  std::int64_t rows = 0;
+  double wall_time_s = 0;
+  bool overrun_halted = false;  ///< realtime with OverrunPolicy::kHalt missed a deadline
+  std::string stop_reason;      ///< the source ended the run early
+  std::optional<emulator::RealtimePacer::Statistics> realtime;
+  std::optional<emulator::RealtimeEnvironment> realtime_environment;
+  std::vector<SessionEvent> events;
+};
+
+/// Runs from t = 0, as fast as possible or paced by the wall clock. Throws SetupError before the
+/// first step; a solver failure, a halting overrun or the source's stop ends the run and is reported
+/// in the result (the rows up to it have reached every sink).
+SessionResult RunSession(const emulator::ParameterSet& parameters, const SessionConfig& config,
+                         const profiles::AccelerationProfile& profile, ValveSource& source,
+                         const std::vector<TraceSink*>& sinks);
+
+}  // namespace hehpa::hil

@@ -1,0 +1,48 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// trace.csv: one row per I/O step, t = 0 included, header cells `name[unit]`, every value in the
+// shortest text that reads back as the same double. TraceColumns() is the one definition of the
+// file's layout; the sensor readings' columns come from the channel table (emulator/channels.h).
+
+#include <cstdio>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "hehpa/hil/session.h"
+
+namespace hehpa::hil {
+
+struct TraceColumn {
+  std::string name;
+  const char* unit;
+  double (*value)(const TraceRow&);
+  bool controller_internal = false;  ///< a target inside the controller: unknown to a plant on the bus
+};
+
+/// The columns of trace.csv, in order.
+std::span<const TraceColumn> TraceColumns();
+
+/// Writes trace.csv as rows arrive; a run that fails midway leaves every row so far on disk.
+class CsvTraceWriter final : public TraceSink {
+ public:
+  /// Throws ConfigError if the file cannot be created. Without `controller_internal`, the columns
+  /// only an in-process controller can fill (its targets) are left out.
+  explicit CsvTraceWriter(const std::string& path, bool controller_internal = true);
+  ~CsvTraceWriter() override;
+  CsvTraceWriter(const CsvTraceWriter&) = delete;
+  CsvTraceWriter& operator=(const CsvTraceWriter&) = delete;
+  void Append(const TraceRow& row) override;
+  /// Flushes and closes; throws SetupError on a write error (disk full).
+  void Close();
+
+ private:
+  void Flush();
+  std::vector<const TraceColumn*> columns_;
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  std::string buffer_;
+  bool write_failed_ = false;
+};
+
+}  // namespace hehpa::hil

@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "hehpa/hil/controller_node.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
+#include "hehpa/emulator/step_clock.h"
+
+namespace hehpa::hil {
+
+ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const emulator::ParameterSet& parameters,
+                                       const profiles::AccelerationProfile& profile, const ControllerNodeOptions& options) {
+  using Clock = std::chrono::steady_clock;
+  const std::int64_t steps_per_sample =
+      emulator::StepsPerPeriod(parameters.controller.T_s, options.step_ns, "controller.T_s");
+  controller_ref::ReferenceController controller(options.kind, parameters.controller, parameters.plant);
+  ControllerNodeResult result;
+  emulator::ValveInputs command;
+  auto last_sample = Clock::now();
+  while (true) {
+    const std::vector<io_bridge::ControllerSample> samples = link.Poll(std::chrono::microseconds(100'000));
+    if (!samples.empty()) last_sample = Clock::now();
+    if (options.measure_round_trip) {
+      if (const auto us = link.TakeRoundTripUs()) result.round_trip_us.push_back(*us);
+    }
+    for (const io_bridge::ControllerSample& sample : samples) {
+      switch (sample.status.state) {
+        case io_bridge::PlantRunState::kWaiting:
+          link.SendControl(io_bridge::ControlCommand::kStart);
+          continue;
+        case io_bridge::PlantRunState::kStopped:
+          result.plant_stopped = true;
+          result.rejections = link.rejections();
+          return result;
+        case io_bridge::PlantRunState::kRunning:
+        case io_bridge::PlantRunState::kSafe:
+          break;
+      }
+      const std::int64_t k = sample.status.step;
+      if (!sample.complete) ++result.incomplete_samples;
+      if (k % steps_per_sample == 0) {
+        command = controller.Step(sample.measurement, profile.At(emulator::TimeOfStep(k, options.step_ns))).command;
+      }
+      for (const auto& [step, fault_command] : options.fault_commands) {
+        if (step == k) link.SendFaultCommand(fault_command);
+      }
+      if (options.measure_round_trip) link.MarkRoundTrip();
+      link.SendCommand(command);
+      if (sample.status.mode == io_bridge::RunMode::kLockstep) link.SendTick(static_cast<std::uint32_t>(k));
+      ++result.samples;
+    }
+    if (link.peer_lost()) {
+      result.error = "the plant was lost (liveliness lapsed on " + link.name() + ")";
+      result.rejections = link.rejections();
+      return result;
+    }
+    if (std::chrono::duration<double>(Clock::now() - last_sample).count() > options.idle_timeout_s) {
+      result.error = "no sample from the plant on " + link.name() + " for " + emulator::FormatNumber(options.idle_timeout_s) + " s";
+      result.rejections = link.rejections();
+      return result;
+    }
+  }
+}
+
+}  // namespace hehpa::hil

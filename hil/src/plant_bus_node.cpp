@@ -1,0 +1,154 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "hehpa/hil/plant_bus_node.h"
+
+#include "hehpa/emulator/number_format.h"
+#include "hehpa/emulator/step_clock.h"
+
+namespace hehpa::hil {
+namespace {
+
+using emulator::FormatNumber;
+using Clock = std::chrono::steady_clock;
+using std::chrono::duration;
+using std::chrono::microseconds;
+
+constexpr int kDiagnosticsEverySteps = 100;  // 10 ms at 100 us: the Diagnostics cycle time
+constexpr int kStoppedAnnouncements = 5;
+
+}  // namespace
+
+PlantBusNode::PlantBusNode(io_bridge::PlantLink& link, const PlantBusNodeOptions& options) : link_(link), options_(options) {}
+
+void PlantBusNode::BeforeRun(RunContext& context) {
+  const auto deadline = Clock::now() + duration<double>(options_.start_timeout_s);
+  io_bridge::PlantStatus waiting;
+  waiting.mode = options_.mode;
+  waiting.state = io_bridge::PlantRunState::kWaiting;
+  bool started = false;
+  while (Clock::now() < deadline) {
+    if (!started) link_.SendStatus(waiting);
+    const auto next_announce = Clock::now() + std::chrono::milliseconds(100);
+    while (Clock::now() < next_announce) {
+      for (const io_bridge::ControlCommand c : link_.Poll(microseconds(10'000)).controls) started |= c == io_bridge::ControlCommand::kStart;
+      // The controller's start can come before this side's matching is complete (DDS): wait for it.
+      if (started && link_.ReadyToStart()) {
+        context.Log(0, 0.0, "controller started the run");
+        last_command_wall_ = Clock::now();
+        return;
+      }
+    }
+  }
+  const std::string problems = link_.Problems();
+  throw BusPeerError((started ? "Control(start) came, but the transport " + link_.name() + " did not connect within "
+                              : "no Control(start) on " + link_.name() + " within ") +
+                     emulator::FormatNumber(options_.start_timeout_s) + " s" + (problems.empty() ? "" : ": " + problems) +
+                     ": is the controller (hehpa-ctrl) running on the same bus?");
+}
+
+void PlantBusNode::TripWatchdog(std::int64_t k, double t, const std::string& why, RunContext& context) {
+  if (safe_) return;
+  safe_ = true;
+  watchdog_tripped_ = true;
+  ++watchdog_trips_;
+  context.Log(k, t, "watchdog: " + why + "; safe state (u_s = 0, u_PC = 0) until Control(reset)");
+}
+
+void PlantBusNode::Handle(const io_bridge::PlantInbox& received, std::int64_t k, double t, RunContext& context) {
+  for (const io_bridge::FaultCommand& f : received.faults) context.ReceivedFaultCommand(f);
+  if (received.command) {
+    command_ = *received.command;
+    last_command_wall_ = Clock::now();
+    last_command_step_ = k;
+  }
+  for (const io_bridge::ControlCommand c : received.controls) {
+    if (c == io_bridge::ControlCommand::kStop) {
+      context.Stop(k, t, "Control(stop) from the controller");
+    } else if (c == io_bridge::ControlCommand::kReset && safe_ && !lost_controller_) {
+      safe_ = false;
+      watchdog_tripped_ = false;
+      last_command_wall_ = Clock::now();
+      last_command_step_ = k;
+      context.Log(k, t, "Control(reset): left the safe state");
+    }
+  }
+  if (received.deadline_missed > 0 && options_.mode == io_bridge::RunMode::kRealtime) {
+    TripWatchdog(k, t, "the ValveCommand deadline (" + emulator::FormatNumber(options_.watchdog_s * 1e6) + " us) was missed on " +
+                           link_.name(), context);
+  }
+  if (received.controller_lost) {
+    TripWatchdog(k, t, "the controller's liveliness lapsed on " + link_.name() + " (controller lost)", context);
+    if (options_.mode == io_bridge::RunMode::kLockstep && context.stop_reason().empty()) {
+      lost_controller_ = true;
+      context.Stop(k, t, "the controller was lost (liveliness lapsed on " + link_.name() + ")");
+    }
+  }
+}
+
+void PlantBusNode::Publish(const StepInput& step) {
+  // A sensor dropout: no frame (CAN) or sample (DDS) carrying a dropped channel goes out.
+  link_.SendMeasurement(static_cast<std::uint32_t>(step.k), *step.measurement, step.dropped);
+  io_bridge::PlantStatus status;
+  status.step = static_cast<std::uint32_t>(step.k);
+  status.mode = options_.mode;
+  status.state = safe_ ? io_bridge::PlantRunState::kSafe : io_bridge::PlantRunState::kRunning;
+  status.watchdog_tripped = watchdog_tripped_;
+  status.overrun = step.overruns > overruns_seen_;  // the previous step missed its deadline
+  status.fault_active = step.active_faults != 0 || step.bus_faults_active;
+  overruns_seen_ = step.overruns;
+  link_.SendStatus(status);
+  if (step.k % kDiagnosticsEverySteps == 0) link_.SendDiagnostics(step.overruns);
+}
+
+StepOutput PlantBusNode::Step(const StepInput& step, RunContext& context) {
+  const std::int64_t k = step.k;
+  const double t = step.t;
+  if (options_.mode == io_bridge::RunMode::kRealtime) {
+    // The watchdog counts from the first step: the pacer's lead-in lies between the start and it, and
+    // the first command can only answer sample 0.
+    if (k == 0) last_command_wall_ = Clock::now();
+    Handle(link_.Poll(microseconds(0)), k, t, context);
+    if (duration<double>(Clock::now() - last_command_wall_).count() > options_.watchdog_s) {
+      TripWatchdog(k, t, "no valid valve command for " + emulator::FormatNumber(options_.watchdog_s * 1e6) + " us", context);
+    }
+    Publish(step);
+  } else {
+    Publish(step);
+    const auto deadline = Clock::now() + duration<double>(options_.lockstep_timeout_s);
+    bool ticked = false;
+    while (!ticked && context.stop_reason().empty()) {
+      if (Clock::now() > deadline) {
+        lost_controller_ = true;
+        context.Stop(k, t, "no Tick(" + std::to_string(k) + ") within " + emulator::FormatNumber(options_.lockstep_timeout_s) +
+                               " s: the controller stopped answering");
+        break;
+      }
+      const io_bridge::PlantInbox received = link_.Poll(microseconds(100'000));
+      Handle(received, k, t, context);
+      for (const std::uint32_t tick : received.ticks) ticked |= tick == static_cast<std::uint32_t>(k);
+    }
+    // Virtual time: the steps since the last valid command.
+    const double since_command = emulator::TimeOfStep(k - last_command_step_, options_.step_ns);
+    if (since_command > options_.watchdog_s + 1e-12) {
+      TripWatchdog(k, t, "no valid valve command for " + emulator::FormatNumber(options_.watchdog_s * 1e6) + " us", context);
+    }
+  }
+  return {safe_ ? emulator::ValveInputs{} : command_, NoTargets()};
+}
+
+void PlantBusNode::AfterRun(std::int64_t last_step, std::uint64_t overruns, RunContext& /*context*/) {
+  io_bridge::PlantStatus stopped;
+  stopped.step = static_cast<std::uint32_t>(last_step < 0 ? 0 : last_step);
+  stopped.mode = options_.mode;
+  stopped.state = io_bridge::PlantRunState::kStopped;
+  stopped.watchdog_tripped = watchdog_tripped_;
+  link_.SendDiagnostics(overruns);
+  // Several times over 100 ms: a controller that fell behind (its receive queue full) still learns
+  // that the run is over.
+  for (int i = 0; i < kStoppedAnnouncements; ++i) {
+    link_.SendStatus(stopped);
+    const auto next = Clock::now() + std::chrono::milliseconds(20);
+    while (Clock::now() < next) link_.Poll(std::chrono::duration_cast<microseconds>(next - Clock::now()));
+  }
+}
+
+}  // namespace hehpa::hil

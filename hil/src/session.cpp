@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "hehpa/hil/session.h"
+
+#include <chrono>
+#include <memory>
+
+#include "hehpa/emulator/sensors.h"
+#include "hehpa/emulator/step_clock.h"
+#include "hehpa/hil/fault_binding.h"
+
+namespace hehpa::hil {
+
+ControllerTargets NoTargets() {
+  ControllerTargets t;
+  t.p_BT = t.dp_BT = t.chi_SVT = t.chi_SVT_cmd = t.chi_PCT = t.chi_PCT_cmd = kNoValue;
+  return t;
+}
+
+void RunContext::Stop(std::int64_t k, double t, const std::string& reason) {
+  if (!stop_reason_.empty()) return;
+  stop_reason_ = reason;
+  Log(k, t, reason);
+}
+
+ControllerSource::ControllerSource(controller_ref::ControllerKind kind, const emulator::ParameterSet& parameters,
+                                   std::int64_t step_ns)
+    : controller_(kind, parameters.controller, parameters.plant),
+      steps_per_sample_(emulator::StepsPerPeriod(parameters.controller.T_s, step_ns, "controller.T_s")) {}
+
+StepOutput ControllerSource::Step(const StepInput& step, RunContext& /*context*/) {
+  if (step.k % steps_per_sample_ == 0) held_ = controller_.Step(*step.measurement, *step.reference);
+  return {held_.command, held_.targets};
+}
+
+StepOutput ScheduleSource::Step(const StepInput& step, RunContext& /*context*/) {
+  return {schedule_ != nullptr && schedule_->size() > 0 ? schedule_->At(step.t) : emulator::ValveInputs{}, NoTargets()};
+}
+
+StepOutput QuantizingSource::Step(const StepInput& step, RunContext& context) {
+  const emulator::PlantMeasurement quantized = quantizer_.Measurement(*step.measurement);
+  StepInput seen = step;
+  seen.measurement = &quantized;
+  StepOutput out = inner_.Step(seen, context);
+  out.valves = quantizer_.Command(out.valves);
+  return out;
+}
+
+// The loop of one run; a class so that RunContext can hand its buffers over in one place.
+class SessionLoop {
+ public:
+  static SessionResult Run(const emulator::ParameterSet& parameters, const SessionConfig& config,
+                           const profiles::AccelerationProfile& profile, ValveSource& source,
+                           const std::vector<TraceSink*>& sinks);
+};
+
+SessionResult SessionLoop::Run(const emulator::ParameterSet& parameters, const SessionConfig& config,
+                               const profiles::AccelerationProfile& profile, ValveSource& source,
+                               const std::vector<TraceSink*>& sinks) {
+  const std::int64_t steps = emulator::StepCount(config.duration_s, config.step_ns);
+  emulator::PlantRuntime runtime(parameters.plant, parameters.solver, config.step_ns,
+                                 emulator::InitialState(parameters.plant, parameters.scenario));
+  if (config.disturbance) runtime.AddForce(std::make_shared<profiles::TrapezoidDisturbance>(parameters.scenario));
+  emulator::SensorBank sensors(parameters.sensors);
+  ScenarioBinding* faults = config.faults;
+  if (faults != nullptr) faults->Attach(runtime);
+  SessionResult result;
+  std::optional<emulator::RealtimePacer> pacer;
+  if (config.realtime) {
+    result.realtime_environment = emulator::PrepareRealtimeProcess(/*priority=*/80);
+    pacer.emplace(config.step_ns, config.spin_ns);
+    pacer->Reserve(static_cast<std::size_t>(steps) + 1);
+  }
+
+  RunContext context;
+  // The fault binding's events first, then the source's: the order summary.json lists them in.
+  const auto take_fault_events = [&] {
+    for (SessionEvent& e : faults->TakeEvents()) result.events.push_back(std::move(e));
+  };
+  const auto take_source_events = [&] {
+    for (SessionEvent& e : context.events_) result.events.push_back(std::move(e));
+    context.events_.clear();
+  };
+  source.BeforeRun(context);
+  const auto started = std::chrono::steady_clock::now();
+  if (pacer) pacer->Start();
+  TraceRow row;
+  constexpr int kMaxOverrunEvents = 20;  // the count is in the statistics; the log keeps the first ones
+  int overrun_events = 0;
+  std::uint64_t overruns = 0;
+  for (std::int64_t k = 0;; ++k) {
+    if (pacer) pacer->WaitForStep(k);
+    if (faults != nullptr) faults->BeginStep(k, runtime);
+    row.k = k;
+    row.t = runtime.time();
+    row.x = runtime.state();
+    row.outputs = runtime.Outputs();  // a_P, flows: none of them depends on the valve voltages
+    row.Phi_D = runtime.DisturbanceForceAt(row.t);
+    row.reference = profile.At(row.t);
+    row.measurement = sensors.Read(k, emulator::IdealMeasurement(row.x, row.outputs));
+    StepInput input;
+    input.k = k;
+    input.t = row.t;
+    input.measurement = &row.measurement;
+    input.reference = &row.reference;
+    input.overruns = overruns;
+    if (faults != nullptr) {
+      input.dropped = faults->ApplySensorFaults(k, row.measurement);
+      row.faults = input.active_faults = faults->active_mask();
+      input.bus_faults_active = faults->bus_faults_active();
+      take_fault_events();
+    }
+    const StepOutput decided = source.Step(input, context);
+    row.valves = decided.valves;
+    row.targets = decided.targets;
+    runtime.SetValveInputs(row.valves);
+    for (TraceSink* sink : sinks) sink->Append(row);
+    ++result.rows;
+    for (const io_bridge::FaultCommand& command : context.fault_commands_) {
+      if (faults != nullptr) {
+        faults->Trigger(command.fault, command.start, k + 1);
+        take_fault_events();
+      } else {
+        result.events.push_back({row.t, k, "fault command for fault " + std::to_string(command.fault) +
+                                               " ignored: the run has no --scenario"});
+      }
+    }
+    context.fault_commands_.clear();
+    take_source_events();
+    result.stop_reason = context.stop_reason();
+    if (k == steps || !result.stop_reason.empty()) break;
+    const emulator::AdvanceStatus status = runtime.Step();
+    if (!status.ok()) {
+      result.solver_failed = true;
+      result.failure = status;
+      break;
+    }
+    if (pacer && pacer->EndStep(k)) {
+      ++overruns;
+      if (++overrun_events <= kMaxOverrunEvents) {
+        result.events.push_back({row.t, k, "real-time overrun: step " + std::to_string(k) + " finished after its deadline"});
+      }
+      if (config.on_overrun == OverrunPolicy::kHalt) {
+        result.overrun_halted = true;
+        break;
+      }
+    }
+  }
+  source.AfterRun(result.rows - 1, overruns, context);
+  take_source_events();
+  result.solver = runtime.solver_statistics();
+  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  if (pacer) result.realtime = pacer->ComputeStatistics();
+  return result;
+}
+
+SessionResult RunSession(const emulator::ParameterSet& parameters, const SessionConfig& config,
+                         const profiles::AccelerationProfile& profile, ValveSource& source,
+                         const std::vector<TraceSink*>& sinks) {
+  return SessionLoop::Run(parameters, config, profile, source, sinks);
+}
+
+}  // namespace hehpa::hil

@@ -1,0 +1,137 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "hehpa/hil/trace_csv.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "hehpa/emulator/errors.h"
+
+namespace hehpa::hil {
+namespace {
+
+using json = nlohmann::ordered_json;
+
+const TraceColumn kStateAndInputColumns[] = {
+    {"t", "s", [](const TraceRow& r) { return r.t; }},
+    {"x_P", "m", [](const TraceRow& r) { return r.x[emulator::kPistonPosition]; }},
+    {"v_P", "m/s", [](const TraceRow& r) { return r.x[emulator::kPistonVelocity]; }},
+    {"x_SV", "m", [](const TraceRow& r) { return r.x[emulator::kServoSpoolPosition]; }},
+    {"dx_SV", "m/s", [](const TraceRow& r) { return r.x[emulator::kServoSpoolVelocity]; }},
+    {"p_B", "Pa", [](const TraceRow& r) { return r.x[emulator::kBrakeChamberPressure]; }},
+    {"p_S", "Pa", [](const TraceRow& r) { return r.x[emulator::kSupplyPressure]; }},
+    {"x_PC", "m", [](const TraceRow& r) { return r.x[emulator::kPressureControlSpoolPosition]; }},
+    {"dx_PC", "m/s", [](const TraceRow& r) { return r.x[emulator::kPressureControlSpoolVelocity]; }},
+    {"a_P", "m/s^2", [](const TraceRow& r) { return r.outputs.a_P; }},
+    {"u_s", "V", [](const TraceRow& r) { return r.valves.u_s; }},
+    {"u_PC", "V", [](const TraceRow& r) { return r.valves.u_PC; }},
+    {"Phi_D", "N", [](const TraceRow& r) { return r.Phi_D; }},
+    {"a_T", "m/s^2", [](const TraceRow& r) { return r.reference.a_T; }},
+    {"v_T", "m/s", [](const TraceRow& r) { return r.reference.v_T; }},
+    {"x_T", "m", [](const TraceRow& r) { return r.reference.x_T; }},
+    {"p_BT", "Pa", [](const TraceRow& r) { return r.targets.p_BT; }, true},
+    {"dp_BT", "Pa/s", [](const TraceRow& r) { return r.targets.dp_BT; }, true},
+    {"chi_SVT", "m", [](const TraceRow& r) { return r.targets.chi_SVT; }, true},
+    {"chi_SVT_cmd", "m", [](const TraceRow& r) { return r.targets.chi_SVT_cmd; }, true},
+    {"chi_PCT", "m", [](const TraceRow& r) { return r.targets.chi_PCT; }, true},
+    {"chi_PCT_cmd", "m", [](const TraceRow& r) { return r.targets.chi_PCT_cmd; }, true},
+    {"p_P", "Pa", [](const TraceRow& r) { return r.outputs.p_P; }},
+    {"q_A", "m^3/s", [](const TraceRow& r) { return r.outputs.q_A; }},
+    {"q_B", "m^3/s", [](const TraceRow& r) { return r.outputs.q_B; }},
+    {"q_PC", "m^3/s", [](const TraceRow& r) { return r.outputs.q_PC; }},
+};
+
+// The reading of sensor channel I (the controller's view; equal to the truth when the sensors are
+// ideal and no sensor fault acts).
+template <std::size_t I>
+double Reading(const TraceRow& r) {
+  return r.measurement.*emulator::kSensorChannels[I].field;
+}
+template <std::size_t... I>
+constexpr std::array<double (*)(const TraceRow&), sizeof...(I)> Readings(std::index_sequence<I...>) {
+  return {&Reading<I>...};
+}
+
+// Every channel's reading, but the two spool velocities (the layout of trace.csv since version 0.1).
+bool InTrace(const emulator::SensorChannel& channel) {
+  return std::string_view(channel.name) != "dx_SV" && std::string_view(channel.name) != "dx_PC";
+}
+
+const std::vector<TraceColumn>& Columns() {
+  static const std::vector<TraceColumn> columns = [] {
+    std::vector<TraceColumn> out(std::begin(kStateAndInputColumns), std::end(kStateAndInputColumns));
+    const auto readings = Readings(std::make_index_sequence<emulator::kSensorChannelCount>());
+    for (std::size_t i = 0; i < emulator::kSensorChannelCount; ++i) {
+      const emulator::SensorChannel& channel = emulator::kSensorChannels[i];
+      if (InTrace(channel)) out.push_back({std::string(channel.name) + "_meas", channel.unit, readings[i]});
+    }
+    // Bit i: the scenario's fault i acts over this step (--scenario; 0 without).
+    out.push_back({"faults", "-", [](const TraceRow& r) { return static_cast<double>(r.faults); }});
+    return out;
+  }();
+  return columns;
+}
+
+constexpr std::size_t kFlushBytes = 1 << 16;
+
+
+}  // namespace
+
+std::span<const TraceColumn> TraceColumns() { return Columns(); }
+
+CsvTraceWriter::CsvTraceWriter(const std::string& path, bool controller_internal) : path_(path) {
+  for (const TraceColumn& c : Columns()) {
+    if (controller_internal || !c.controller_internal) columns_.push_back(&c);
+  }
+  file_ = std::fopen(path.c_str(), "wb");
+  if (file_ == nullptr) throw emulator::ConfigError("cannot create '" + path + "': " + std::strerror(errno));
+  buffer_.reserve(kFlushBytes + 4096);
+  for (std::size_t c = 0; c < columns_.size(); ++c) {
+    if (c > 0) buffer_ += ',';
+    buffer_ += columns_[c]->name;
+    buffer_ += '[';
+    buffer_ += columns_[c]->unit;
+    buffer_ += ']';
+  }
+  buffer_ += '\n';
+}
+
+CsvTraceWriter::~CsvTraceWriter() {
+  if (file_ != nullptr) {
+    Flush();
+    std::fclose(file_);
+  }
+}
+
+void CsvTraceWriter::Append(const TraceRow& row) {
+  char cell[32];
+  for (std::size_t c = 0; c < columns_.size(); ++c) {
+    if (c > 0) buffer_ += ',';
+    const auto result = std::to_chars(cell, cell + sizeof cell, columns_[c]->value(row));
+    buffer_.append(cell, result.ptr);
+  }
+  buffer_ += '\n';
+  if (buffer_.size() >= kFlushBytes) Flush();
+}
+
+void CsvTraceWriter::Flush() {
+  if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) {
+    write_failed_ = true;
+  }
+  buffer_.clear();
+}
+
+void CsvTraceWriter::Close() {
+  if (file_ == nullptr) return;
+  Flush();
+  const bool close_failed = std::fclose(file_) != 0;
+  file_ = nullptr;
+  if (write_failed_ || close_failed) throw emulator::SetupError("writing '" + path_ + "' failed: " + std::strerror(errno));
+}
+
+}  // namespace hehpa::hil
