@@ -20,8 +20,8 @@ using hil::SessionConfig;
 using hil::SessionResult;
 using profiles::SinusoidProfile;
 
-emulator::PlantState TypicalState(const emulator::ParameterSet& set) {
-  emulator::PlantState x = emulator::InitialState(set.plant, set.scenario);
+emulator::PlantState TypicalState(const hil::ParameterSet& set) {
+  emulator::PlantState x = emulator::InitialState(set.plant, profiles::InitialConditionsOf(set.scenario));
   x[emulator::kPistonVelocity] = 0.3;
   x[emulator::kServoSpoolPosition] = 2e-5;
   x[emulator::kBrakeChamberPressure] = 45e5;
@@ -29,7 +29,7 @@ emulator::PlantState TypicalState(const emulator::ParameterSet& set) {
 }
 
 void BM_RightHandSide(benchmark::State& state) {
-  const emulator::ParameterSet set = emulator::ReferenceParameters();
+  const hil::ParameterSet set = hil::ReferenceParameters();
   const emulator::PlantModel model(set.plant);
   emulator::PlantState x = TypicalState(set);
   const emulator::PlantInputs u{{1.0, 5.0}, 100.0};
@@ -41,7 +41,7 @@ void BM_RightHandSide(benchmark::State& state) {
 BENCHMARK(BM_RightHandSide);
 
 void BM_Jacobian(benchmark::State& state) {
-  const emulator::ParameterSet set = emulator::ReferenceParameters();
+  const hil::ParameterSet set = hil::ReferenceParameters();
   const emulator::PlantModel model(set.plant);
   emulator::PlantState x = TypicalState(set);
   for (auto _ : state) {
@@ -52,7 +52,7 @@ void BM_Jacobian(benchmark::State& state) {
 BENCHMARK(BM_Jacobian);
 
 void BM_ControllerStep(benchmark::State& state) {
-  const emulator::ParameterSet set = emulator::ReferenceParameters();
+  const hil::ParameterSet set = hil::ReferenceParameters();
   const auto design = DesignReferenceController(ControllerKind::kFtsmc, set.controller, set.plant);
   const emulator::PlantState x = TypicalState(set);
   const emulator::PlantMeasurement y = emulator::IdealMeasurement(x, emulator::PlantModel(set.plant).Outputs(0, x, {}));
@@ -69,8 +69,8 @@ BENCHMARK(BM_ControllerStep);
 
 // One 100 us I/O step of the plant alone with a changing input (one CVODE restart each), open loop.
 void BM_IntegratorStep(benchmark::State& state) {
-  const emulator::ParameterSet set = emulator::ReferenceParameters();
-  emulator::PlantRuntime runtime(set.plant, set.solver, 100'000, emulator::InitialState(set.plant, set.scenario));
+  const hil::ParameterSet set = hil::ReferenceParameters();
+  emulator::PlantRuntime runtime(set.plant, set.solver, 100'000, emulator::InitialState(set.plant, profiles::InitialConditionsOf(set.scenario)));
   std::int64_t k = 0;
   for (auto _ : state) {
     runtime.SetValveInputs({0.5 * ((k++ % 40) < 20 ? 1 : -1) + 1e-3 * static_cast<double>(k % 7), 5.0});
@@ -83,7 +83,7 @@ BENCHMARK(BM_IntegratorStep);
 
 // The whole closed-loop 0.1 s scenario (sine, FTSMC, disturbance): 1000 closed-loop steps, no trace.
 void BM_ClosedLoopScenario(benchmark::State& state) {
-  const emulator::ParameterSet set = emulator::ReferenceParameters();
+  const hil::ParameterSet set = hil::ReferenceParameters();
   const SinusoidProfile profile(set.scenario);
   SessionConfig config;
   long cvode_steps = 0;

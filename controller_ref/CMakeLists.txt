@@ -1,5 +1,11 @@
-# hehpa_controller_ref: the paper's multiphase FTSMC/ISMC controller and the conventional SMC baseline.
-add_library(hehpa_controller_ref src/sliding_mode.cpp src/reference_controller.cpp)
+# SPDX-License-Identifier: Apache-2.0
+# hehpa_controller_ref: the paper's multiphase FTSMC/ISMC controller, the conventional SMC baseline,
+# and the parameter file's section "controller" (read from the compiled-in reference file).
+hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
+                 "${PROJECT_SOURCE_DIR}/params/hehpa_reference.json" ReferenceParametersJson
+                 NAMESPACE hehpa::controller_ref::embedded)
+add_library(hehpa_controller_ref src/sliding_mode.cpp src/reference_controller.cpp src/parameters.cpp
+                                 "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")
 add_library(hehpa::controller_ref ALIAS hehpa_controller_ref)
 target_include_directories(hehpa_controller_ref PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(hehpa_controller_ref PUBLIC hehpa::emulator)
+target_link_libraries(hehpa_controller_ref PUBLIC hehpa::emulator PRIVATE nlohmann_json::nlohmann_json)

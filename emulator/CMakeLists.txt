@@ -1,10 +1,11 @@
 # hehpa_emulator: the pure plant model, its parameters, the CVODE integrator and the fixed-step runtime.
 hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
-                 "${PROJECT_SOURCE_DIR}/profiles/params/hehpa_reference.json" ReferenceParametersJson
+                 "${PROJECT_SOURCE_DIR}/params/hehpa_reference.json" ReferenceParametersJson
                  NAMESPACE hehpa::emulator::embedded)
 
 add_library(hehpa_emulator
   src/parameters.cpp
+  src/parameter_schema.cpp
   src/plant_model.cpp
   src/plant_integrator.cpp
   src/plant_runtime.cpp

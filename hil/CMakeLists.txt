@@ -4,6 +4,7 @@
 # sinks, summary.json, and the output files every front end writes.
 add_library(hehpa_hil
   src/session.cpp
+  src/parameter_set.cpp
   src/plant_bus_node.cpp
   src/controller_node.cpp
   src/async_sink.cpp

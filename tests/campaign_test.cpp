@@ -43,7 +43,7 @@ acceptance:
 
 std::string ErrorOf(const std::string& yaml) {
   try {
-    fault_injection::ParseCampaignSpec(yaml, "c.yaml", "");
+    fault_injection::ParseCampaignSpec(yaml, "c.yaml", "", CheckParameterOverrides);
   } catch (const ConfigError& e) {
     return e.what();
   }
@@ -51,7 +51,7 @@ std::string ErrorOf(const std::string& yaml) {
 }
 
 TEST(CampaignSpecTest, GridCrossesTheAxesLastFastest) {
-  const fault_injection::CampaignSpec spec = fault_injection::ParseCampaignSpec(kGridSpec, "c.yaml", "");
+  const fault_injection::CampaignSpec spec = fault_injection::ParseCampaignSpec(kGridSpec, "c.yaml", "", CheckParameterOverrides);
   ASSERT_EQ(fault_injection::RunCount(spec), 18);
   const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, 7);
   // Index 7: mu_d digit 7 / 6 = 1, ramp digit (7 / 2) % 3 = 0, controller 7 % 2 = 1.
@@ -232,7 +232,7 @@ TEST_F(CampaignCliTest, BadSpecExitsTwoBeforeRunning) {
 TEST(CampaignShippedTest, ShippedCampaignsLoad) {
   for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/campaigns"))) {
     if (entry.path().extension() != ".yaml") continue;
-    EXPECT_NO_THROW(fault_injection::LoadCampaignSpec(entry.path().string())) << entry.path();
+    EXPECT_NO_THROW(LoadCampaign(entry.path().string())) << entry.path();
   }
 }
 

@@ -106,7 +106,7 @@ TEST(ControllerTest, SupplyLoopHoldsTheSupplyPressure) {
 }
 
 PlantMeasurement MeasurementAt(const ParameterSet& set) {
-  const PlantState x = InitialState(set.plant, set.scenario);
+  const PlantState x = InitialState(set.plant, InitialConditionsOf(set.scenario));
   return IdealMeasurement(x, PlantModel(set.plant).Outputs(0, x, {}));
 }
 

@@ -50,8 +50,8 @@ FaultRun RunWithFaults(const std::string& yaml, const ParameterSet& set = Refere
 struct BoundInjector {
   explicit BoundInjector(const std::string& yaml)
       : scenario(fault_injection::ParseScenario(yaml, "t")),
-        injector(scenario, set, 100'000),
-        runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario)) {}
+        injector(scenario, set.plant, 100'000),
+        runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario))) {}
   const ParameterSet set = ReferenceParameters();
   const fault_injection::Scenario scenario;
   fault_injection::FaultInjector injector;

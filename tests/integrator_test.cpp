@@ -111,7 +111,7 @@ PlantState WorstRelativeError(const std::vector<PlantState>& a, const std::vecto
 TEST(IntegratorTest, DefaultTolerancesTrackAnIndependentTightSolution) {
   // The inputs of a closed-loop sine run with the disturbance, replayed open loop (no feedback hides
   // integration error). Bound: every state within 1e-3 of its range over the run, the accuracy the
-  // default tolerances are chosen for (profiles/params/hehpa_reference.json, solver.reltol).
+  // default tolerances are chosen for (params/hehpa_reference.json, solver.reltol).
   const ParameterSet set = ReferenceParameters();
   const Recorder recorded = RecordClosedLoopRun(set);
   const std::vector<PlantState> tight = ReplayWithErk(set, recorded);
@@ -155,7 +155,7 @@ TEST(IntegratorTest, RestartAtInputChangesIsMoreAccurateThanCarryingHistoryAcros
 
 TEST(IntegratorTest, LandsExactlyOnEveryStepBoundary) {
   const ParameterSet set = ReferenceParameters();
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario)));
   for (int k = 1; k <= 200; ++k) {
     runtime.SetValveInputs({std::sin(k * 0.1), 5.0});
     ASSERT_TRUE(runtime.Step().ok());
@@ -170,7 +170,7 @@ TEST(IntegratorTest, StuckPistonCornerIntegratesStiffly) {
   ParameterSet set = ReferenceParameters();
   set.scenario.v0 = 0;
   set.scenario.pB0 = 80e5;
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario)));
   runtime.SetValveInputs({0.0, 5.0});
   for (int k = 0; k < 1000; ++k) ASSERT_TRUE(runtime.Step().ok()) << k;
   EXPECT_LT(std::abs(runtime.state()[kPistonVelocity]), 2 * set.plant.v_eps);
@@ -179,7 +179,7 @@ TEST(IntegratorTest, StuckPistonCornerIntegratesStiffly) {
 
 TEST(IntegratorTest, ParameterChangeAtAStepBoundaryReinitializes) {
   const ParameterSet set = ReferenceParameters();
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario)));
   runtime.SetValveInputs({1.0, 5.0});
   for (int k = 0; k < 100; ++k) ASSERT_TRUE(runtime.Step().ok());
   const long before = runtime.solver_statistics().reinitializations;
@@ -197,7 +197,7 @@ TEST(IntegratorTest, ParameterChangeAtAStepBoundaryReinitializes) {
 TEST(IntegratorTest, TooMuchWorkIsReportedWithFlagTimeAndStep) {
   ParameterSet set = ReferenceParameters();
   set.solver.max_internal_steps = 1;
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario)));
   const AdvanceStatus status = runtime.Step();
   EXPECT_FALSE(status.ok());
   EXPECT_EQ(status.FlagName(), "CV_TOO_MUCH_WORK");
@@ -214,7 +214,7 @@ struct BrokenForce final : ExternalForce {
 
 TEST(IntegratorTest, BrokenForceSourceFailsFatallyNotSilently) {
   const ParameterSet set = ReferenceParameters();
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario)));
   runtime.AddForce(std::make_shared<BrokenForce>());
   AdvanceStatus status;
   while ((status = runtime.Step()).ok()) ASSERT_LT(runtime.step_index(), 1000);
@@ -224,7 +224,7 @@ TEST(IntegratorTest, BrokenForceSourceFailsFatallyNotSilently) {
 
 TEST(IntegratorTest, NonFiniteValveInputIsRejectedByName) {
   const ParameterSet set = ReferenceParameters();
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario)));
   runtime.SetValveInputs({1.0, std::numeric_limits<double>::quiet_NaN()});
   const AdvanceStatus status = runtime.Step();
   EXPECT_FALSE(status.ok());

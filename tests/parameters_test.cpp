@@ -7,6 +7,7 @@
 
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/parameters.h"
+#include "hehpa/hil/parameter_set.h"
 #include "test_support.h"
 
 namespace hehpa {
@@ -89,7 +90,7 @@ TEST(ParametersTest, FileMayGiveValuesBareOrWithUnitAndKeepsOtherKeys) {
 
 TEST(ParametersTest, ShippedReferenceFileLoadsOverItself) {
   ParameterSet p = ReferenceParameters();
-  EXPECT_NO_THROW(ApplyParameterFile(p, testing::SourcePath("profiles/params/hehpa_reference.json")));
+  EXPECT_NO_THROW(ApplyParameterFile(p, testing::SourcePath("params/hehpa_reference.json")));
   EXPECT_EQ(ParameterSetToJson(p), ParameterSetToJson(ReferenceParameters()));
 }
 

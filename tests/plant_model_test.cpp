@@ -8,6 +8,7 @@
 
 #include "hehpa/emulator/plant_model.h"
 #include "hehpa/emulator/plant_runtime.h"
+#include "hehpa/hil/parameter_set.h"
 #include "test_support.h"
 
 namespace hehpa {
@@ -115,7 +116,7 @@ TEST(PlantModelTest, InitialPressureControlOpeningHoldsTheSupplyPressure) {
   // q_in(pS0) = q_PC(x_PC0) with the servo valve closed, so dp_S/dt = 0 at t = 0.
   const ParameterSet set = ReferenceParameters();
   const PlantModel model(set.plant);
-  const PlantState x = InitialState(set.plant, set.scenario);
+  const PlantState x = InitialState(set.plant, InitialConditionsOf(set.scenario));
   EXPECT_LT(x[kPressureControlSpoolPosition], 0);  // open towards tank
   const PlantOutputs out = model.Outputs(0, x, {});
   EXPECT_NEAR(out.q_PC, out.q_in, 1e-12 * out.q_in);
@@ -128,7 +129,7 @@ TEST(PlantModelTest, SupplyEquilibriumHoldsOpenLoop) {
   // force and solenoid at x_PC0 (eq. 4 at rest), p_S stays at p_ST.
   const ParameterSet set = ReferenceParameters();
   const PlantParameters& p = set.plant;
-  const PlantState x0 = InitialState(p, set.scenario);
+  const PlantState x0 = InitialState(p, InitialConditionsOf(set.scenario));
   const double x_PC0 = x0[kPressureControlSpoolPosition];
   const double u_PC = (-p.c_PC * x_PC0 + 0.25 * std::numbers::pi * p.C_f * p.D_PC * p.D_PC * (set.scenario.pS0 - p.p_h3)) /
                       (p.m_PC * p.K_PC);
@@ -141,7 +142,7 @@ TEST(PlantModelTest, SupplyEquilibriumHoldsOpenLoop) {
 
 TEST(PlantModelTest, ServoSpoolSettlesAtGainTimesVoltage) {
   const ParameterSet set = ReferenceParameters();
-  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+  PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario)));
   runtime.SetValveInputs({5.0, 5.0});
   for (int k = 0; k < 200; ++k) ASSERT_TRUE(runtime.Step().ok());  // 20 ms >> 1 / (xi omega) = 1.2 ms
   // K_U u: the flow force lambda_f F_f vanishes once the open valve has filled the brake to p_P.

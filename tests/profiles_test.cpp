@@ -5,6 +5,7 @@
 
 #include "hehpa/emulator/errors.h"
 #include "hehpa/profiles/profiles.h"
+#include "hehpa/hil/parameter_set.h"
 #include "test_support.h"
 
 namespace hehpa {

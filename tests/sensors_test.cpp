@@ -5,6 +5,7 @@
 
 #include "hehpa/emulator/realtime.h"
 #include "hehpa/emulator/sensors.h"
+#include "hehpa/hil/parameter_set.h"
 #include "test_support.h"
 
 namespace hehpa {

@@ -45,7 +45,7 @@ class BenchCommand final : public Subcommand {
   }
 
   int Run(char** /*argv*/) override {
-    const emulator::ParameterSet set = parameters_.Load();
+    const hil::ParameterSet set = parameters_.Load();
     hil::SessionConfig config;
     config.step_ns = parameters_.step_ns();
     config.duration_s = set.scenario.t_end;

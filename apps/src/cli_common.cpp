@@ -17,14 +17,14 @@
 namespace hehpa::apps::cli {
 
 void ParameterOptions::AddTo(CLI::App& command, bool with_duration) {
-  command.add_option("--params", params_file, "parameter file (JSON, layout of profiles/params/hehpa_reference.json)");
+  command.add_option("--params", params_file, "parameter file (JSON, layout of params/hehpa_reference.json)");
   command.add_option("--set", overrides, "override one parameter: key=value or section.key=value (repeatable)")
       ->allow_extra_args(false);
   if (with_duration) command.add_option("--duration", duration_text, "run duration [s] (default scenario.t_end)");
   command.add_option("--step-us", step_us, "fixed I/O step [us]")->check(CLI::Range(1, 1000000));
 }
 
-emulator::ParameterSet ParameterOptions::Load() const {
+hil::ParameterSet ParameterOptions::Load() const {
   std::optional<double> duration;
   if (!duration_text.empty()) {
     duration = emulator::ParseNumber(duration_text);
@@ -32,7 +32,7 @@ emulator::ParameterSet ParameterOptions::Load() const {
       throw emulator::ConfigError("--duration " + duration_text + ": must be a number of seconds in (0, 3600]");
     }
   }
-  return emulator::LoadParameterSet(params_file, overrides, duration);
+  return hil::LoadParameterSet(params_file, overrides, duration);
 }
 
 void CanOptions::AddTo(CLI::App& command, bool required) {

@@ -11,7 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "hehpa/emulator/parameters.h"
+#include "hehpa/hil/parameter_set.h"
 #include "hehpa/io_bridge/can_bus.h"
 #include "hehpa/io_bridge/dds_options.h"
 
@@ -29,7 +29,7 @@ struct ParameterOptions {
   void AddTo(CLI::App& command, bool with_duration);
   std::int64_t step_ns() const { return static_cast<std::int64_t>(step_us) * 1000; }
   /// The reference set, the file, the overrides, the duration; validated. Throws ConfigError.
-  emulator::ParameterSet Load() const;
+  hil::ParameterSet Load() const;
 };
 
 /// Options of a CAN transport.

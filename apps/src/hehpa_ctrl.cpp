@@ -44,7 +44,7 @@ int RunHehpaCtrl(int argc, char** argv) {
   if (cli::ParseCommandLine(app, argc, argv, "hehpa-ctrl", exit_code)) return exit_code;
 
   try {
-    const emulator::ParameterSet set = parameters.Load();
+    const hil::ParameterSet set = parameters.Load();
     const std::unique_ptr<profiles::AccelerationProfile> profile = profiles::MakeAccelerationProfile(profile_name, set.scenario);
     if (can_options.interface.empty() == !dds_options.enabled) {
       throw emulator::ConfigError("give one transport for the controller: --can IFACE or --dds");

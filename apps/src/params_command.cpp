@@ -20,13 +20,13 @@ class ParamsCommand final : public Subcommand {
   }
 
   int Run(char** /*argv*/) override {
-    const emulator::ParameterSet set = parameters_.Load();
-    const cli::json values = emulator::ParameterSetToJson(set);
+    const hil::ParameterSet set = parameters_.Load();
+    const cli::json values = hil::ParameterSetToJson(set);
     if (as_json_) {
       std::cout << values.dump(1) << "\n";
       return kExitSuccess;
     }
-    for (const emulator::ParameterInfo& info : emulator::ParameterSchema()) {
+    for (const emulator::ParameterInfo& info : hil::ParameterSchema()) {
       std::printf("%-10s %-22s %-14s %-8s %-16s %s\n", info.section.c_str(), info.key.c_str(),
                   values[info.section][info.key].dump().c_str(), info.unit.c_str(),
                   info.range.empty() ? "" : info.range.c_str(), info.note.c_str());

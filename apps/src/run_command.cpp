@@ -108,7 +108,7 @@ int RunCommand::RunBus() {
     throw emulator::ConfigError("--controller-on " + controller_on + ": that transport is not enabled (give --" +
                       (controller_on == "can" ? std::string("can IFACE") : std::string("dds")) + ")");
   }
-  const emulator::ParameterSet set = run_.parameters.Load();
+  const hil::ParameterSet set = run_.parameters.Load();
   emulator::StepCount(set.scenario.t_end, run_.parameters.step_ns());
   const std::unique_ptr<profiles::AccelerationProfile> profile =
       profiles::MakeAccelerationProfile(run_.profile, set.scenario);

@@ -18,7 +18,7 @@ namespace hehpa::apps {
 
 using emulator::FormatNumber;
 
-RunOutputs RunInto(const RunOptions& options, const emulator::ParameterSet& set, const hil::SessionConfig& config,
+RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, const hil::SessionConfig& config,
                    const std::string& controller, const profiles::AccelerationProfile& profile, hil::ValveSource& source,
                    bool controller_internal_columns, const fs::path& dir) {
   fs::create_directories(dir);

@@ -58,7 +58,7 @@ struct RunOptions {
     return fault_injection::LoadScenario(scenario_file);
   }
 
-  hil::SessionConfig Session(const emulator::ParameterSet& set, bool realtime) const {
+  hil::SessionConfig Session(const hil::ParameterSet& set, bool realtime) const {
     hil::SessionConfig config;
     config.step_ns = parameters.step_ns();
     config.duration_s = set.scenario.t_end;
@@ -72,7 +72,7 @@ struct RunOptions {
 
 /// Runs one session into `dir`: trace.csv (unless --trace off), summary.json's content, and the
 /// messages a user needs on failure. `controller` names the run in the summary.
-RunOutputs RunInto(const RunOptions& options, const emulator::ParameterSet& set, const hil::SessionConfig& config,
+RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, const hil::SessionConfig& config,
                    const std::string& controller, const profiles::AccelerationProfile& profile, hil::ValveSource& source,
                    bool controller_internal_columns, const fs::path& dir);
 

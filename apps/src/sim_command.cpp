@@ -55,7 +55,7 @@ int SimCommand::Run(char** /*argv*/) {
   if (!valve_input_.empty() && controller_ != "none") {
     throw emulator::ConfigError("--valve-input replays recorded inputs open loop; it needs --controller none");
   }
-  const emulator::ParameterSet set = run_.parameters.Load();
+  const hil::ParameterSet set = run_.parameters.Load();
   emulator::StepCount(set.scenario.t_end, run_.parameters.step_ns());  // a whole number of steps, checked up front
   const std::unique_ptr<profiles::AccelerationProfile> profile =
       profiles::MakeAccelerationProfile(run_.profile, set.scenario);

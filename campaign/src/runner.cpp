@@ -23,6 +23,7 @@
 #include "hehpa/hil/fault_binding.h"
 #include "hehpa/hil/metrics.h"
 #include "hehpa/hil/output_files.h"
+#include "hehpa/hil/parameter_set.h"
 #include "hehpa/hil/session.h"
 #include "hehpa/hil/trace_csv.h"
 #include "report.h"
@@ -192,9 +193,18 @@ json CampaignInfo(const fault_injection::CampaignSpec& spec, const fault_injecti
 
 }  // namespace
 
+void CheckParameterOverrides(const std::vector<std::string>& overrides) {
+  hil::ParameterSet probe = hil::ReferenceParameters();
+  for (const std::string& o : overrides) hil::ApplyParameterOverride(probe, o);
+}
+
+fault_injection::CampaignSpec LoadCampaign(const std::string& path) {
+  return fault_injection::LoadCampaignSpec(path, CheckParameterOverrides);
+}
+
 json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run, const std::string& trace_path) {
   json line = BaseLine(run);
-  const emulator::ParameterSet set = emulator::LoadParameterSet(spec.params_file, run.overrides, spec.duration_s);
+  const hil::ParameterSet set = hil::LoadParameterSet(spec.params_file, run.overrides, spec.duration_s);
   const fault_injection::Scenario& scenario = run.scenario;
   if (scenario.HasBusFaults()) {
     throw emulator::ConfigError(spec.origin + ": bus faults need a transport; campaign runs are in-process (use run --scenario)");
@@ -238,7 +248,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
 }
 
 bool RunCampaign(const CampaignOptions& options) {
-  const fault_injection::CampaignSpec spec = fault_injection::LoadCampaignSpec(options.spec_path);
+  const fault_injection::CampaignSpec spec = LoadCampaign(options.spec_path);
   const fault_injection::Shard shard = fault_injection::ParseShard(options.shard);
   if (options.jobs < 1) throw emulator::ConfigError("--jobs " + std::to_string(options.jobs) + " must be at least 1");
   const std::int64_t total = fault_injection::RunCount(spec);
@@ -343,7 +353,7 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
   hil::WriteJsonFile(fs::path(out_dir) / "campaign.json", info);
   std::optional<fault_injection::CampaignSpec> spec;
   try {
-    spec = fault_injection::LoadCampaignSpec(info.value("spec", ""));
+    spec = LoadCampaign(info.value("spec", ""));
     if (spec->digest != info.value("digest", "")) spec.reset();
   } catch (const emulator::ConfigError&) {
   }

@@ -24,7 +24,7 @@ double ClampTo(double x, double lo, double hi) { return std::min(std::max(x, lo)
 
 std::string_view ToString(ControllerKind kind) { return kind == ControllerKind::kFtsmc ? "ftsmc" : "smc"; }
 
-ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const emulator::ControllerParameters& c,
+ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const ControllerParameters& c,
                                                     const emulator::PlantParameters& model) {
   ReferenceControllerDesign d(kind, c, model);
   d.piston = sliding_mode::MakeFtsmcGains(c.beta1_P, c.eref_P, c.alpha_P, c.gamma_P, c.mu1_P, c.zref_P, c.eps_P,
@@ -48,7 +48,7 @@ ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const e
 ControllerStepResult StepReferenceController(const ReferenceControllerDesign& d,
                                              const ReferenceControllerState& state, const emulator::PlantMeasurement& y,
                                              const emulator::ReferenceSample& ref) {
-  const emulator::ControllerParameters& c = d.parameters;
+  const ControllerParameters& c = d.parameters;
   const emulator::PlantModel& model = d.model;
   const emulator::PlantParameters& m = model.parameters();
   const bool first = !state.started;

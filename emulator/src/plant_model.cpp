@@ -282,7 +282,7 @@ PlantMeasurement IdealMeasurement(const PlantState& x, const PlantOutputs& outpu
   return y;
 }
 
-PlantState InitialState(const PlantParameters& p, const ScenarioParameters& s) {
+PlantState InitialState(const PlantParameters& p, const InitialConditions& s) {
   PlantState x = PlantState::Zero();
   x[kPistonPosition] = s.x0;
   x[kPistonVelocity] = s.v0;

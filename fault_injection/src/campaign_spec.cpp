@@ -115,7 +115,7 @@ std::string AxisValue(const CampaignAxis& a, std::size_t i) {
 
 // ParseCampaignSpec without the net that catches yaml-cpp's own exceptions.
 static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const std::string& origin,
-                                          const std::string& base_dir) {
+                                          const std::string& base_dir, OverrideCheck check_overrides) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -127,6 +127,7 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   spec.origin = origin;
   spec.base_dir = base_dir;
   spec.digest = Digest(yaml_text);
+  spec.check_overrides = std::move(check_overrides);
   MapReader r(root, origin);
   spec.name = r.Has("name") ? r.Scalar("name") : "campaign";
   spec.profile = r.Has("profile") ? r.Scalar("profile") : "sine";
@@ -192,8 +193,7 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   // are recorded as that run's "invalid" verdict.
   const std::int64_t runs = RunCount(spec);
   if (runs > kMaxRuns) throw emulator::ConfigError(origin + ": " + std::to_string(runs) + " runs; at most " + std::to_string(kMaxRuns));
-  emulator::ParameterSet probe = emulator::ReferenceParameters();
-  for (const std::string& o : spec.overrides) emulator::ApplyParameterOverride(probe, o);
+  if (spec.check_overrides) spec.check_overrides(spec.overrides);
   if (spec.random) {
     for (std::int64_t i = 0; i < std::min<std::int64_t>(runs, 1000); ++i) MaterializeRun(spec, i);
   } else {
@@ -208,17 +208,19 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   return spec;
 }
 
-CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& origin, const std::string& base_dir) {
+CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& origin, const std::string& base_dir,
+                               OverrideCheck check_overrides) {
   try {
-    return ParseCampaignDocument(yaml_text, origin, base_dir);
+    return ParseCampaignDocument(yaml_text, origin, base_dir, std::move(check_overrides));
   } catch (const YAML::Exception& e) {
     throw emulator::ConfigError(origin + ": " + e.what());  // a node of an unexpected kind the checks missed
   }
 }
 
-CampaignSpec LoadCampaignSpec(const std::string& path) {
+CampaignSpec LoadCampaignSpec(const std::string& path, OverrideCheck check_overrides) {
   const std::string text = detail::ReadTextFile(path, "campaign spec");
-  CampaignSpec spec = ParseCampaignSpec(text, "campaign spec '" + path + "'", fs::path(path).parent_path().string());
+  CampaignSpec spec = ParseCampaignSpec(text, "campaign spec '" + path + "'", fs::path(path).parent_path().string(),
+                                        std::move(check_overrides));
   spec.path = path;
   return spec;
 }
@@ -304,9 +306,9 @@ static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t
     return v;
   }() + ")");
   run.seed = run.scenario.seed;
-  emulator::ParameterSet probe = emulator::ReferenceParameters();
-  for (std::size_t i = spec.overrides.size(); i < run.overrides.size(); ++i) {
-    emulator::ApplyParameterOverride(probe, run.overrides[i]);
+  if (spec.check_overrides) {
+    spec.check_overrides(std::vector<std::string>(run.overrides.begin() + static_cast<std::ptrdiff_t>(spec.overrides.size()),
+                                                  run.overrides.end()));
   }
   return run;
 }

@@ -100,7 +100,7 @@ class FaultInjector::Force final : public emulator::ExternalForce {
   }
 };
 
-FaultInjector::FaultInjector(const Scenario& scenario, const emulator::ParameterSet& nominal, std::int64_t step_ns)
+FaultInjector::FaultInjector(const Scenario& scenario, const emulator::PlantParameters& nominal, std::int64_t step_ns)
     : scenario_(scenario), nominal_(nominal), current_(nominal), step_ns_(step_ns), force_(std::make_shared<Force>()) {
   if (scenario_.faults.size() > kMaxFaults) {
     throw emulator::ConfigError(scenario_.origin + ": " + std::to_string(scenario_.faults.size()) + " faults; at most " +
@@ -109,7 +109,7 @@ FaultInjector::FaultInjector(const Scenario& scenario, const emulator::Parameter
   const double step_s = static_cast<double>(step_ns) / 1e9;
   const auto steps_of = [&](double seconds) { return emulator::StepAt(seconds, step_ns); };
   const auto time_of = [&](std::int64_t k) { return k == emulator::kNeverStep ? kForever : emulator::TimeOfStep(k, step_ns); };
-  const emulator::PlantParameters p0 = nominal.plant;
+  const emulator::PlantParameters p0 = nominal;
   for (std::size_t i = 0; i < scenario_.faults.size(); ++i) {
     const Fault& f = scenario_.faults[i];
     const StepWindow w = ToSteps(f, step_ns);
@@ -146,12 +146,12 @@ FaultInjector::FaultInjector(const Scenario& scenario, const emulator::Parameter
         case Shape::kRamp: break;  // not a disturbance shape (rejected on load)
       }
     } else if (const auto* pf = std::get_if<ParameterFault>(&f.what)) {
-      double& field = emulator::RealParameter(current_, "plant." + pf->key, where);
-      const double start_value = emulator::RealParameter(nominal_, "plant." + pf->key, where);
+      double& field = emulator::RealPlantParameter(current_, "plant." + pf->key, where);
+      const double start_value = emulator::RealPlantParameter(nominal_, "plant." + pf->key, where);
       const double target = pf->relative ? start_value * pf->value : pf->value;
       // The target must be a value the parameter may take; a linear ramp then stays inside its range.
-      emulator::ParameterSet probe = nominal_;
-      emulator::SetRealParameter(probe, "plant." + pf->key, target, where);
+      emulator::PlantParameters probe = nominal_;
+      emulator::SetRealPlantParameter(probe, "plant." + pf->key, target, where);
       double* field_ptr = &field;
       tracks_.push_back({i, w, steps_of(pf->ramp_s), [field_ptr, start_value, target](emulator::PlantParameters&, double level) {
                            *field_ptr = start_value + (target - start_value) * level;
@@ -164,8 +164,8 @@ FaultInjector::FaultInjector(const Scenario& scenario, const emulator::Parameter
         return p0.mu_visc * std::exp(spec.andrade_B_K * (1.0 / (celsius + 273.15) - 1.0 / (spec.reference_temperature_C + 273.15)));
       };
       for (double level : {0.0, 1.0}) {
-        emulator::ParameterSet probe = nominal_;
-        emulator::SetRealParameter(probe, "plant.mu_visc", viscosity_at(level), where + ": viscosity");
+        emulator::PlantParameters probe = nominal_;
+        emulator::SetRealPlantParameter(probe, "plant.mu_visc", viscosity_at(level), where + ": viscosity");
       }
       tracks_.push_back({i, w, steps_of(spec.ramp_s), [viscosity_at, p0](emulator::PlantParameters& p, double level) {
                            p.mu_visc = viscosity_at(level);
@@ -175,9 +175,9 @@ FaultInjector::FaultInjector(const Scenario& scenario, const emulator::Parameter
                          }});
     } else if (const auto* pw = std::get_if<PadWearFault>(&f.what)) {
       const PadWearFault spec = *pw;
-      emulator::ParameterSet probe = nominal_;
-      emulator::SetRealParameter(probe, "plant.mu_d0", spec.mu_d, where + ": mu_d");
-      emulator::SetRealParameter(probe, "plant.V_B", p0.V_B * spec.volume_factor, where + ": volume_factor");
+      emulator::PlantParameters probe = nominal_;
+      emulator::SetRealPlantParameter(probe, "plant.mu_d0", spec.mu_d, where + ": mu_d");
+      emulator::SetRealPlantParameter(probe, "plant.V_B", p0.V_B * spec.volume_factor, where + ": volume_factor");
       tracks_.push_back({i, w, steps_of(spec.ramp_s), [spec, p0](emulator::PlantParameters& p, double level) {
                            p.mu_d0 = p0.mu_d0 + (spec.mu_d - p0.mu_d0) * level;
                            p.V_B = p0.V_B * (1.0 + (spec.volume_factor - 1.0) * level);
@@ -274,11 +274,11 @@ void FaultInjector::BeginStep(std::int64_t k, emulator::PlantRuntime& runtime) {
     track_levels_[i] = level;
   }
   if (changed) {
-    current_.plant = nominal_.plant;
+    current_ = nominal_;
     for (std::size_t i = 0; i < tracks_.size(); ++i) {
-      if (track_levels_[i] >= 0) tracks_[i].apply(current_.plant, track_levels_[i]);
+      if (track_levels_[i] >= 0) tracks_[i].apply(current_, track_levels_[i]);
     }
-    runtime.SetPlantParameters(current_.plant);  // reinitializes the solver at t_k
+    runtime.SetPlantParameters(current_);  // reinitializes the solver at t_k
   } else if (force_->JumpsAt(k)) {
     runtime.Reinitialize();
   }

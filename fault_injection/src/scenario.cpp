@@ -148,9 +148,9 @@ ParameterFault ReadParameter(MapReader& r, const Fault& f) {
     r.Fail("'key' = '" + p.key + "': only plant parameters can be faulted");
   }
   if (p.key.rfind("plant.", 0) == 0) p.key = p.key.substr(6);
-  emulator::ParameterSet probe = emulator::ReferenceParameters();
+  emulator::PlantParameters probe = emulator::ReferencePlantParameters();
   try {
-    emulator::RealParameter(probe, "plant." + p.key, "'key'");
+    emulator::RealPlantParameter(probe, "plant." + p.key, "'key'");
   } catch (const emulator::ConfigError& e) {
     r.Fail(e.what());
   }
@@ -162,15 +162,12 @@ ParameterFault ReadParameter(MapReader& r, const Fault& f) {
     p.relative = true;
     p.value = r.Quantity("factor", "-", 1, 0, 1e6);
   } else {
-    const auto& schema = emulator::ParameterSchema();
-    std::string unit = "-";
-    for (const auto& info : schema) {
-      if (info.section == "plant" && info.key == p.key) unit = info.unit;
-    }
+    const emulator::ParameterInfo* info = emulator::PlantSection().Find(p.key);
+    const std::string unit = info != nullptr ? info->unit : "-";
     const std::string text = r.Scalar("value");
     p.value = ParseQuantity(text, UnitTable().count(unit) ? unit : "-", "'value'");
     try {
-      emulator::SetRealParameter(probe, "plant." + p.key, p.value, "'value'");  // within the parameter's own range
+      emulator::SetRealPlantParameter(probe, "plant." + p.key, p.value, "'value'");  // within the parameter's own range
     } catch (const emulator::ConfigError& e) {
       r.Fail(e.what());
     }

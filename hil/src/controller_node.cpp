@@ -10,7 +10,7 @@
 
 namespace hehpa::hil {
 
-ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const emulator::ParameterSet& parameters,
+ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const ParameterSet& parameters,
                                        const profiles::AccelerationProfile& profile, const ControllerNodeOptions& options) {
   using Clock = std::chrono::steady_clock;
   const std::int64_t steps_per_sample =

@@ -6,9 +6,9 @@
 
 namespace hehpa::hil {
 
-ScenarioBinding::ScenarioBinding(const fault_injection::Scenario& scenario, const emulator::ParameterSet& nominal,
+ScenarioBinding::ScenarioBinding(const fault_injection::Scenario& scenario, const ParameterSet& nominal,
                                  std::int64_t step_ns)
-    : scenario_(scenario), step_ns_(step_ns), injector_(scenario, nominal, step_ns) {}
+    : scenario_(scenario), step_ns_(step_ns), injector_(scenario, nominal.plant, step_ns) {}
 
 BusFaultGate* ScenarioBinding::EnableBusFaults(bool controller_on_can) {
   if (!scenario_.HasBusFaults()) return nullptr;

@@ -18,7 +18,7 @@ json OptionalNumber(const std::optional<double>& value) { return value ? json(*v
 
 }  // namespace
 
-json SummarizeRun(const RunDescription& run, const emulator::ParameterSet& parameters, const MetricsRecorder& metrics,
+json SummarizeRun(const RunDescription& run, const ParameterSet& parameters, const MetricsRecorder& metrics,
                   const SessionResult& result) {
   const auto& s = metrics.series();
   const auto& scenario = parameters.scenario;

@@ -22,7 +22,7 @@ void RunContext::Stop(std::int64_t k, double t, const std::string& reason) {
   Log(k, t, reason);
 }
 
-ControllerSource::ControllerSource(controller_ref::ControllerKind kind, const emulator::ParameterSet& parameters,
+ControllerSource::ControllerSource(controller_ref::ControllerKind kind, const ParameterSet& parameters,
                                    std::int64_t step_ns)
     : controller_(kind, parameters.controller, parameters.plant),
       steps_per_sample_(emulator::StepsPerPeriod(parameters.controller.T_s, step_ns, "controller.T_s")) {}
@@ -48,17 +48,17 @@ StepOutput QuantizingSource::Step(const StepInput& step, RunContext& context) {
 // The loop of one run; a class so that RunContext can hand its buffers over in one place.
 class SessionLoop {
  public:
-  static SessionResult Run(const emulator::ParameterSet& parameters, const SessionConfig& config,
+  static SessionResult Run(const ParameterSet& parameters, const SessionConfig& config,
                            const profiles::AccelerationProfile& profile, ValveSource& source,
                            const std::vector<TraceSink*>& sinks);
 };
 
-SessionResult SessionLoop::Run(const emulator::ParameterSet& parameters, const SessionConfig& config,
+SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConfig& config,
                                const profiles::AccelerationProfile& profile, ValveSource& source,
                                const std::vector<TraceSink*>& sinks) {
   const std::int64_t steps = emulator::StepCount(config.duration_s, config.step_ns);
   emulator::PlantRuntime runtime(parameters.plant, parameters.solver, config.step_ns,
-                                 emulator::InitialState(parameters.plant, parameters.scenario));
+                                 emulator::InitialState(parameters.plant, profiles::InitialConditionsOf(parameters.scenario)));
   if (config.disturbance) runtime.AddForce(std::make_shared<profiles::TrapezoidDisturbance>(parameters.scenario));
   emulator::SensorBank sensors(parameters.sensors);
   ScenarioBinding* faults = config.faults;
@@ -153,7 +153,7 @@ SessionResult SessionLoop::Run(const emulator::ParameterSet& parameters, const S
   return result;
 }
 
-SessionResult RunSession(const emulator::ParameterSet& parameters, const SessionConfig& config,
+SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& config,
                          const profiles::AccelerationProfile& profile, ValveSource& source,
                          const std::vector<TraceSink*>& sinks) {
   return SessionLoop::Run(parameters, config, profile, source, sinks);

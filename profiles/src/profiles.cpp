@@ -83,7 +83,7 @@ emulator::ReferenceSample TabulatedAccelerationProfile::At(double t) const {
 }
 
 std::unique_ptr<AccelerationProfile> MakeAccelerationProfile(const std::string& name,
-                                                             const emulator::ScenarioParameters& s) {
+                                                             const ScenarioParameters& s) {
   if (name == "sine") return std::make_unique<SinusoidProfile>(s);
   if (name == "pulse") return std::make_unique<PulseProfile>(s);
   if (name.size() > 4 && name.compare(name.size() - 4, 4, ".csv") == 0) {

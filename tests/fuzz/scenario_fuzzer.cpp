@@ -18,7 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const fault_injection::Scenario scenario = fault_injection::ParseScenario(text, "fuzz");
     static const ParameterSet set = ReferenceParameters();
     fault_injection::FaultInjector injector(scenario, set, 100'000);
-    PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, set.scenario));
+    PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario)));
     injector.Attach(runtime);
     for (std::int64_t k = 0; k < 50; ++k) {
       injector.BeginStep(k * 20, runtime);

@@ -44,6 +44,13 @@ struct CampaignOptions {
   Plotter* plotter = nullptr;   ///< null: no plots
 };
 
+/// hil's check of a run's parameter overrides (fault_injection::OverrideCheck): each applies to the
+/// reference set. Throws ConfigError for a bad one.
+void CheckParameterOverrides(const std::vector<std::string>& overrides);
+
+/// A campaign spec file with every run's overrides checked. Throws ConfigError.
+fault_injection::CampaignSpec LoadCampaign(const std::string& path);
+
 /// One run in this process: the line results.jsonl gets for it. With `trace_path`, its trace too.
 nlohmann::ordered_json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec,
                                           const fault_injection::CampaignRun& run, const std::string& trace_path = {});

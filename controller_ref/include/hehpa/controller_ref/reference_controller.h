@@ -15,6 +15,7 @@
 #include <string_view>
 
 #include "hehpa/controller_ref/sliding_mode.h"
+#include "hehpa/controller_ref/parameters.h"
 #include "hehpa/emulator/parameters.h"
 #include "hehpa/emulator/plant_model.h"
 #include "hehpa/emulator/signals.h"
@@ -59,16 +60,16 @@ struct ControllerStepResult {
 
 /// The controller as designed from a parameter set: the gains of each loop, derived once.
 struct ReferenceControllerDesign {
-  ReferenceControllerDesign(ControllerKind k, const emulator::ControllerParameters& c, const emulator::PlantParameters& nominal)
+  ReferenceControllerDesign(ControllerKind k, const ControllerParameters& c, const emulator::PlantParameters& nominal)
       : kind(k), parameters(c), model(nominal) {}
   ControllerKind kind;
-  emulator::ControllerParameters parameters;
+  ControllerParameters parameters;
   emulator::PlantModel model;  ///< the controller's nominal plant model (also p_ST and the valve ranges)
   sliding_mode::FtsmcGains piston, spool, pc_spool;
   sliding_mode::IsmcGains brake, supply;
 };
 
-ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const emulator::ControllerParameters& parameters,
+ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const ControllerParameters& parameters,
                                                     const emulator::PlantParameters& model);
 
 /// One controller sample.
@@ -79,7 +80,7 @@ ControllerStepResult StepReferenceController(const ReferenceControllerDesign& de
 /// Holds the state between samples, for callers that want an object.
 class ReferenceController {
  public:
-  ReferenceController(ControllerKind kind, const emulator::ControllerParameters& parameters, const emulator::PlantParameters& model)
+  ReferenceController(ControllerKind kind, const ControllerParameters& parameters, const emulator::PlantParameters& model)
       : design_(DesignReferenceController(kind, parameters, model)) {}
   ControllerOutput Step(const emulator::PlantMeasurement& measurement, const emulator::ReferenceSample& reference) {
     ControllerStepResult result = StepReferenceController(design_, state_, measurement, reference);

@@ -1,22 +1,23 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
-// The parameter set of a run: plant (docs/model.md section 1), reference controller (section 2), scenario
-// (section 3) and solver settings. Field names are the parameter keys, which are the paper's
-// symbols as docs/model.md reads them, so a parameter dump compares key by key with the paper.
+// The emulator's sections of the parameter file: the plant (docs/model.md section 1), the solver
+// settings and the sensors. Field names are the parameter keys, which are the paper's symbols as
+// docs/model.md reads them, so a parameter dump compares key by key with the paper. The controller's
+// section is controller_ref's, the run's set-up (section "scenario") is profiles', and the whole set
+// is hil's (hil/parameter_set.h).
 //
-// The values, units, valid ranges, sources and notes live in one data file,
-// profiles/params/hehpa_reference.json, compiled into the binary: it is both the built-in default
-// set and the schema every other parameter file and every --set override is validated against.
-// SI units throughout; pressures are gauge (tank = 0).
+// Values, units, valid ranges, sources and notes live in one data file, params/hehpa_reference.json,
+// compiled in: it is both the built-in default set and the schema every other parameter file and
+// every --set override is validated against (parameter_schema.h). SI units throughout; pressures are
+// gauge (tank = 0).
 
 #include <array>
-#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include <nlohmann/json_fwd.hpp>
-
 #include "hehpa/emulator/channels.h"
+#include "hehpa/emulator/parameter_schema.h"
 
 namespace hehpa::emulator {
 
@@ -108,56 +109,6 @@ struct PlantParameters {
   double dp_reg = 0;       ///< signed square root width at zero pressure drop [Pa]
 };
 
-struct ControllerParameters {
-  double T_s = 0;               ///< control period [s]
-  bool ismc_zero_init = true;   ///< start each ISMC integral so that zeta(0) = 0
-  bool raw_ref_B = true;        ///< brake ISMC tracks the raw p_BT; only dp_BT/dt is filtered
-  // Phase 3: piston FTSMC -> p_BT.
-  int alpha_P = 0, gamma_P = 0;  ///< terminal exponent alpha/gamma [-]
-  double beta1_P = 0;            ///< surface slope [1/s]
-  double eref_P = 0;             ///< error where the terminal term equals the linear one [m]
-  double mu1_P = 0;              ///< linear reaching gain [1/s]
-  double eps_P = 0;              ///< power-rate exponent [-]
-  double zref_P = 0;             ///< sets mu2_P = mu1_P zref_P^(1 - eps_P) [m/s]
-  double mu3_P = 0;              ///< switching gain [m/s^2]
-  double bl_P = 0;               ///< switching boundary layer [m/s]
-  double emin_P = 0;             ///< floor on |e| in |e|^(r-1) [m]
-  double pBT_min = 0;            ///< lower clamp of p_BT [Pa]
-  double pBT_margin = 0;         ///< p_BT <= p_P - pBT_margin [Pa]
-  // Phase 2: brake ISMC -> chi_SVT.
-  double wf_B = 0;     ///< command filter on p_BT [rad/s]
-  double beta_iB = 0;  ///< integral coefficient [1/s]
-  double mu1_B = 0;    ///< |zeta|^1/2 gain [Pa^0.5/s]
-  double mu2_B = 0;    ///< switching gain [Pa/s]
-  double bl_B = 0;     ///< boundary layer [Pa]
-  // Phase 1: servo spool FTSMC -> u_s.
-  double wf_SV = 0;     ///< command filter on chi_SVT [rad/s]
-  double chiT_max = 0;  ///< clamp of chi_SVT [m]
-  int alpha_SV = 0, gamma_SV = 0;
-  double beta1_SV = 0, eref_SV = 0, mu1_SV = 0, eps_SV = 0, zref_SV = 0, mu3_SV = 0, bl_SV = 0,
-         emin_SV = 0;
-  // Supply loop: ISMC on p_S -> chi_PCT, FTSMC on the PC spool -> u_PC.
-  double beta_iS = 0, mu1_S = 0, mu2_S = 0, bl_S = 0;
-  double wf_PC = 0;
-  int alpha_PC = 0, gamma_PC = 0;
-  double beta1_PC = 0, eref_PC = 0, mu1_PC = 0, eps_PC = 0, zref_PC = 0, mu3_PC = 0, bl_PC = 0,
-         emin_PC = 0;
-};
-
-struct ScenarioParameters {
-  double t_end = 0;  ///< run duration [s]
-  double x0 = 0;     ///< initial piston position [m]
-  double v0 = 0;     ///< initial piston velocity [m/s]
-  double pB0 = 0;    ///< initial brake pressure [Pa]
-  double pS0 = 0;    ///< initial supply pressure [Pa]
-  // Sinusoid a_T = sin_A0 + sin_A1 sin(2 pi sin_f t).
-  double sin_A0 = 0, sin_A1 = 0, sin_f = 0;
-  // Pulse between pulse_base and pulse_peak with raised-cosine edges.
-  double pulse_base = 0, pulse_peak = 0, pulse_t_on = 0, pulse_t_off = 0, pulse_t_rise = 0;
-  // Composite disturbance Phi_D: raised-cosine trapezoid.
-  double dist_amp = 0, dist_t0 = 0, dist_t_rise = 0, dist_hold = 0;
-};
-
 /// CVODE settings (product settings, not the paper's).
 struct SolverParameters {
   double reltol = 0;
@@ -185,64 +136,48 @@ struct SensorParameters {
   std::array<SensorChannelParameters, kSensorChannelCount> channels;
 };
 
-struct ParameterSet {
-  PlantParameters plant;
-  ControllerParameters controller;
-  ScenarioParameters scenario;
-  SolverParameters solver;
-  SensorParameters sensors;
+/// The plant's initial state, from the run's set-up (profiles' `scenario` section).
+struct InitialConditions {
+  double x0 = 0;   ///< piston position [m]
+  double v0 = 0;   ///< piston velocity [m/s]
+  double pB0 = 0;  ///< brake pressure [Pa]
+  double pS0 = 0;  ///< supply pressure [Pa]
 };
 
-/// What the schema says of one parameter key.
-struct ParameterInfo {
-  enum class Kind { kReal, kInteger, kBoolean, kChoice };
-  std::string section;
-  std::string key;
-  Kind kind = Kind::kReal;
-  std::string unit;
-  std::string range;                 ///< as written, e.g. "(0, 1e4]"; empty for booleans/choices
-  std::vector<std::string> choices;  ///< for kChoice
-  std::string source;
-  std::string note;
-};
+// The sections the emulator declares: each struct's fields with their keys, in file order.
+void VisitFields(PlantParameters& p, FieldVisitor& v);
+void VisitFields(SolverParameters& p, FieldVisitor& v);
+void VisitFields(SensorParameters& p, FieldVisitor& v);
 
-/// The built-in reference set (profiles/params/hehpa_reference.json, compiled in).
-ParameterSet ReferenceParameters();
+/// The schemas of the sections "plant", "solver" and "sensors" (from the reference file).
+const SectionSchema& PlantSection();
+const SectionSchema& SolverSection();
+const SectionSchema& SensorSection();
 
-/// Every key of the schema, in file order.
-const std::vector<ParameterInfo>& ParameterSchema();
+/// The reference values of each section (params/hehpa_reference.json, compiled in).
+PlantParameters ReferencePlantParameters();
+SolverParameters ReferenceSolverParameters();
+SensorParameters ReferenceSensorParameters();
 
-/// Applies a parameter file over `set`. The file has the layout of the reference file: sections
-/// (plant, controller, scenario, solver, sensors) of keys, each either a bare value or an object with
-/// "value" and optionally "unit" (must match the schema), "range" (must match), "source", "note".
-/// Keys a file leaves out keep their value. Throws ConfigError naming the file, key and value.
-void ApplyParameterFile(ParameterSet& set, const std::string& path);
+/// The real-valued plant parameter `key` ("mu_d0" or "plant.mu_d0"), for faults that change it at
+/// run time. Throws ConfigError, naming `origin`, if the plant has no real-valued key of that name.
+double& RealPlantParameter(PlantParameters& plant, std::string_view key, const std::string& origin);
 
-/// Applies one "key=value" override (key alone or "section.key"). Throws ConfigError.
-void ApplyParameterOverride(ParameterSet& set, std::string_view assignment);
+/// Assigns `value` to the real-valued plant parameter `key`, with the checks of a parameter file
+/// (finite, within the schema's range). Throws ConfigError naming `origin`, the key and the value.
+void SetRealPlantParameter(PlantParameters& plant, std::string_view key, double value, const std::string& origin);
 
-/// The real-valued parameter `key` ("mu_d0" or "plant.mu_d0") of `set`, for faults that change it at
-/// run time. Throws ConfigError, naming `origin`, if no real-valued parameter has that key.
-double& RealParameter(ParameterSet& set, std::string_view key, const std::string& origin);
-
-/// Assigns `value` to the real-valued parameter `key`, with the checks of a parameter file (finite,
-/// within the schema's range). Throws ConfigError naming `origin`, the key and the value.
-void SetRealParameter(ParameterSet& set, std::string_view key, double value, const std::string& origin);
-
-/// Checks the constraints between keys (ranges of single keys are checked on assignment).
-/// Throws ConfigError naming both keys and values.
-void ValidateParameterSet(const ParameterSet& set);
-
-/// The parameters of a run: the reference set, then the file (if any), the "key=value" overrides in
-/// order and the duration (scenario.t_end, if given); validated. Throws ConfigError.
-ParameterSet LoadParameterSet(const std::string& parameter_file, const std::vector<std::string>& overrides,
-                              std::optional<double> t_end_s = std::nullopt);
-
-/// {section: {key: value}} in SI, in schema order.
-nlohmann::ordered_json ParameterSetToJson(const ParameterSet& set);
+/// The constraints between keys of the plant and the sensors (ranges of single keys are checked on
+/// assignment). Throws ConfigError naming both keys and values.
+void ValidatePlantParameters(const PlantParameters& plant);
+void ValidateSensorParameters(const SensorParameters& sensors);
 
 std::string_view ToString(EtaMode mode);
 std::string_view ToString(FlowForceMode mode);
 std::string_view ToString(LinearSolverKind kind);
+
+/// The text of the reference parameter file compiled into the emulator (its sections plant, solver,
+/// sensors are read from it).
+std::string_view ReferenceParameterFile();
 
 }  // namespace hehpa::emulator

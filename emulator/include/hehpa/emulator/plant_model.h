@@ -146,8 +146,8 @@ class PlantModel {
 /// sensor model is applied.
 PlantMeasurement IdealMeasurement(const PlantState& x, const PlantOutputs& outputs);
 
-/// The initial state of the scenario (docs/model.md section 1): piston at x0 moving at v0, spools at rest at
+/// The initial state of a run (docs/model.md section 1): piston at x0 moving at v0, spools at rest at
 /// zero, p_B = pB0, p_S = pS0, and x_PC at the opening that holds p_S with no servo flow (q_in = q_PC).
-PlantState InitialState(const PlantParameters& p, const ScenarioParameters& s);
+PlantState InitialState(const PlantParameters& p, const InitialConditions& s);
 
 }  // namespace hehpa::emulator

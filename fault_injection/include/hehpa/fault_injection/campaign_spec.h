@@ -21,6 +21,7 @@
 // profile, disturbance, set.SECTION.KEY (a parameter override).
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -49,6 +50,10 @@ struct AcceptanceCriteria {
   bool no_solver_failure = true;
 };
 
+/// Checks parameter overrides ("section.key=value"), throwing ConfigError for a bad one. The parameter
+/// set is not this module's to know: the campaign runner passes hil's check.
+using OverrideCheck = std::function<void(const std::vector<std::string>& overrides)>;
+
 struct CampaignSpec {
   std::string name;
   std::string origin;    ///< the file, for messages
@@ -68,6 +73,7 @@ struct CampaignSpec {
   std::vector<CampaignAxis> axes;
   AcceptanceCriteria acceptance;
   std::string digest;  ///< of the file's text: results of another spec are not mixed in
+  OverrideCheck check_overrides;  ///< every run's overrides are checked with it (none: not checked)
 };
 
 /// One run of a campaign, with everything that makes it.
@@ -82,10 +88,12 @@ struct CampaignRun {
   std::uint64_t seed = 1;
 };
 
-/// Parses and validates a spec: every run it names is materialized and its scenario and overrides
-/// checked, so a bad axis value is reported before anything runs. Throws ConfigError.
-CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& origin, const std::string& base_dir);
-CampaignSpec LoadCampaignSpec(const std::string& path);
+/// Parses and validates a spec: every run it names is materialized and its scenario and (with
+/// `check_overrides`) its parameter overrides checked, so a bad axis value is reported before
+/// anything runs. Throws ConfigError.
+CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& origin, const std::string& base_dir,
+                               OverrideCheck check_overrides = nullptr);
+CampaignSpec LoadCampaignSpec(const std::string& path, OverrideCheck check_overrides = nullptr);
 
 std::int64_t RunCount(const CampaignSpec& spec);
 /// Run `index` (0 <= index < RunCount). Throws ConfigError if its scenario or overrides are invalid.

@@ -44,9 +44,9 @@ StepWindow ToSteps(const Fault& fault, std::int64_t step_ns);
 
 class FaultInjector {
  public:
-  /// Binds the scenario to a run: times to steps, random pulses drawn from the seed. Throws
-  /// ConfigError if the scenario has too many faults or a target the plant's parameters reject.
-  FaultInjector(const Scenario& scenario, const emulator::ParameterSet& nominal, std::int64_t step_ns);
+  /// Binds the scenario to a run of the plant `nominal`: times to steps, random pulses drawn from the
+  /// seed. Throws ConfigError if the scenario has too many faults or a target the plant rejects.
+  FaultInjector(const Scenario& scenario, const emulator::PlantParameters& nominal, std::int64_t step_ns);
   ~FaultInjector();
   FaultInjector(const FaultInjector&) = delete;
   FaultInjector& operator=(const FaultInjector&) = delete;
@@ -66,7 +66,7 @@ class FaultInjector {
   std::uint64_t active_mask() const { return active_mask_; }
   std::vector<FaultEvent> TakeEvents();
   /// The plant parameters in force at the last BeginStep.
-  const emulator::PlantParameters& plant() const { return current_.plant; }
+  const emulator::PlantParameters& plant() const { return current_; }
   const Scenario& scenario() const { return scenario_; }
 
  private:
@@ -75,7 +75,7 @@ class FaultInjector {
   class Force;
   void SetWindow(std::size_t fault, StepWindow w);
   Scenario scenario_;
-  emulator::ParameterSet nominal_, current_;
+  emulator::PlantParameters nominal_, current_;
   std::int64_t step_ns_;
   std::vector<StepWindow> windows_;
   std::vector<StepWindow> nominal_windows_;  // as scheduled from t = 0 (bus-triggered: from the trigger)

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "hehpa/controller_ref/reference_controller.h"
+#include "hehpa/hil/parameter_set.h"
 #include "hehpa/io_bridge/links.h"
 #include "hehpa/profiles/profiles.h"
 
@@ -36,7 +37,7 @@ struct ControllerNodeResult {
 };
 
 /// Throws ConfigError if T_s is not a whole number of steps.
-ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const emulator::ParameterSet& parameters,
+ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const ParameterSet& parameters,
                                        const profiles::AccelerationProfile& profile, const ControllerNodeOptions& options);
 
 }  // namespace hehpa::hil

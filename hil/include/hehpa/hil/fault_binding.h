@@ -23,7 +23,7 @@ class ScenarioBinding {
  public:
   /// Binds `scenario` (which must outlive the binding) to a run. Throws ConfigError if it has too many
   /// faults or a target the plant's parameters reject.
-  ScenarioBinding(const fault_injection::Scenario& scenario, const emulator::ParameterSet& nominal, std::int64_t step_ns);
+  ScenarioBinding(const fault_injection::Scenario& scenario, const ParameterSet& nominal, std::int64_t step_ns);
 
   /// The scenario's bus faults as a gate for the transport that carries the controller: on CAN at the
   /// frame level (io_bridge::WithMessageGate), on DDS at the sample level (PlantLink::SetFaultGate).

@@ -27,7 +27,7 @@ struct RunDescription {
 /// statistics and wall time (status "ok" or "solver_failure" with the failure's flag, time and step;
 /// "overrun" when a real-time run halted at a missed deadline, "stopped" when the driver ended it),
 /// real-time statistics and the run's events.
-nlohmann::ordered_json SummarizeRun(const RunDescription& run, const emulator::ParameterSet& parameters,
+nlohmann::ordered_json SummarizeRun(const RunDescription& run, const ParameterSet& parameters,
                                     const MetricsRecorder& metrics, const SessionResult& result);
 
 }  // namespace hehpa::hil

@@ -24,13 +24,13 @@
 #include "hehpa/emulator/plant_runtime.h"
 #include "hehpa/emulator/realtime.h"
 #include "hehpa/fault_injection/scenario.h"
+#include "hehpa/hil/parameter_set.h"
 #include "hehpa/io_bridge/protocol.h"
 #include "hehpa/profiles/profiles.h"
 
 namespace hehpa::hil {
 
 using controller_ref::ControllerTargets;
-using emulator::ParameterSet;
 using emulator::PlantMeasurement;
 using emulator::ValveInputs;
 
@@ -117,7 +117,7 @@ class ValveSource {
 class ControllerSource final : public ValveSource {
  public:
   /// Throws ConfigError if T_s is not a whole multiple of the step.
-  ControllerSource(controller_ref::ControllerKind kind, const emulator::ParameterSet& parameters, std::int64_t step_ns);
+  ControllerSource(controller_ref::ControllerKind kind, const ParameterSet& parameters, std::int64_t step_ns);
   StepOutput Step(const StepInput& step, RunContext& context) override;
 
  private:
@@ -182,7 +182,7 @@ struct SessionResult {
 /// Runs from t = 0, as fast as possible or paced by the wall clock. Throws SetupError before the
 /// first step; a solver failure, a halting overrun or the source's stop ends the run and is reported
 /// in the result (the rows up to it have reached every sink).
-SessionResult RunSession(const emulator::ParameterSet& parameters, const SessionConfig& config,
+SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& config,
                          const profiles::AccelerationProfile& profile, ValveSource& source,
                          const std::vector<TraceSink*>& sinks);
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hehpa/emulator/parameters.h"
+#include "hehpa/profiles/parameters.h"
 #include "hehpa/emulator/plant_integrator.h"
 #include "hehpa/emulator/signals.h"
 #include "hehpa/emulator/waveforms.h"
@@ -22,21 +23,21 @@ class AccelerationProfile {
 /// a_T = sin_A0 + sin_A1 sin(2 pi sin_f t).
 class SinusoidProfile final : public AccelerationProfile {
  public:
-  explicit SinusoidProfile(const emulator::ScenarioParameters& s) : s_(s) {}
+  explicit SinusoidProfile(const ScenarioParameters& s) : s_(s) {}
   emulator::ReferenceSample At(double t) const override;
 
  private:
-  emulator::ScenarioParameters s_;
+  ScenarioParameters s_;
 };
 
 /// a_T = pulse_base + (pulse_peak - pulse_base) [S(t - pulse_t_on) - S(t - pulse_t_off)].
 class PulseProfile final : public AccelerationProfile {
  public:
-  explicit PulseProfile(const emulator::ScenarioParameters& s) : s_(s) {}
+  explicit PulseProfile(const ScenarioParameters& s) : s_(s) {}
   emulator::ReferenceSample At(double t) const override;
 
  private:
-  emulator::ScenarioParameters s_;
+  ScenarioParameters s_;
 };
 
 /// a_T from a table (t[s], a_T[m/s^2]), linear between rows and held after the last; v_T and x_T are
@@ -55,13 +56,13 @@ class TabulatedAccelerationProfile final : public AccelerationProfile {
 
 /// "sine", "pulse", or the path of a CSV profile.
 std::unique_ptr<AccelerationProfile> MakeAccelerationProfile(const std::string& name,
-                                                             const emulator::ScenarioParameters& s);
+                                                             const ScenarioParameters& s);
 
 /// The composite disturbance Phi_D: a trapezoid of height dist_amp with raised-cosine edges of
 /// dist_t_rise, starting at dist_t0 and holding dist_hold.
 class TrapezoidDisturbance final : public emulator::ExternalForce {
  public:
-  explicit TrapezoidDisturbance(const emulator::ScenarioParameters& s)
+  explicit TrapezoidDisturbance(const ScenarioParameters& s)
       : pulse_{s.dist_t0, s.dist_t0 + s.dist_t_rise + s.dist_hold, s.dist_amp, s.dist_t_rise,
                emulator::TrapezoidPulse::Edges::kRaisedCosine} {}
   double ForceAt(double t) const override;
