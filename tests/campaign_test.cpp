@@ -58,7 +58,7 @@ TEST(CampaignSpecTest, GridCrossesTheAxesLastFastest) {
   EXPECT_EQ(run.values[0].second, "0.3");
   EXPECT_EQ(run.values[1].second, "10 ms");
   EXPECT_EQ(run.controller, "smc");
-  const fault_injection::Scenario scenario = fault_injection::ParseScenario(run.scenario_yaml, "run 7");
+  const fault_injection::FaultScenario scenario = fault_injection::ParseFaultScenario(run.scenario_yaml, "run 7");
   EXPECT_DOUBLE_EQ(std::get<fault_injection::PadWearFault>(scenario.faults[0].what).ramp_s, 0.01);
   std::set<std::vector<std::pair<std::string, std::string>>> distinct;
   for (std::int64_t i = 0; i < 18; ++i) distinct.insert(fault_injection::MaterializeRun(spec, i).values);

@@ -31,8 +31,8 @@ struct FaultRun {
 
 // A 0.1 s closed-loop FTSMC run on the sine without the built-in disturbance, with the scenario.
 FaultRun RunWithFaults(const std::string& yaml, const ParameterSet& set = ReferenceParameters()) {
-  std::optional<fault_injection::Scenario> scenario;
-  if (!yaml.empty()) scenario = fault_injection::ParseScenario(yaml, "test");
+  std::optional<fault_injection::FaultScenario> scenario;
+  if (!yaml.empty()) scenario = fault_injection::ParseFaultScenario(yaml, "test");
   FaultRun run;
   SessionConfig config;
   config.duration_s = set.scenario.t_end;
@@ -49,11 +49,11 @@ FaultRun RunWithFaults(const std::string& yaml, const ParameterSet& set = Refere
 // An injector bound to a runtime of the reference plant, stepped by hand.
 struct BoundInjector {
   explicit BoundInjector(const std::string& yaml)
-      : scenario(fault_injection::ParseScenario(yaml, "t")),
+      : scenario(fault_injection::ParseFaultScenario(yaml, "t")),
         injector(scenario, set.plant, 100'000),
         runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario))) {}
   const ParameterSet set = ReferenceParameters();
-  const fault_injection::Scenario scenario;
+  const fault_injection::FaultScenario scenario;
   fault_injection::FaultInjector injector;
   PlantRuntime runtime;
   const PlantParameters& At(std::int64_t k) {
@@ -81,7 +81,7 @@ void ExpectUntouchedBefore(const FaultRun& run, std::int64_t k) {
 }
 
 TEST(ScenarioTest, ReadsQuantitiesWithTheirUnits) {
-  const fault_injection::Scenario s = fault_injection::ParseScenario(R"(
+  const fault_injection::FaultScenario s = fault_injection::ParseFaultScenario(R"(
 seed: 42
 faults:
   - kind: disturbance
@@ -109,7 +109,7 @@ faults:
 TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
   const auto error_of = [](const std::string& yaml) -> std::string {
     try {
-      fault_injection::ParseScenario(yaml, "s.yaml");
+      fault_injection::ParseFaultScenario(yaml, "s.yaml");
     } catch (const ConfigError& e) {
       return e.what();
     }
@@ -143,7 +143,7 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
 
 TEST(ScenarioTest, UnreadableFileIsNamed) {
   try {
-    fault_injection::LoadScenario("/nonexistent/s.yaml");
+    fault_injection::LoadFaultScenario("/nonexistent/s.yaml");
     FAIL() << "accepted";
   } catch (const ConfigError& e) {
     EXPECT_THAT(e.what(), HasSubstr("'/nonexistent/s.yaml': cannot be read"));
@@ -432,7 +432,7 @@ TEST(FaultCliTest, BadScenarioExitsTwoBeforeRunning) {
 TEST(FaultCliTest, ShippedScenariosLoad) {
   for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/scenarios"))) {
     if (entry.path().extension() != ".yaml") continue;
-    EXPECT_NO_THROW(fault_injection::LoadScenario(entry.path().string())) << entry.path();
+    EXPECT_NO_THROW(fault_injection::LoadFaultScenario(entry.path().string())) << entry.path();
   }
 }
 

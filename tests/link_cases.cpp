@@ -284,7 +284,7 @@ TEST_P(LinkProtocolTest, RealtimeWatchdogTripsWhenTheControllerFallsSilent) {
 TEST_P(LinkProtocolTest, BusFaultsHitTheirMessagesOnlyInTheirWindow) {
   // Lockstep, 40 steps. Sensors corrupted at steps 5-9, Status sent twice at 12-14, commands lost on
   // their way in at 20-29 (with a watchdog long enough not to trip: the plant holds the last command).
-  const Scenario scenario = ParseScenario(R"(
+  const FaultScenario scenario = ParseFaultScenario(R"(
 seed: 1
 faults:
   - {kind: bus, message: sensors, mode: corrupt, start: 0.5 ms, end: 1.0 ms}

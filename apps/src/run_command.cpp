@@ -112,7 +112,7 @@ int RunCommand::RunBus() {
   emulator::StepCount(set.scenario.t_end, run_.parameters.step_ns());
   const std::unique_ptr<profiles::AccelerationProfile> profile =
       profiles::MakeAccelerationProfile(run_.profile, set.scenario);
-  const std::optional<fault_injection::Scenario> scenario = run_.LoadScenario();
+  const std::optional<fault_injection::FaultScenario> scenario = run_.LoadFaultScenario();
   WarnAboutBusLoad();
   hil::PlantBusNodeOptions node_options;
   node_options.mode = mode_ == "realtime" ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep;

@@ -34,7 +34,7 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
   const hil::SessionResult result = hil::RunSession(set, config, profile, source, sinks);
   if (async_writer) async_writer->Drain();
   if (writer) writer->Close();
-  hil::RunDescription description{options.profile, controller, config.disturbance, config.duration_s, config.step_s(),
+  hil::RunDescription description{options.profile, controller, config.disturbance, config.duration_s, config.step_ns,
                              options.parameters.params_file, options.parameters.overrides};
   RunOutputs outputs{hil::SummarizeRun(description, set, metrics, result)};
   if (config.faults != nullptr) {

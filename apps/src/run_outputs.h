@@ -53,9 +53,9 @@ struct RunOptions {
   }
 
   /// The scenario of --scenario (validated up front), if any.
-  std::optional<fault_injection::Scenario> LoadScenario() const {
+  std::optional<fault_injection::FaultScenario> LoadFaultScenario() const {
     if (scenario_file.empty()) return std::nullopt;
-    return fault_injection::LoadScenario(scenario_file);
+    return fault_injection::LoadFaultScenario(scenario_file);
   }
 
   hil::SessionConfig Session(const hil::ParameterSet& set, bool realtime) const {

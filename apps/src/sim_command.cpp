@@ -66,7 +66,7 @@ int SimCommand::Run(char** /*argv*/) {
   fs::create_directories(out_dir, error);
   if (error) throw emulator::ConfigError("--out '" + run_.out_dir + "': cannot create the directory: " + error.message());
 
-  const std::optional<fault_injection::Scenario> scenario = run_.LoadScenario();
+  const std::optional<fault_injection::FaultScenario> scenario = run_.LoadFaultScenario();
   if (scenario && scenario->HasBusFaults()) {
     throw emulator::ConfigError(scenario->origin + ": bus faults act on a transport: give this scenario to `run` (sim has no bus)");
   }

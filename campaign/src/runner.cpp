@@ -205,7 +205,7 @@ fault_injection::CampaignSpec LoadCampaign(const std::string& path) {
 json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run, const std::string& trace_path) {
   json line = BaseLine(run);
   const hil::ParameterSet set = hil::LoadParameterSet(spec.params_file, run.overrides, spec.duration_s);
-  const fault_injection::Scenario& scenario = run.scenario;
+  const fault_injection::FaultScenario& scenario = run.scenario;
   if (scenario.HasBusFaults()) {
     throw emulator::ConfigError(spec.origin + ": bus faults need a transport; campaign runs are in-process (use run --scenario)");
   }

@@ -146,7 +146,7 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   if (has_file) {
     const std::string file = Resolve(base_dir, r.Scalar("scenario"));
     spec.scenario_yaml = detail::ReadTextFile(file, "scenario");
-    ParseScenario(spec.scenario_yaml, "scenario '" + file + "'");  // its own errors, named by its file
+    ParseFaultScenario(spec.scenario_yaml, "scenario '" + file + "'");  // its own errors, named by its file
   } else {
     YAML::Node scenario;
     if (has_inline) scenario["faults"] = r.Child("faults");
@@ -300,7 +300,7 @@ static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t
   YAML::Emitter out;
   out << scenario;
   run.scenario_yaml = out.c_str();
-  run.scenario = ParseScenario(run.scenario_yaml, where + " (" + [&] {
+  run.scenario = ParseFaultScenario(run.scenario_yaml, where + " (" + [&] {
     std::string v;
     for (const auto& [p, x] : run.values) v += (v.empty() ? "" : ", ") + p + "=" + x;
     return v;

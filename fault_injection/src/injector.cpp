@@ -14,10 +14,6 @@
 namespace hehpa::fault_injection {
 namespace {
 
-using emulator::kNeverStep;
-using emulator::StepAt;
-using emulator::TimeOfStep;
-
 
 // One pulse of force, acting over the steps [start, end).
 struct Pulse {
@@ -100,13 +96,13 @@ class FaultInjector::Force final : public emulator::ExternalForce {
   }
 };
 
-FaultInjector::FaultInjector(const Scenario& scenario, const emulator::PlantParameters& nominal, std::int64_t step_ns)
+FaultInjector::FaultInjector(const FaultScenario& scenario, const emulator::PlantParameters& nominal, std::int64_t step_ns)
     : scenario_(scenario), nominal_(nominal), current_(nominal), step_ns_(step_ns), force_(std::make_shared<Force>()) {
   if (scenario_.faults.size() > kMaxFaults) {
     throw emulator::ConfigError(scenario_.origin + ": " + std::to_string(scenario_.faults.size()) + " faults; at most " +
                       std::to_string(kMaxFaults) + " per scenario");
   }
-  const double step_s = static_cast<double>(step_ns) / 1e9;
+  const double step_s = emulator::StepSeconds(step_ns);
   const auto steps_of = [&](double seconds) { return emulator::StepAt(seconds, step_ns); };
   const auto time_of = [&](std::int64_t k) { return k == emulator::kNeverStep ? kForever : emulator::TimeOfStep(k, step_ns); };
   const emulator::PlantParameters p0 = nominal;

@@ -284,7 +284,7 @@ std::string Fault::Kind() const {
   return kKinds[what.index()];
 }
 
-bool Scenario::HasBusFaults() const {
+bool FaultScenario::HasBusFaults() const {
   for (const Fault& f : faults) {
     if (std::holds_alternative<BusFault>(f.what)) return true;
   }
@@ -320,15 +320,15 @@ double ParseQuantity(const std::string& raw, const std::string& si_unit, const s
   return value;
 }
 
-// ParseScenario without the net that catches yaml-cpp's own exceptions.
-static Scenario ParseScenarioDocument(const std::string& yaml_text, const std::string& origin) {
+// ParseFaultScenario without the net that catches yaml-cpp's own exceptions.
+static FaultScenario ParseScenarioDocument(const std::string& yaml_text, const std::string& origin) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
     throw emulator::ConfigError(origin + ": not valid YAML: " + e.what());
   }
-  Scenario scenario;
+  FaultScenario scenario;
   scenario.origin = origin;
   if (!root || root.IsNull()) throw emulator::ConfigError(origin + ": empty scenario (expects 'seed' and 'faults')");
   MapReader top(root, origin);
@@ -381,7 +381,7 @@ static Scenario ParseScenarioDocument(const std::string& yaml_text, const std::s
   return scenario;
 }
 
-Scenario ParseScenario(const std::string& yaml_text, const std::string& origin) {
+FaultScenario ParseFaultScenario(const std::string& yaml_text, const std::string& origin) {
   try {
     return ParseScenarioDocument(yaml_text, origin);
   } catch (const YAML::Exception& e) {
@@ -389,8 +389,8 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& origin) 
   }
 }
 
-Scenario LoadScenario(const std::string& path) {
-  return ParseScenario(detail::ReadTextFile(path, "scenario file"), "scenario '" + path + "'");
+FaultScenario LoadFaultScenario(const std::string& path) {
+  return ParseFaultScenario(detail::ReadTextFile(path, "scenario file"), "scenario '" + path + "'");
 }
 
 std::string_view ToString(Shape shape) { return NameOf(shape); }

@@ -14,7 +14,7 @@ using fault_injection::BusFaultMode;
 using fault_injection::BusMessage;
 using io_bridge::MessageClass;
 
-std::vector<BusFaultRule> BusFaultRules(const fault_injection::Scenario& scenario, std::int64_t step_ns) {
+std::vector<BusFaultRule> BusFaultRules(const fault_injection::FaultScenario& scenario, std::int64_t step_ns) {
   std::vector<BusFaultRule> rules;
   for (const fault_injection::Fault& f : scenario.faults) {
     const auto* b = std::get_if<fault_injection::BusFault>(&f.what);
@@ -62,7 +62,7 @@ void BusFaultGate::BeginStep(std::int64_t k) {
     if (rule.fault.mode == BusFaultMode::kBusOff) bus_off_ = true;
     if (rule.fault.mode == BusFaultMode::kErrorFrames) {
       // As many as the rate gives by the end of this step, counted from the window's start.
-      const double elapsed_s = static_cast<double>(k - rule.start_step + 1) * static_cast<double>(step_ns_) * 1e-9;
+      const double elapsed_s = emulator::TimeOfStep(k - rule.start_step + 1, step_ns_);
       const auto target = static_cast<std::int64_t>(std::floor(rule.fault.rate_hz * elapsed_s + 1e-9));
       error_frames_due_ += static_cast<int>(target - error_frames_sent_[i]);
       error_frames_sent_[i] = target;

@@ -6,7 +6,7 @@
 
 namespace hehpa::hil {
 
-ScenarioBinding::ScenarioBinding(const fault_injection::Scenario& scenario, const ParameterSet& nominal,
+ScenarioBinding::ScenarioBinding(const fault_injection::FaultScenario& scenario, const ParameterSet& nominal,
                                  std::int64_t step_ns)
     : scenario_(scenario), step_ns_(step_ns), injector_(scenario, nominal.plant, step_ns) {}
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hehpa/emulator/plant_model.h"
+#include "hehpa/emulator/step_clock.h"
 #include "hehpa/profiles/profiles.h"
 
 namespace hehpa::hil {
@@ -24,7 +25,7 @@ json SummarizeRun(const RunDescription& run, const ParameterSet& parameters, con
   const auto& scenario = parameters.scenario;
   const double M = emulator::PlantModel(parameters.plant).MovingMass();
   const double t_last = s.t.empty() ? 0.0 : s.t.back();
-  const double t_stop = t_last + run.step_s;  // windows are half-open: [from, until)
+  const double t_stop = t_last + emulator::StepSeconds(run.step_ns);  // windows are half-open: [from, until)
 
   json out;
   out["status"] = result.solver_failed    ? "solver_failure"
@@ -42,7 +43,7 @@ json SummarizeRun(const RunDescription& run, const ParameterSet& parameters, con
                 {"controller", run.controller},
                 {"disturbance", run.disturbance},
                 {"duration_s", run.duration_s},
-                {"step_us", std::round(run.step_s * 1e9) / 1e3},
+                {"step_us", static_cast<double>(run.step_ns) / 1e3},
                 {"rows", result.rows},
                 {"parameter_file", run.parameter_file.empty() ? json(nullptr) : json(run.parameter_file)},
                 {"overrides", run.overrides}};

@@ -9,6 +9,7 @@
 #include <mutex>
 
 #include "hehpa.h"  // idlc's C types for io_bridge/hehpa.idl
+#include "hehpa/emulator/step_clock.h"
 #include "hehpa/io_bridge/message_gate.h"
 #include "hehpa/emulator/number_format.h"
 
@@ -547,7 +548,7 @@ void DdsControllerLink::CreateModeEntities(RunMode mode) {
   d.sensors = d.Reader(d.sensors_topic, Qos(lockstep, lockstep ? kLockstepDepth : 1), kDataAvailable, "Sensors_");
   Qos command_qos(true, 1);
   command_qos.Lease(options_.lease_s / 2);
-  if (mode == RunMode::kRealtime) command_qos.Deadline(static_cast<double>(step_ns_) / 1e9);
+  if (mode == RunMode::kRealtime) command_qos.Deadline(emulator::StepSeconds(step_ns_));
   d.command = d.Writer(d.command_topic, command_qos, "ValveCommand_");
 }
 

@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text(reinterpret_cast<const char*>(data), size);
   using namespace hehpa;
   try {
-    const fault_injection::Scenario scenario = fault_injection::ParseScenario(text, "fuzz");
+    const fault_injection::FaultScenario scenario = fault_injection::ParseFaultScenario(text, "fuzz");
     static const ParameterSet set = ReferenceParameters();
     fault_injection::FaultInjector injector(scenario, set, 100'000);
     PlantRuntime runtime(set.plant, set.solver, 100'000, InitialState(set.plant, InitialConditionsOf(set.scenario)));

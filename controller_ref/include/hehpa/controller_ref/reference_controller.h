@@ -87,7 +87,6 @@ class ReferenceController {
     state_ = result.next_state;
     return result.output;
   }
-  void Reset() { state_ = ReferenceControllerState{}; }
   const ReferenceControllerState& state() const { return state_; }
   const ReferenceControllerDesign& design() const { return design_; }
   double period_s() const { return design_.parameters.T_s; }

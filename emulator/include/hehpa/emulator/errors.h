@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Exception family for setup errors (configuration, files, solver construction). The hot path
 // (integrator steps, controller steps) reports status codes instead of throwing.
@@ -7,7 +8,8 @@
 
 namespace hehpa::emulator {
 
-/// Base of every error raised while setting a run up. The CLI maps it to exit code 2.
+/// Base of every error raised while setting a run up. The command lines map a ConfigError to exit
+/// code 2 (nothing was run), a hil::BusPeerError to 5, and any other SetupError to 1.
 class SetupError : public std::runtime_error {
  public:
   explicit SetupError(const std::string& message) : std::runtime_error(message) {}

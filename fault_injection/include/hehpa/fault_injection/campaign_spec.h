@@ -84,7 +84,7 @@ struct CampaignRun {
   bool disturbance = false;
   std::vector<std::string> overrides;
   std::string scenario_yaml;
-  Scenario scenario;  ///< scenario_yaml, parsed and validated
+  FaultScenario scenario;  ///< scenario_yaml, parsed and validated
   std::uint64_t seed = 1;
 };
 

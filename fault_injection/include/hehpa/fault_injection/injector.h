@@ -46,7 +46,7 @@ class FaultInjector {
  public:
   /// Binds the scenario to a run of the plant `nominal`: times to steps, random pulses drawn from the
   /// seed. Throws ConfigError if the scenario has too many faults or a target the plant rejects.
-  FaultInjector(const Scenario& scenario, const emulator::PlantParameters& nominal, std::int64_t step_ns);
+  FaultInjector(const FaultScenario& scenario, const emulator::PlantParameters& nominal, std::int64_t step_ns);
   ~FaultInjector();
   FaultInjector(const FaultInjector&) = delete;
   FaultInjector& operator=(const FaultInjector&) = delete;
@@ -67,14 +67,14 @@ class FaultInjector {
   std::vector<FaultEvent> TakeEvents();
   /// The plant parameters in force at the last BeginStep.
   const emulator::PlantParameters& plant() const { return current_; }
-  const Scenario& scenario() const { return scenario_; }
+  const FaultScenario& scenario() const { return scenario_; }
 
  private:
   struct Track;
   struct SensorState;
   class Force;
   void SetWindow(std::size_t fault, StepWindow w);
-  Scenario scenario_;
+  FaultScenario scenario_;
   emulator::PlantParameters nominal_, current_;
   std::int64_t step_ns_;
   std::vector<StepWindow> windows_;

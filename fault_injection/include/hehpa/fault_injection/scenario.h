@@ -111,7 +111,7 @@ struct Fault {
   std::string Kind() const;
 };
 
-struct Scenario {
+struct FaultScenario {
   std::uint64_t seed = 1;
   std::vector<Fault> faults;
   std::string origin;  ///< file name, for messages
@@ -119,9 +119,9 @@ struct Scenario {
 };
 
 /// Parses and validates a scenario; `origin` names it in errors. Throws ConfigError.
-Scenario ParseScenario(const std::string& yaml_text, const std::string& origin);
+FaultScenario ParseFaultScenario(const std::string& yaml_text, const std::string& origin);
 /// Reads and parses a file. Throws ConfigError (unreadable file, invalid content).
-Scenario LoadScenario(const std::string& path);
+FaultScenario LoadFaultScenario(const std::string& path);
 
 /// A value with a unit, as scenario files write it: a bare number is SI; "30 ms", "2 bar",
 /// "0.5 bar/s" carry theirs, which must measure `si_unit` ("s", "N", "Pa", "m", "Pa s", "Pa/s",

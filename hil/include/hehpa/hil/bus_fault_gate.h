@@ -27,7 +27,7 @@ struct BusFaultRule {
 };
 
 /// The bus faults of `scenario` as rules (bus-triggered ones wait, inactive, for their command).
-std::vector<BusFaultRule> BusFaultRules(const fault_injection::Scenario& scenario, std::int64_t step_ns);
+std::vector<BusFaultRule> BusFaultRules(const fault_injection::FaultScenario& scenario, std::int64_t step_ns);
 
 class BusFaultGate final : public io_bridge::MessageGate {
  public:

@@ -23,7 +23,7 @@ class ScenarioBinding {
  public:
   /// Binds `scenario` (which must outlive the binding) to a run. Throws ConfigError if it has too many
   /// faults or a target the plant's parameters reject.
-  ScenarioBinding(const fault_injection::Scenario& scenario, const ParameterSet& nominal, std::int64_t step_ns);
+  ScenarioBinding(const fault_injection::FaultScenario& scenario, const ParameterSet& nominal, std::int64_t step_ns);
 
   /// The scenario's bus faults as a gate for the transport that carries the controller: on CAN at the
   /// frame level (io_bridge::WithMessageGate), on DDS at the sample level (PlantLink::SetFaultGate).
@@ -45,10 +45,10 @@ class ScenarioBinding {
   std::uint64_t active_mask() const { return injector_.active_mask(); }
   bool bus_faults_active() const { return gate_ && gate_->active(); }
   std::vector<SessionEvent> TakeEvents();
-  const fault_injection::Scenario& scenario() const { return scenario_; }
+  const fault_injection::FaultScenario& scenario() const { return scenario_; }
 
  private:
-  const fault_injection::Scenario& scenario_;
+  const fault_injection::FaultScenario& scenario_;
   std::int64_t step_ns_;
   fault_injection::FaultInjector injector_;
   std::unique_ptr<BusFaultGate> gate_;

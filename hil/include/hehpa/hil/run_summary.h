@@ -2,6 +2,7 @@
 #pragma once
 // summary.json's figures of one run, from the one metrics evaluator (metrics.h).
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -18,7 +19,7 @@ struct RunDescription {
   std::string controller;  ///< "ftsmc", "smc" or "none"
   bool disturbance = true;
   double duration_s = 0;
-  double step_s = 0;
+  std::int64_t step_ns = 0;
   std::string parameter_file;          ///< empty: the reference set
   std::vector<std::string> overrides;  ///< --set arguments
 };
