@@ -8,4 +8,4 @@ endfunction()
 
 hehpa_add_fuzzer(can_frame_fuzzer hehpa::io_bridge)
 hehpa_add_fuzzer(schema_fuzzer hehpa::io_bridge)
-hehpa_add_fuzzer(scenario_fuzzer hehpa::fault_injection)
+hehpa_add_fuzzer(scenario_fuzzer hehpa::hil)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer: arbitrary frames into every decoder and both receive paths (the plant's and the
 // controller's endpoint behind a CanController). Each frame of the input is 11 bytes: flags, id (2),
 // length, 7 data bytes after the CRC; flag bit 0 asks the harness to seal the frame with a valid CRC
