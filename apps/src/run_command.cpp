@@ -197,7 +197,8 @@ int RunCommand::RunBus() {
                                      {"ros2_names", dds_options.ros2_names}};
   }
   hil::WriteJsonFile(dir / "summary.json", outputs.summary);
-  PrintSummary(std::cout, {{mode_, outputs.summary}});
+  outputs.bus_rejected = node.rejections().total();
+  PrintSummary(std::cout, {{mode_, &outputs}});
   if (run_.trace == "full") std::cout << "  trace " << (dir / "trace.csv").string() << "\n";
   if (node.lost_controller()) {
     std::cerr << "hehpa-emu: " << outputs.summary.value("stop_reason", std::string("the controller was lost")) << "\n";

@@ -36,7 +36,11 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
   if (writer) writer->Close();
   hil::RunDescription description{options.profile, controller, config.disturbance, config.duration_s, config.step_ns,
                              options.parameters.params_file, options.parameters.overrides};
-  RunOutputs outputs{hil::SummarizeRun(description, set, metrics, result)};
+  RunOutputs outputs;
+  outputs.description = description;
+  outputs.figures = hil::ComputeRunFigures(description, set, metrics);
+  outputs.summary = hil::SummarizeRun(description, outputs.figures, result);
+  outputs.result = result;
   if (config.faults != nullptr) {
     outputs.summary["run"]["scenario"] = {{"file", options.scenario_file},
                                           {"seed", config.faults->scenario().seed},
@@ -65,118 +69,110 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
 
 namespace {
 
-std::string Milliseconds(const json& seconds) {
-  if (!seconds.is_number()) return "-";
+std::string Milliseconds(const std::optional<double>& seconds) {
+  if (!seconds) return "-";
   char text[32];
-  std::snprintf(text, sizeof text, "%.2f", seconds.get<double>() * 1e3);
+  std::snprintf(text, sizeof text, "%.2f", *seconds * 1e3);
   return text;
 }
 
-std::string Scaled(const json& value, double factor) {
-  if (!value.is_number()) return "-";
+std::string Scaled(const std::optional<double>& value, double factor) {
+  if (!value) return "-";
   char text[32];
-  std::snprintf(text, sizeof text, "%.4g", value.get<double>() * factor);
+  std::snprintf(text, sizeof text, "%.4g", *value * factor);
   return text;
 }
 
-const json& Field(const json& j, std::initializer_list<const char*> path) {
-  static const json missing;
-  const json* at = &j;
-  for (const char* key : path) {
-    if (!at->is_object() || !at->contains(key)) return missing;
-    at = &(*at)[key];
-  }
-  return *at;
+std::optional<double> Rms(const RunOutputs& o, const char* loop) {
+  const hil::LoopFigures* l = o.figures.Loop(loop);
+  return l && l->error ? std::optional<double>(l->error->rms) : std::nullopt;
+}
+std::optional<double> MaxAbs(const RunOutputs& o, const char* loop) {
+  const hil::LoopFigures* l = o.figures.Loop(loop);
+  return l && l->error ? std::optional<double>(l->error->max_abs) : std::nullopt;
+}
+std::optional<double> Settling(const RunOutputs& o, const char* loop) {
+  const hil::LoopFigures* l = o.figures.Loop(loop);
+  return l ? l->settling_time_s : std::nullopt;
+}
+std::string Percentiles(const RunOutputs& o, emulator::Percentiles emulator::RealtimePacer::Statistics::*field) {
+  if (!o.result.realtime) return "-";
+  const emulator::Percentiles& p = (*o.result.realtime).*field;
+  return Scaled(p.p50, 1) + "/" + Scaled(p.p999, 1) + "/" + Scaled(p.max, 1);
 }
 
 }  // namespace
 
-void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, json>>& runs) {
-  const json& run = runs.front().second["run"];
-  out << "HEHPA run: profile " << run["profile"].get<std::string>() << ", "
-      << emulator::FormatNumber(run["duration_s"].get<double>()) << " s at " << emulator::FormatNumber(run["step_us"].get<double>())
-      << " us steps, disturbance " << (run["disturbance"].get<bool>() ? "on" : "off") << "\n";
+void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, const RunOutputs*>>& runs) {
+  const hil::RunDescription& run = runs.front().second->description;
+  out << "HEHPA run: profile " << run.profile << ", " << FormatNumber(run.duration_s) << " s at "
+      << FormatNumber(static_cast<double>(run.step_ns) / 1e3) << " us steps, disturbance "
+      << (run.disturbance ? "on" : "off") << "\n";
   struct Line {
     const char* label;
-    std::string (*cell)(const json&);
+    std::string (*cell)(const RunOutputs&);
   };
+  using O = const RunOutputs&;
   const Line lines[] = {
-      {"status", [](const json& s) { return s["status"].get<std::string>(); }},
-      {"acceleration error RMS [m/s^2]", [](const json& s) { return Scaled(Field(s, {"tracking", "acceleration", "rms"}), 1); }},
-      {"acceleration error max [m/s^2]", [](const json& s) { return Scaled(Field(s, {"tracking", "acceleration", "max_abs"}), 1); }},
-      {"acceleration 5% settling [ms]",
-       [](const json& s) { return Milliseconds(Field(s, {"tracking", "acceleration", "settling_time_s"})); }},
-      {"velocity error RMS [mm/s]", [](const json& s) { return Scaled(Field(s, {"tracking", "velocity", "rms"}), 1e3); }},
-      {"position error RMS [um]", [](const json& s) { return Scaled(Field(s, {"tracking", "position", "rms"}), 1e6); }},
-      {"brake pressure error RMS [bar]",
-       [](const json& s) { return Scaled(Field(s, {"tracking", "brake_pressure", "rms"}), 1e-5); }},
-      {"brake pressure 5% settling [ms]",
-       [](const json& s) { return Milliseconds(Field(s, {"tracking", "brake_pressure", "settling_time_s"})); }},
-      {"servo spool 5% settling [ms]",
-       [](const json& s) { return Milliseconds(Field(s, {"tracking", "servo_spool", "settling_time_s"})); }},
-      {"supply pressure error RMS [bar]",
-       [](const json& s) { return Scaled(Field(s, {"tracking", "supply_pressure", "rms"}), 1e-5); }},
-      {"disturbance recovery [ms]", [](const json& s) { return Milliseconds(Field(s, {"disturbance", "recovery_s"})); }},
-      {"release recovery [ms]", [](const json& s) { return Milliseconds(Field(s, {"disturbance", "release_recovery_s"})); }},
+      {"status", [](O o) { return hil::RunStatus(o.result); }},
+      {"acceleration error RMS [m/s^2]", [](O o) { return Scaled(Rms(o, "acceleration"), 1); }},
+      {"acceleration error max [m/s^2]", [](O o) { return Scaled(MaxAbs(o, "acceleration"), 1); }},
+      {"acceleration 5% settling [ms]", [](O o) { return Milliseconds(Settling(o, "acceleration")); }},
+      {"velocity error RMS [mm/s]", [](O o) { return Scaled(Rms(o, "velocity"), 1e3); }},
+      {"position error RMS [um]", [](O o) { return Scaled(Rms(o, "position"), 1e6); }},
+      {"brake pressure error RMS [bar]", [](O o) { return Scaled(Rms(o, "brake_pressure"), 1e-5); }},
+      {"brake pressure 5% settling [ms]", [](O o) { return Milliseconds(Settling(o, "brake_pressure")); }},
+      {"servo spool 5% settling [ms]", [](O o) { return Milliseconds(Settling(o, "servo_spool")); }},
+      {"supply pressure error RMS [bar]", [](O o) { return Scaled(Rms(o, "supply_pressure"), 1e-5); }},
+      {"disturbance recovery [ms]",
+       [](O o) { return Milliseconds(o.figures.disturbance ? o.figures.disturbance->recovery_s : std::nullopt); }},
+      {"release recovery [ms]",
+       [](O o) { return Milliseconds(o.figures.disturbance ? o.figures.disturbance->release_recovery_s : std::nullopt); }},
       {"solver steps / rhs / jac",
-       [](const json& s) {
-         const json& v = s["solver"];
-         return std::to_string(v["steps"].get<long>()) + "/" + std::to_string(v["rhs_evaluations"].get<long>()) +
-                "/" + std::to_string(v["jacobian_evaluations"].get<long>());
+       [](O o) {
+         const emulator::SolverStatistics& v = o.result.solver;
+         return std::to_string(v.steps) + "/" + std::to_string(v.rhs_evaluations) + "/" +
+                std::to_string(v.jacobian_evaluations);
        }},
       {"error-test / convergence fails",
-       [](const json& s) {
-         const json& v = s["solver"];
-         return std::to_string(v["error_test_failures"].get<long>()) + "/" +
-                std::to_string(v["nonlinear_convergence_failures"].get<long>());
+       [](O o) {
+         const emulator::SolverStatistics& v = o.result.solver;
+         return std::to_string(v.error_test_failures) + "/" + std::to_string(v.nonlinear_convergence_failures);
        }},
-      {"wall time [ms]", [](const json& s) { return Milliseconds(s["wall_time_s"]); }},
+      {"wall time [ms]", [](O o) { return Milliseconds(o.result.wall_time_s); }},
       {"rt wake-up p50/p99.9/max [us]",
-       [](const json& s) {
-         const json& w = Field(s, {"realtime", "wake_latency_us"});
-         return w.is_object() ? Scaled(w["p50"], 1) + "/" + Scaled(w["p999"], 1) + "/" + Scaled(w["max"], 1) : "-";
-       }},
+       [](O o) { return Percentiles(o, &emulator::RealtimePacer::Statistics::wake_latency_us); }},
       {"rt execution p50/p99.9/max [us]",
-       [](const json& s) {
-         const json& w = Field(s, {"realtime", "execution_us"});
-         return w.is_object() ? Scaled(w["p50"], 1) + "/" + Scaled(w["p999"], 1) + "/" + Scaled(w["max"], 1) : "-";
-       }},
-      {"rt overruns", [](const json& s) {
-         const json& o = Field(s, {"realtime", "overruns"});
-         return o.is_number() ? std::to_string(o.get<long>()) : "-";
-       }},
-      {"bus rejected frames", [](const json& s) {
-         const json& r = Field(s, {"bus", "rejected_total"});
-         return r.is_number() ? std::to_string(r.get<long>()) : "-";
-       }},
+       [](O o) { return Percentiles(o, &emulator::RealtimePacer::Statistics::execution_us); }},
+      {"rt overruns",
+       [](O o) { return o.result.realtime ? std::to_string(o.result.realtime->overruns) : std::string("-"); }},
+      {"bus rejected frames", [](O o) { return o.bus_rejected ? std::to_string(*o.bus_rejected) : std::string("-"); }},
   };
   char text[160];
   std::snprintf(text, sizeof text, "  %-34s", "");
   out << text;
-  for (const auto& [label, summary] : runs) {
+  for (const auto& [label, outputs] : runs) {
     std::snprintf(text, sizeof text, "%18s", label.c_str());
     out << text;
   }
   out << "\n";
   for (const Line& line : lines) {
     bool any = false;
-    for (const auto& [label, summary] : runs) any |= line.cell(summary) != "-";
+    for (const auto& [label, outputs] : runs) any |= line.cell(*outputs) != "-";
     if (!any) continue;  // a run kind without this figure (no realtime, no bus)
     std::snprintf(text, sizeof text, "  %-34s", line.label);
     out << text;
-    for (const auto& [label, summary] : runs) {
-      std::snprintf(text, sizeof text, "%18s", line.cell(summary).c_str());
+    for (const auto& [label, outputs] : runs) {
+      std::snprintf(text, sizeof text, "%18s", line.cell(*outputs).c_str());
       out << text;
     }
     out << "\n";
   }
-  for (const auto& [label, summary] : runs) {
-    for (const auto& e : summary["events"]) {
-      out << "  event " << label << " t = " << emulator::FormatNumber(e["t_s"].get<double>()) << " s: "
-          << e["what"].get<std::string>() << "\n";
+  for (const auto& [label, outputs] : runs) {
+    for (const hil::SessionEvent& e : outputs->result.events) {
+      out << "  event " << label << " t = " << FormatNumber(e.t) << " s: " << e.what << "\n";
     }
   }
 }
-
 
 }  // namespace hehpa::apps

@@ -12,6 +12,7 @@
 
 #include "cli_common.h"
 #include "hehpa/fault_injection/scenario.h"
+#include "hehpa/hil/run_summary.h"
 #include "hehpa/hil/session.h"
 #include "hehpa/profiles/profiles.h"
 
@@ -20,10 +21,15 @@ namespace hehpa::apps {
 namespace fs = std::filesystem;
 using cli::json;
 
-/// What a sim or run writes, and how it ended.
+/// What a sim or run writes, and how it ended: summary.json's content, and the figures it was made
+/// from (the terminal report prints those, never the JSON back).
 struct RunOutputs {
   json summary;
   int exit_code = 0;  ///< kExitSuccess, kExitSolverFailure or kExitRealtimeOverrun
+  hil::RunDescription description;
+  hil::RunFigures figures;
+  hil::SessionResult result;
+  std::optional<std::uint64_t> bus_rejected;  ///< a bus run's rejected frames or samples
 };
 
 /// Options of the outputs and of the run's shape that sim and run share.
@@ -76,7 +82,7 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
                    const std::string& controller, const profiles::AccelerationProfile& profile, hil::ValveSource& source,
                    bool controller_internal_columns, const fs::path& dir);
 
-/// The readable summary on the terminal, one column per run.
-void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, json>>& runs);
+/// The readable summary on the terminal, one column per run (label, outputs).
+void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, const RunOutputs*>>& runs);
 
 }  // namespace hehpa::apps

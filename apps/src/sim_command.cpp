@@ -72,7 +72,7 @@ int SimCommand::Run(char** /*argv*/) {
   }
   const std::vector<std::string> controllers =
       compare_ ? std::vector<std::string>{"ftsmc", "smc"} : std::vector<std::string>{controller_};
-  std::vector<std::pair<std::string, json>> summaries;
+  std::vector<std::pair<std::string, RunOutputs>> runs;
   std::vector<std::pair<std::string, std::string>> traces;
   int exit_code = kExitSuccess;
   for (const auto& controller : controllers) {
@@ -96,15 +96,17 @@ int SimCommand::Run(char** /*argv*/) {
     outputs.summary["run"]["bus_quantization"] = bus_quantization_;
     hil::WriteJsonFile(dir / "summary.json", outputs.summary);
     if (outputs.exit_code != kExitSuccess) exit_code = outputs.exit_code;
-    summaries.emplace_back(controller, std::move(outputs.summary));
+    runs.emplace_back(controller, std::move(outputs));
     if (run_.trace == "full") traces.emplace_back(controller, (dir / "trace.csv").string());
   }
   if (compare_) {
     json combined;
-    for (const auto& [label, summary] : summaries) combined[label] = summary;
+    for (const auto& [label, outputs] : runs) combined[label] = outputs.summary;
     hil::WriteJsonFile(out_dir / "compare.json", combined);
   }
-  PrintSummary(std::cout, summaries);
+  std::vector<std::pair<std::string, const RunOutputs*>> columns;
+  for (const auto& [label, outputs] : runs) columns.emplace_back(label, &outputs);
+  PrintSummary(std::cout, columns);
   for (const auto& [label, trace] : traces) std::cout << "  trace " << trace << "\n";
   if (plots_) {
     if (traces.empty()) throw emulator::ConfigError("--plots needs a trace: drop --trace off");

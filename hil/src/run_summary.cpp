@@ -19,19 +19,84 @@ json OptionalNumber(const std::optional<double>& value) { return value ? json(*v
 
 }  // namespace
 
-json SummarizeRun(const RunDescription& run, const ParameterSet& parameters, const MetricsRecorder& metrics,
-                  const SessionResult& result) {
+const LoopFigures* RunFigures::Loop(std::string_view name) const {
+  for (const LoopFigures& l : tracking) {
+    if (name == l.name) return &l;
+  }
+  return nullptr;
+}
+
+std::string RunStatus(const SessionResult& result) {
+  return result.solver_failed            ? "solver_failure"
+         : result.overrun_halted         ? "overrun"
+         : !result.stop_reason.empty()   ? "stopped"
+                                         : "ok";
+}
+
+RunFigures ComputeRunFigures(const RunDescription& run, const ParameterSet& parameters, const MetricsRecorder& metrics) {
   const auto& s = metrics.series();
   const auto& scenario = parameters.scenario;
   const double M = emulator::PlantModel(parameters.plant).MovingMass();
   const double t_last = s.t.empty() ? 0.0 : s.t.back();
   const double t_stop = t_last + emulator::StepSeconds(run.step_ns);  // windows are half-open: [from, until)
+  RunFigures figures;
+  // Settling is looked at before the disturbance: after it, recovery is reported instead.
+  const bool disturbed = run.disturbance && scenario.dist_amp != 0 && scenario.dist_t0 < t_stop;
+  const double settle_until = disturbed ? scenario.dist_t0 : t_stop;
+  figures.settle_until_s = settle_until;
+  std::vector<double> supply_error(s.p_S);
+  for (double& p : supply_error) p -= parameters.plant.p_ST;
 
+  const auto loop = [&](const char* name, const char* unit, const std::vector<double>& error,
+                        const std::vector<double>* reference, double fixed_scale) {
+    LoopFigures l;
+    l.name = name;
+    l.unit = unit;
+    const ErrorStats st = ComputeErrorStats(error);
+    if (st.count > 0) {
+      l.error = st;
+      double scale = fixed_scale;
+      if (reference != nullptr) {
+        for (std::size_t k = 0; k < s.t.size() && s.t[k] < settle_until; ++k) {
+          scale = std::max(scale, std::abs((*reference)[k]));
+        }
+      }
+      if (scale > 0) {
+        l.settling_band = 0.05 * scale;
+        l.settling_time_s = TimeToStayWithin(s.t, error, *l.settling_band, 0.0, settle_until);
+      }
+    }
+    figures.tracking.push_back(l);
+  };
+  loop("acceleration", "m/s^2", s.a_error, &s.a_T, 0.0);
+  loop("velocity", "m/s", s.v_error, nullptr, 0.0);
+  loop("position", "m", s.x_error, nullptr, 0.0);
+  loop("brake_pressure", "Pa", s.p_B_error, &s.p_BT, 0.0);
+  loop("servo_spool", "m", s.x_SV_error, &s.chi_SVT, 0.0);
+  loop("supply_pressure", "Pa", supply_error, nullptr, parameters.plant.p_ST);
+  loop("pc_spool", "m", s.x_PC_error, &s.chi_PCT, 0.0);
+
+  if (disturbed) {
+    const profiles::TrapezoidDisturbance disturbance(scenario);
+    DisturbanceFigures d;
+    d.onset_s = disturbance.onset();
+    d.release_s = disturbance.fall_start();
+    d.band_m_s2 = 0.1 * std::abs(scenario.dist_amp) / M;
+    d.recovery_s = TimeToStayWithin(s.t, s.a_error, d.band_m_s2, d.onset_s, std::min(d.release_s, t_stop));
+    if (d.release_s < t_stop) d.release_recovery_s = TimeToStayWithin(s.t, s.a_error, d.band_m_s2, d.release_s, t_stop);
+    figures.disturbance = d;
+  }
+  return figures;
+}
+
+json SummarizeRun(const RunDescription& run, const ParameterSet& parameters, const MetricsRecorder& metrics,
+                  const SessionResult& result) {
+  return SummarizeRun(run, ComputeRunFigures(run, parameters, metrics), result);
+}
+
+json SummarizeRun(const RunDescription& run, const RunFigures& figures, const SessionResult& result) {
   json out;
-  out["status"] = result.solver_failed    ? "solver_failure"
-                  : result.overrun_halted ? "overrun"
-                  : !result.stop_reason.empty() ? "stopped"
-                                                : "ok";
+  out["status"] = RunStatus(result);
   if (!result.stop_reason.empty()) out["stop_reason"] = result.stop_reason;
   if (result.solver_failed) {
     out["failure"] = {{"flag", result.failure.FlagName()},
@@ -47,62 +112,31 @@ json SummarizeRun(const RunDescription& run, const ParameterSet& parameters, con
                 {"rows", result.rows},
                 {"parameter_file", run.parameter_file.empty() ? json(nullptr) : json(run.parameter_file)},
                 {"overrides", run.overrides}};
-
-  // Settling is looked at before the disturbance: after it, recovery is reported instead.
-  const bool disturbed = run.disturbance && scenario.dist_amp != 0 && scenario.dist_t0 < t_stop;
-  const double settle_until = disturbed ? scenario.dist_t0 : t_stop;
-  std::vector<double> supply_error(s.p_S);
-  for (double& p : supply_error) p -= parameters.plant.p_ST;
-
   json tracking;
-  const auto loop = [&](const char* name, const char* unit, const std::vector<double>& error,
-                        const std::vector<double>* reference, double fixed_scale) {
-    const ErrorStats st = ComputeErrorStats(error);
+  for (const LoopFigures& l : figures.tracking) {
     json j;
-    j["unit"] = unit;
-    if (st.count == 0) {
+    j["unit"] = l.unit;
+    if (!l.error) {
       j["rms"] = nullptr;
-      tracking[name] = j;
-      return;
-    }
-    j["rms"] = st.rms;
-    j["max_abs"] = st.max_abs;
-    double scale = fixed_scale;
-    if (reference != nullptr) {
-      for (std::size_t k = 0; k < s.t.size() && s.t[k] < settle_until; ++k) {
-        scale = std::max(scale, std::abs((*reference)[k]));
+    } else {
+      j["rms"] = l.error->rms;
+      j["max_abs"] = l.error->max_abs;
+      if (l.settling_band) {
+        j["settling_band"] = *l.settling_band;
+        j["settling_time_s"] = OptionalNumber(l.settling_time_s);
       }
     }
-    if (scale > 0) {
-      const double band = 0.05 * scale;
-      j["settling_band"] = band;
-      j["settling_time_s"] = OptionalNumber(TimeToStayWithin(s.t, error, band, 0.0, settle_until));
-    }
-    tracking[name] = j;
-  };
-  loop("acceleration", "m/s^2", s.a_error, &s.a_T, 0.0);
-  loop("velocity", "m/s", s.v_error, nullptr, 0.0);
-  loop("position", "m", s.x_error, nullptr, 0.0);
-  loop("brake_pressure", "Pa", s.p_B_error, &s.p_BT, 0.0);
-  loop("servo_spool", "m", s.x_SV_error, &s.chi_SVT, 0.0);
-  loop("supply_pressure", "Pa", supply_error, nullptr, parameters.plant.p_ST);
-  loop("pc_spool", "m", s.x_PC_error, &s.chi_PCT, 0.0);
+    tracking[l.name] = j;
+  }
   out["tracking"] = tracking;
-  out["settling_window_s"] = {0.0, settle_until};
-
-  if (disturbed) {
-    const profiles::TrapezoidDisturbance disturbance(scenario);
-    const double band = 0.1 * std::abs(scenario.dist_amp) / M;
-    out["disturbance"] = {
-        {"onset_s", disturbance.onset()},
-        {"release_s", disturbance.fall_start()},
-        {"band_m_s2", band},
-        {"recovery_s", OptionalNumber(TimeToStayWithin(s.t, s.a_error, band, disturbance.onset(),
-                                                       std::min(disturbance.fall_start(), t_stop)))},
-        {"release_recovery_s",
-         OptionalNumber(disturbance.fall_start() < t_stop
-                            ? TimeToStayWithin(s.t, s.a_error, band, disturbance.fall_start(), t_stop)
-                            : std::nullopt)}};
+  out["settling_window_s"] = {0.0, figures.settle_until_s};
+  if (figures.disturbance) {
+    const DisturbanceFigures& d = *figures.disturbance;
+    out["disturbance"] = {{"onset_s", d.onset_s},
+                          {"release_s", d.release_s},
+                          {"band_m_s2", d.band_m_s2},
+                          {"recovery_s", OptionalNumber(d.recovery_s)},
+                          {"release_recovery_s", OptionalNumber(d.release_recovery_s)}};
   } else {
     out["disturbance"] = nullptr;
   }

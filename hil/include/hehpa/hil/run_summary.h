@@ -3,7 +3,9 @@
 // summary.json's figures of one run, from the one metrics evaluator (metrics.h).
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
@@ -24,11 +26,41 @@ struct RunDescription {
   std::vector<std::string> overrides;  ///< --set arguments
 };
 
+/// One loop's tracking figures (an empty `error` when the run has no such loop, e.g. no controller).
+struct LoopFigures {
+  const char* name = "";
+  const char* unit = "";
+  std::optional<ErrorStats> error;
+  std::optional<double> settling_band;    ///< 5 % of the reference's scale, where it has one
+  std::optional<double> settling_time_s;  ///< with a band: empty when it never settled in the window
+};
+
+struct DisturbanceFigures {
+  double onset_s = 0, release_s = 0, band_m_s2 = 0;
+  std::optional<double> recovery_s, release_recovery_s;  ///< empty: not back within the band
+};
+
+/// What summary.json reports of a run's tracking, computed once from the recorded series.
+struct RunFigures {
+  std::vector<LoopFigures> tracking;  ///< acceleration, velocity, position, brake_pressure, servo_spool, supply_pressure, pc_spool
+  double settle_until_s = 0;          ///< settling is looked at in [0, this)
+  std::optional<DisturbanceFigures> disturbance;
+  const LoopFigures* Loop(std::string_view name) const;
+};
+
+RunFigures ComputeRunFigures(const RunDescription& run, const ParameterSet& parameters, const MetricsRecorder& metrics);
+
+/// "ok", "solver_failure", "overrun" (a real-time run halted at a missed deadline) or "stopped" (the
+/// valve source ended it).
+std::string RunStatus(const SessionResult& result);
+
 /// summary.json: run description, tracking errors and settling times, disturbance recovery, solver
 /// statistics and wall time (status "ok" or "solver_failure" with the failure's flag, time and step;
 /// "overrun" when a real-time run halted at a missed deadline, "stopped" when the driver ended it),
 /// real-time statistics and the run's events.
 nlohmann::ordered_json SummarizeRun(const RunDescription& run, const ParameterSet& parameters,
                                     const MetricsRecorder& metrics, const SessionResult& result);
+/// The same from figures computed already.
+nlohmann::ordered_json SummarizeRun(const RunDescription& run, const RunFigures& figures, const SessionResult& result);
 
 }  // namespace hehpa::hil
