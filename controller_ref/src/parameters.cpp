@@ -9,15 +9,6 @@ namespace embedded {
 std::string_view ReferenceParametersJson();  // generated from params/hehpa_reference.json
 }  // namespace embedded
 
-using emulator::FieldsOf;
-
-namespace {
-
-FieldsOf Fields(ControllerParameters& p) {
-  return [&p](emulator::FieldVisitor& v) { VisitFields(p, v); };
-}
-
-}  // namespace
 
 void VisitFields(ControllerParameters& p, emulator::FieldVisitor& v) {
   v.Real("T_s", p.T_s);
@@ -70,18 +61,12 @@ void VisitFields(ControllerParameters& p, emulator::FieldVisitor& v) {
 }
 
 const emulator::SectionSchema& ControllerSection() {
-  static const emulator::SectionSchema schema = [] {
-    ControllerParameters probe;
-    return emulator::SectionSchema("controller", embedded::ReferenceParametersJson(), Fields(probe));
-  }();
+  static const emulator::SectionSchema schema =
+      emulator::BuildSectionSchema<ControllerParameters>("controller", embedded::ReferenceParametersJson());
   return schema;
 }
 
-ControllerParameters ReferenceControllerParameters() {
-  ControllerParameters p;
-  ControllerSection().SetDefaults(Fields(p));
-  return p;
-}
+ControllerParameters ReferenceControllerParameters() { return emulator::ReferenceValues<ControllerParameters>(ControllerSection()); }
 
 void ValidateControllerParameters(const ControllerParameters& c, const emulator::PlantParameters& p) {
   const auto require = [](bool ok, const std::string& message) {

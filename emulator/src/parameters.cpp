@@ -55,11 +55,6 @@ const std::array<std::array<std::string, 6>, kSensorChannelCount>& SensorKeys() 
   return keys;
 }
 
-template <class S>
-FieldsOf Fields(S& section) {
-  return [&section](FieldVisitor& v) { VisitFields(section, v); };
-}
-
 }  // namespace
 
 std::string_view ReferenceParameterFile() { return embedded::ReferenceParametersJson(); }
@@ -159,46 +154,25 @@ void VisitFields(SensorParameters& p, FieldVisitor& v) {
 }
 
 const SectionSchema& PlantSection() {
-  static const SectionSchema schema = [] {
-    PlantParameters probe;
-    return SectionSchema("plant", ReferenceParameterFile(), Fields(probe));
-  }();
+  static const SectionSchema schema = BuildSectionSchema<PlantParameters>("plant", ReferenceParameterFile());
   return schema;
 }
 
 const SectionSchema& SolverSection() {
-  static const SectionSchema schema = [] {
-    SolverParameters probe;
-    return SectionSchema("solver", ReferenceParameterFile(), Fields(probe));
-  }();
+  static const SectionSchema schema = BuildSectionSchema<SolverParameters>("solver", ReferenceParameterFile());
   return schema;
 }
 
 const SectionSchema& SensorSection() {
-  static const SectionSchema schema = [] {
-    SensorParameters probe;
-    return SectionSchema("sensors", ReferenceParameterFile(), Fields(probe));
-  }();
+  static const SectionSchema schema = BuildSectionSchema<SensorParameters>("sensors", ReferenceParameterFile());
   return schema;
 }
 
-PlantParameters ReferencePlantParameters() {
-  PlantParameters p;
-  PlantSection().SetDefaults(Fields(p));
-  return p;
-}
+PlantParameters ReferencePlantParameters() { return ReferenceValues<PlantParameters>(PlantSection()); }
 
-SolverParameters ReferenceSolverParameters() {
-  SolverParameters p;
-  SolverSection().SetDefaults(Fields(p));
-  return p;
-}
+SolverParameters ReferenceSolverParameters() { return ReferenceValues<SolverParameters>(SolverSection()); }
 
-SensorParameters ReferenceSensorParameters() {
-  SensorParameters p;
-  SensorSection().SetDefaults(Fields(p));
-  return p;
-}
+SensorParameters ReferenceSensorParameters() { return ReferenceValues<SensorParameters>(SensorSection()); }
 
 namespace {
 const ParameterInfo& RealPlantEntry(std::string_view key, const std::string& origin) {

@@ -11,15 +11,6 @@ namespace embedded {
 std::string_view ReferenceParametersJson();  // generated from params/hehpa_reference.json
 }  // namespace embedded
 
-using emulator::FieldsOf;
-
-namespace {
-
-FieldsOf Fields(ScenarioParameters& p) {
-  return [&p](emulator::FieldVisitor& v) { VisitFields(p, v); };
-}
-
-}  // namespace
 
 void VisitFields(ScenarioParameters& p, emulator::FieldVisitor& v) {
   v.Real("t_end", p.t_end);
@@ -42,18 +33,12 @@ void VisitFields(ScenarioParameters& p, emulator::FieldVisitor& v) {
 }
 
 const emulator::SectionSchema& ScenarioSection() {
-  static const emulator::SectionSchema schema = [] {
-    ScenarioParameters probe;
-    return emulator::SectionSchema("scenario", embedded::ReferenceParametersJson(), Fields(probe));
-  }();
+  static const emulator::SectionSchema schema =
+      emulator::BuildSectionSchema<ScenarioParameters>("scenario", embedded::ReferenceParametersJson());
   return schema;
 }
 
-ScenarioParameters ReferenceScenarioParameters() {
-  ScenarioParameters p;
-  ScenarioSection().SetDefaults(Fields(p));
-  return p;
-}
+ScenarioParameters ReferenceScenarioParameters() { return emulator::ReferenceValues<ScenarioParameters>(ScenarioSection()); }
 
 void ValidateScenarioParameters(const ScenarioParameters& s) {
   if (!(s.pulse_t_on <= s.pulse_t_off)) {

@@ -103,4 +103,25 @@ class SectionSchema {
   std::vector<ParameterInfo> infos_;
 };
 
+/// The fields of `instance`, through its section's VisitFields (found by argument-dependent lookup).
+template <class Section>
+FieldsOf Fields(Section& instance) {
+  return [&instance](FieldVisitor& v) { VisitFields(instance, v); };
+}
+
+/// The schema of a section struct, read from the reference file's section `name`.
+template <class Section>
+SectionSchema BuildSectionSchema(std::string name, std::string_view reference_file) {
+  Section probe;
+  return SectionSchema(std::move(name), reference_file, Fields(probe));
+}
+
+/// A section struct with every field at its reference value.
+template <class Section>
+Section ReferenceValues(const SectionSchema& schema) {
+  Section values;
+  schema.SetDefaults(Fields(values));
+  return values;
+}
+
 }  // namespace hehpa::emulator
