@@ -1,5 +1,6 @@
+# SPDX-License-Identifier: Apache-2.0
 cmake_minimum_required(VERSION 3.20)
-project(hehpa_hil VERSION 0.1.0 DESCRIPTION "HEHPA hardware-in-the-loop plant emulator" LANGUAGES C CXX)
+project(hehpa_hil VERSION 0.2.0 DESCRIPTION "HEHPA hardware-in-the-loop plant emulator" LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

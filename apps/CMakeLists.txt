@@ -25,6 +25,8 @@ add_library(hehpa::apps ALIAS hehpa_apps)
 target_include_directories(hehpa_apps PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                       PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(hehpa_apps PUBLIC hehpa::campaign PRIVATE CLI11::CLI11)
+hehpa_cold_code(hehpa_apps)
+hehpa_unity(hehpa_apps)
 
 # hehpa-emu is static: it starts in a third of the time of a dynamic executable that loads Cyclone
 # DDS and its dependencies (7 ms against 20 ms for a one-step run), which counts when campaigns start

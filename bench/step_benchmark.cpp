@@ -88,8 +88,8 @@ void BM_ClosedLoopScenario(benchmark::State& state) {
   SessionConfig config;
   long cvode_steps = 0;
   for (auto _ : state) {
-    ControllerSource driver(ControllerKind::kFtsmc, set, config.step_ns);
-    const SessionResult result = hil::RunSession(set, config, profile, driver, {});
+    ControllerSource controller(ControllerKind::kFtsmc, set, config.step_ns);
+    const SessionResult result = hil::RunSession(set, config, profile, controller, {});
     cvode_steps = result.solver.steps;
     if (result.solver_failed) state.SkipWithError("solver failure");
   }

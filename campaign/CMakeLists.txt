@@ -6,3 +6,5 @@ add_library(hehpa::campaign ALIAS hehpa_campaign)
 target_include_directories(hehpa_campaign PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                           PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(hehpa_campaign PUBLIC hehpa::hil)
+hehpa_cold_code(hehpa_campaign)
+hehpa_unity(hehpa_campaign)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Warnings and sanitizers for every target of the project, through one interface target.
 add_library(hehpa_build_options INTERFACE)
 add_library(hehpa::build_options ALIAS hehpa_build_options)
@@ -32,3 +33,26 @@ if(HEHPA_TSAN)
   target_compile_options(hehpa_build_options INTERFACE ${_hehpa_tsan})
   target_link_options(hehpa_build_options INTERFACE ${_hehpa_tsan})
 endif()
+
+# hehpa_cold_code(<target>): code off the simulation's hot path (command lines, reports, test bodies),
+# built at -O1 in a Release build: the header-only libraries it uses (CLI11, nlohmann/json, GoogleTest)
+# compile in about half the time, and nothing it does is measured. The libraries that step the plant
+# keep the build type's optimization.
+function(hehpa_cold_code target)
+  target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
+endfunction()
+# hehpa_cold_sources(<file>...): the same for single files of a library: set-up code that reads JSON
+# or YAML (parameter and scenario files, the bus schema) and writes reports. Call it in the
+# CMakeLists.txt that adds the files. The golden test proves the outputs do not change with it.
+function(hehpa_cold_sources)
+  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Release>:-O1>")
+endfunction()
+
+
+# hehpa_unity(<target>): the target's files compiled in batches as single translation units, so the
+# header-only libraries they share (CLI11, nlohmann/json, Eigen through the plant's state) are parsed
+# and instantiated once per batch instead of once per file: the modules above the emulator are many
+# small files over the same heavy headers.
+function(hehpa_unity target)
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 16)
+endfunction()

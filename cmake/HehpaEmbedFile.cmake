@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # hehpa_embed_file(<output.cpp> <input file> <C++ function name> NAMESPACE <ns>)
 # Generates a translation unit defining `std::string_view <ns>::<name>()` that returns the file's
 # bytes, so the binaries carry their data (reference parameters, bus schema, plot scripts) and need

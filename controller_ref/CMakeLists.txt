@@ -7,5 +7,6 @@ hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
 add_library(hehpa_controller_ref src/sliding_mode.cpp src/reference_controller.cpp src/parameters.cpp
                                  "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")
 add_library(hehpa::controller_ref ALIAS hehpa_controller_ref)
+hehpa_cold_sources(src/parameters.cpp)
 target_include_directories(hehpa_controller_ref PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(hehpa_controller_ref PUBLIC hehpa::emulator PRIVATE nlohmann_json::nlohmann_json)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # hehpa_emulator: the pure plant model, its parameters, the CVODE integrator and the fixed-step runtime.
 hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
                  "${PROJECT_SOURCE_DIR}/params/hehpa_reference.json" ReferenceParametersJson
@@ -17,6 +18,7 @@ add_library(hehpa_emulator
   src/fast_serial_vector.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")
 add_library(hehpa::emulator ALIAS hehpa_emulator)
+hehpa_cold_sources(src/parameters.cpp src/parameter_schema.cpp)
 target_include_directories(hehpa_emulator PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                           PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 # SUNDIALS' static archives, so hehpa-emu can be one static executable. Debian's

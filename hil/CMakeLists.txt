@@ -15,6 +15,8 @@ add_library(hehpa_hil
   src/bus_fault_gate.cpp
   src/output_files.cpp)
 add_library(hehpa::hil ALIAS hehpa_hil)
+hehpa_cold_sources(src/parameter_set.cpp src/run_summary.cpp src/output_files.cpp)
+hehpa_unity(hehpa_hil)
 target_include_directories(hehpa_hil PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 find_package(Threads REQUIRED)
 target_link_libraries(hehpa_hil PUBLIC hehpa::controller_ref hehpa::profiles hehpa::io_bridge hehpa::fault_injection

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # hehpa_io_bridge: the bus contract (bus_schema.json, compiled in), codecs, the DBC and IDL generators,
 # the HEHPA protocol endpoints, the CAN transports (SocketCAN, in-memory loopback, candump logging) and
 # the DDS transport (Cyclone DDS, C types from hehpa.idl by idlc).
@@ -24,6 +25,7 @@ add_library(hehpa_io_bridge
   "${CMAKE_CURRENT_BINARY_DIR}/bus_schema_json.cpp"
   "${CMAKE_CURRENT_BINARY_DIR}/dds_loopback_config.cpp")
 add_library(hehpa::io_bridge ALIAS hehpa_io_bridge)
+hehpa_cold_sources(src/bus_schema.cpp src/dbc.cpp src/idl.cpp src/bus_load.cpp src/dds_options.cpp)
 target_include_directories(hehpa_io_bridge PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(hehpa_io_bridge PUBLIC hehpa::emulator)
 

@@ -8,6 +8,7 @@ hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
 add_library(hehpa_profiles src/profiles.cpp src/csv_table.cpp src/parameters.cpp
                            "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")
 add_library(hehpa::profiles ALIAS hehpa_profiles)
+hehpa_cold_sources(src/parameters.cpp src/csv_table.cpp)
 target_include_directories(hehpa_profiles PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                           PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(hehpa_profiles PUBLIC hehpa::emulator)

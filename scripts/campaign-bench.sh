@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The campaign benchmark: 1000 runs of 0.1 s on the machine's cores (2 in CI), wall time and runs
 # per second. Usage: scripts/campaign-bench.sh [BUILD_DIR] [JOBS]
 set -euo pipefail

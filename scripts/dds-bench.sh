@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Benchmark: the DDS round trip from the controller's side, the time from writing a ValveCommand
 # sample (and its Tick) to taking the plant's next Sensors_ sample, over a lockstep run of hehpa-emu
 # and hehpa-ctrl; and beside it, in the same run, the same network namespace and the same Cyclone

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Runs the tests labelled "dds" (Cyclone DDS participants) inside a private network namespace whose
 # only interface is lo, so no discovery traffic can reach a real network; the tests also use the
 # loopback-only Cyclone configuration. Where namespaces cannot be made (no root), the loopback

@@ -1,16 +1,14 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Builds the libFuzzer targets with clang, ASan and UBSan into build/fuzz and runs each for a bounded
 # time (FUZZ_SECONDS, default 30). A crash, leak or sanitizer finding fails the script.
 # Usage: scripts/fuzz.sh [seconds]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-${FUZZ_SECONDS:-30}}
-CC=clang CXX=clang++ cmake -S "$root" -B "$root/build/fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
-  -DHEHPA_FUZZ=ON -DHEHPA_SANITIZE=ON -DHEHPA_WERROR=ON -DHEHPA_BUILD_TESTS=OFF -DHEHPA_BUILD_BENCHMARKS=OFF \
-  -DHEHPA_STATIC_CLI=OFF >/dev/null
+(cd "$root" && cmake --preset fuzz >/dev/null)
 fuzzers=(can_frame_fuzzer schema_fuzzer scenario_fuzzer)
-cmake --build "$root/build/fuzz" -j "$(nproc)" --target "${fuzzers[@]}"
+(cd "$root" && cmake --build --preset fuzz -j "$(nproc)" --target "${fuzzers[@]}")
 for fuzzer in "${fuzzers[@]}"; do
   corpus="$root/build/fuzz/corpus/$fuzzer"
   mkdir -p "$corpus"

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs the Debian packages HEHPA-HIL needs to build, test and plot. Idempotent: it checks each
 # package first and prints nothing when everything is already installed.
 set -euo pipefail

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # A fault campaign on a Slurm cluster: one job-array task per shard, then one job that merges them.
 #
 #   scripts/slurm-campaign.sh SPEC.yaml OUT_DIR [SHARDS] [CPUS_PER_SHARD]

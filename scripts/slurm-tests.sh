@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # A campaign through a real Slurm: starts a private single-node cluster (munged, slurmctld, slurmd
 # from Debian's slurm-wlm and munge, with their own key, sockets, ports and state under a temporary
 # folder; nothing of the machine's own configuration is used), submits a small campaign with

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Sets up, builds, and runs the whole test suite: the release build (and its SocketCAN tests on vcan0,
 # in User Mode Linux where this kernel has no CAN, its DDS tests in a private network namespace, and a
 # campaign through a private single-node Slurm),
@@ -10,7 +11,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 
 echo "== release build and tests"
 "$root/scripts/build.sh" release
-ctest --test-dir "$root/build/release" --output-on-failure -j "$(nproc)" -LE "vcan|dds"
+(cd "$root" && ctest --preset unit)
 
 echo "== SocketCAN tests on vcan0"
 "$root/scripts/vcan-tests.sh" "$root/build/release"
@@ -24,7 +25,7 @@ echo "== a campaign through Slurm (a private single-node cluster)"
 echo "== ASan + UBSan build and tests"
 "$root/scripts/build.sh" asan
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-ctest --test-dir "$root/build/asan" --output-on-failure -j "$(nproc)" -LE "vcan|dds"
+(cd "$root" && ctest --preset unit-asan)
 "$root/scripts/dds-tests.sh" "$root/build/asan"
 unset ASAN_OPTIONS UBSAN_OPTIONS
 

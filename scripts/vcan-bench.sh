@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Benchmark: vcan round trip from the controller's side, the time from sending a ValveCommand (and its
 # Tick) to handling the plant's next sensor frame, over a lockstep run of hehpa-emu and hehpa-ctrl.
 # Natively where this kernel has vcan, otherwise inside User Mode Linux (the output says which).

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Runs the tests labelled "vcan" on a real kernel CAN stack: natively where this kernel can create
 # vcan0, otherwise inside User Mode Linux (Debian's user-mode-linux), which boots a CAN-capable kernel
 # as a process with this machine's files as its root.

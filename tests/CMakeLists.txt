@@ -1,8 +1,10 @@
+# SPDX-License-Identifier: Apache-2.0
 # GoogleTest suites, one executable per area; ctest runs each test case as its own process.
 include(GoogleTest)
 
 add_library(hehpa_test_support STATIC test_support.cpp)
 target_link_libraries(hehpa_test_support PUBLIC GTest::gtest GTest::gmock hehpa::build_options)
+hehpa_cold_code(hehpa_test_support)
 target_compile_definitions(hehpa_test_support PUBLIC
   HEHPA_EMU_PATH="$<TARGET_FILE:hehpa-emu>"
   HEHPA_CTRL_PATH="$<TARGET_FILE:hehpa-ctrl>"
@@ -13,6 +15,7 @@ function(hehpa_add_test name)
   cmake_parse_arguments(TEST "" "" "LABELS;SOURCES" ${ARGN})
   add_executable(${name} ${name}.cpp ${TEST_SOURCES})
   target_link_libraries(${name} PRIVATE hehpa_test_support GTest::gmock_main ${TEST_UNPARSED_ARGUMENTS})
+  hehpa_cold_code(${name})
   add_dependencies(${name} hehpa-emu hehpa-emu-dds hehpa-ctrl)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${TEST_LABELS}")
 endfunction()

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The asynchronous trace sink delivers every row, in order, from another thread.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The bus fault gate on its own: what each rule does to a stream of messages, only inside its window.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fault campaigns: spec expansion and validation, and the runner's promises: every run once, whole
 // lines after a kill -9, --resume without loss or repeat, shards that add up to the whole campaign,
 // a crashing run recorded as failed.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hehpa-emu as a user runs it: outputs, exit codes, determinism, replay.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The bus codecs: CRC, bit layout, scaling, saturation, NaN, and every receive-side rejection.
 #include <gtest/gtest.h>
 

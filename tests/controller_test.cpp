@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The reference controller: closed-loop facts against the plant, and the pure step function.
 #include <gtest/gtest.h>
 
@@ -33,8 +34,8 @@ ClosedLoopRun RunClosedLoop(ControllerKind kind, const AccelerationProfile& prof
   SessionConfig config;
   config.duration_s = set.scenario.t_end;
   config.disturbance = disturbance;
-  ControllerSource driver(kind, set, config.step_ns);
-  run.result = RunSession(set, config, profile, driver, {&run.rows, &run.metrics});
+  ControllerSource controller(kind, set, config.step_ns);
+  run.result = RunSession(set, config, profile, controller, {&run.rows, &run.metrics});
   EXPECT_FALSE(run.result.solver_failed);
   return run;
 }

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The shipped DBC says what the bus schema says.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hehpa-emu and hehpa-ctrl as two processes on DDS (label "dds": a private network namespace or
 // the loopback-only configuration): the lockstep proof, real time, a hung controller seen through
 // liveliness, and configuration errors that name what is wrong.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The HEHPA protocol on DDS (Cyclone, loopback-only configuration; scripts/dds-tests.sh runs this in
 // a private network namespace): the transport-independent cases of link_cases.cpp, then what is
 // DDS's own: discovery and names as other DDS and ROS 2 tools see them, each QoS behaviour (a missed
@@ -242,11 +243,11 @@ TEST(DdsTest, AnIncompatibleDeadlineIsNamedWhenNoControllerCanStart) {
   PlantBusNodeOptions options;
   options.mode = io_bridge::RunMode::kRealtime;
   options.start_timeout_s = 1.5;
-  PlantBusNode driver(plant, options);
+  PlantBusNode node(plant, options);
   std::string message;
   RunContext context;
   try {
-    driver.BeforeRun(context);
+    node.BeforeRun(context);
   } catch (const BusPeerError& e) {
     message = e.what();
   }
@@ -306,9 +307,9 @@ TEST(DdsTest, ControllerOnCanWhileDdsMonitorsEverySample) {
   ControllerNodeResult node;
   std::thread controller(
       [&] { node = RunControllerNode(controller_link, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10}); });
-  PlantBusNode driver(links, Lockstep());
+  PlantBusNode plant(links, Lockstep());
   Rows rows;
-  RunSession(set, config, profile, driver, {&rows});
+  RunSession(set, config, profile, plant, {&rows});
   controller.join();
   monitoring.join();
 

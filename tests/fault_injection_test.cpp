@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Faults: each kind moves the run the way the physics says, only inside its window; scenarios are
 // validated on load and reproducible from their seed.
 #include <gtest/gtest.h>
@@ -40,8 +41,8 @@ FaultRun RunWithFaults(const std::string& yaml, const ParameterSet& set = Refere
   std::optional<ScenarioBinding> faults;
   if (scenario) config.faults = &faults.emplace(*scenario, set, config.step_ns);
   const SinusoidProfile profile(set.scenario);
-  ControllerSource driver(ControllerKind::kFtsmc, set, config.step_ns);
-  run.result = RunSession(set, config, profile, driver, {&run.rows});
+  ControllerSource controller(ControllerKind::kFtsmc, set, config.step_ns);
+  run.result = RunSession(set, config, profile, controller, {&run.rows});
   EXPECT_FALSE(run.result.solver_failed);
   return run;
 }

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The shipped IDL and ROS 2 message files say what the bus schema says; DDS names as documented.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The CVODE integrator and the fixed-step runtime: accuracy against an independent tight solution,
 // exact step landing, stiff corners, discontinuities, and failure reporting.
 #include <gtest/gtest.h>
@@ -32,10 +33,10 @@ struct Recorder final : TraceSink {
 Recorder RecordClosedLoopRun(const ParameterSet& set) {
   SessionConfig config;
   config.duration_s = set.scenario.t_end;
-  ControllerSource driver(ControllerKind::kFtsmc, set, config.step_ns);
+  ControllerSource controller(ControllerKind::kFtsmc, set, config.step_ns);
   SinusoidProfile profile(set.scenario);
   Recorder recorder;
-  const SessionResult result = RunSession(set, config, profile, driver, {&recorder});
+  const SessionResult result = RunSession(set, config, profile, controller, {&recorder});
   EXPECT_FALSE(result.solver_failed);
   return recorder;
 }
@@ -242,9 +243,9 @@ TEST(IntegratorTest, SessionKeepsEveryRowUpToASolverFailure) {
   const ParameterSet set = ReferenceParameters();
   SessionConfig config;
   SinusoidProfile profile(set.scenario);
-  FailingSource driver;
+  FailingSource source;
   Recorder recorder;
-  const SessionResult result = RunSession(set, config, profile, driver, {&recorder});
+  const SessionResult result = RunSession(set, config, profile, source, {&recorder});
   EXPECT_TRUE(result.solver_failed);
   EXPECT_EQ(result.rows, 51);  // t = 0 .. 5.0 ms; the row of 5.0 ms holds the input that failed
   EXPECT_EQ(recorder.t.size(), 51u);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "link_cases.h"
 
 #include <map>
@@ -187,16 +188,16 @@ TEST_P(LinkProtocolTest, LockstepIsIdenticalToSimWithBusQuantization) {
   ControllerNodeResult node;
   std::thread controller(
       [&] { node = RunControllerNode(*links.controller, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10}); });
-  PlantBusNode driver(*links.plant, Lockstep());
+  PlantBusNode plant(*links.plant, Lockstep());
   Rows actual;
-  const SessionResult result = RunSession(set, config, profile, driver, {&actual});
+  const SessionResult result = RunSession(set, config, profile, plant, {&actual});
   controller.join();
 
   EXPECT_TRUE(result.stop_reason.empty()) << result.stop_reason;
   EXPECT_TRUE(node.plant_stopped) << node.error;
   EXPECT_EQ(node.incomplete_samples, 0u);
-  EXPECT_EQ(driver.rejections().total(), 0u);
-  EXPECT_EQ(driver.watchdog_trips(), 0u);
+  EXPECT_EQ(plant.rejections().total(), 0u);
+  EXPECT_EQ(plant.watchdog_trips(), 0u);
   ASSERT_EQ(actual.rows.size(), expected.rows.size());
   for (std::size_t k = 0; k < actual.rows.size(); ++k) {
     ASSERT_EQ(actual.rows[k].x, expected.rows[k].x) << "state differs at row " << k;
@@ -254,9 +255,9 @@ TEST_P(LinkProtocolTest, NoStartWithinTheTimeoutIsABusPeerError) {
   LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);  // a controller that never answers
   PlantBusNodeOptions options = Lockstep();
   options.start_timeout_s = 0.3;
-  PlantBusNode driver(*links.plant, options);
+  PlantBusNode node(*links.plant, options);
   RunContext context;
-  EXPECT_THROW(driver.BeforeRun(context), BusPeerError);
+  EXPECT_THROW(node.BeforeRun(context), BusPeerError);
 }
 
 TEST_P(LinkProtocolTest, RealtimeWatchdogTripsWhenTheControllerFallsSilent) {

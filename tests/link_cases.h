@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The protocol's behaviour, written once against the PlantLink / ControllerLink ports and run over
 // every transport: protocol_test instantiates it on the in-memory CAN bus, dds_test on DDS. Same

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Parameter schema, files and overrides: every rejection names the key (or file) and the value.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

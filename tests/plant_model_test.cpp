@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Physical facts of the plant model (docs/model.md section 1), and its analytic Jacobian.
 #include <numbers>
 #include <gtest/gtest.h>

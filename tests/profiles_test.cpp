@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Reference profiles (exact integrals), the disturbance, and the CSV loaders' validation.
 #include <gtest/gtest.h>
 

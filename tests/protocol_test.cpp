@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The HEHPA protocol over an in-memory CAN bus: the transport-independent cases of link_cases.cpp
 // (lockstep identical to sim --bus-quantization, the watchdog, resets, stop, start timeout) on CAN
 // frames, and what is CAN's own: frames with a broken CRC are rejected and never applied.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Virtual sensors: ideal by default, and each effect (period, noise, range, quantization, latency).
 #include <gtest/gtest.h>
 

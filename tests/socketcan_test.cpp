@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SocketCAN on a real kernel CAN stack (vcan0). Label "vcan": scripts/vcan-tests.sh runs these where
 // vcan0 exists (natively, or inside User Mode Linux); without vcan0 they fail, they never skip.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The emulator and the reference controller as two processes on vcan0 (label "vcan"): the lockstep
 // proof, the candump log and its replay, real time, and frames from outside the protocol.
 #include <gtest/gtest.h>

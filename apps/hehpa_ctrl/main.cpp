@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hehpa-ctrl: the reference controller as a separate process on the bus (see README.md).
 #include "hehpa/apps/cli.h"
 #include "hehpa/io_bridge/dds_links.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // hehpa-emu: the HEHPA plant emulator's command line (see README.md, "Command-line reference").
 // Built twice: hehpa-emu (static, no DDS) and hehpa-emu-dds (with the DDS transport).
 #include "hehpa/apps/cli.h"

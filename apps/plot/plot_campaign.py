@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Plots of a HEHPA fault campaign's report.
 
 Usage: python3 plot_campaign.py OUT_DIR RESULTS.jsonl X_AXIS Y_AXIS [LABEL=TRACE.csv ...]

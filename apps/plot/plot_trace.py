@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Plots HEHPA traces like the paper's Figs. 4-14.
 
 Usage: python3 plot_trace.py OUT_DIR LABEL=TRACE.csv [LABEL=TRACE.csv ...]

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "hehpa/controller_ref/sliding_mode.h"
 
 #include <algorithm>

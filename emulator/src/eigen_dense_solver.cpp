@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "eigen_dense_solver.h"
 
 #include <new>

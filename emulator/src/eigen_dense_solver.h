@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A SUNMatrix and a direct SUNLinearSolver for the plant's fixed 8x8 Newton system, backed by Eigen's
 // fixed-size matrix and partial-pivoting LU. Debian's SUNDIALS is built without optimisation: its

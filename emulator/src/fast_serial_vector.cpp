@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "fast_serial_vector.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A SUNDIALS serial N_Vector whose arithmetic runs in this project's optimised code. Debian's
 // libsundials 6.4 is compiled without optimisation (-O0: every loop goes through the stack), so its

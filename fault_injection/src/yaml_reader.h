@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Reading YAML maps key by key with the checks scenario and campaign files share: every key known,
 // every value of the right type, unit and range, errors naming the file, the item, the line, the key

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "hehpa/io_bridge/dds_options.h"
 
 #include <cctype>

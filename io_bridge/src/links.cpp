@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "hehpa/io_bridge/links.h"
 
 namespace hehpa::io_bridge {

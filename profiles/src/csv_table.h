@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A minimal CSV reader for numeric tables with a `name[unit]` header: selects columns by header cell,
 // parses every selected cell as a finite number, and names file, line, column and value on error.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # libFuzzer targets (clang only; scripts/fuzz.sh builds them with ASan + UBSan and runs each for a
 # bounded time). The libraries they link are instrumented for coverage by HEHPA_FUZZ.
 function(hehpa_add_fuzzer name)

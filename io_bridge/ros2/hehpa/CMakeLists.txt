@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ROS 2 interface package for the HEHPA-HIL topics (not part of the emulator's build; see package.xml).
 cmake_minimum_required(VERSION 3.8)
 project(hehpa)

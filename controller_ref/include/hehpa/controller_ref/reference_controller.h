@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The paper's multiphase controller (section III) as docs/model.md section 2 reads it, and the
 // conventional SMC baseline it is compared with. Sampled at T_s with zero-order hold on the valves:

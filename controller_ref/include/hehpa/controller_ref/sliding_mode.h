@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Building blocks of the paper's controller, as docs/model.md section 2 reads them. Each is a
 // pure function of its arguments.

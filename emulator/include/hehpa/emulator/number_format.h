@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Shortest text that reads back as the same double (std::to_chars): used in error messages, traces
 // and reports, so a value quoted anywhere is the value computed. And its reading back, for parameter,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // SUNDIALS CVODE (BDF, Newton, dense direct linear solver, analytic Jacobian, per-state absolute
 // tolerances) integrating the plant model from one I/O step boundary to the next. The solver is

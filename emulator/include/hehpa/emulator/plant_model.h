@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // HEHPA plant model: pneumatic cylinder with external mass, hydraulic brake, proportional servo valve
 // and pressure-control valve. The equations are those of docs/model.md section 1 (the one

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Seeded randomness that gives the same numbers on every platform (the standard leaves the
 // algorithms of its distributions open): streams split from one seed, 53-bit uniforms from

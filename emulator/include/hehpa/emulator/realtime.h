@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Wall-clock pacing of the fixed-step runtime: each step starts at its absolute deadline on
 // CLOCK_MONOTONIC (clock_nanosleep with TIMER_ABSTIME, so lateness does not accumulate), and the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The rig's sensors between the plant's true state and what a controller reads. Per channel, in this
 // order: sampled every `period_steps` I/O steps (held in between), Gaussian noise added (seeded, one

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Plain data that crosses the boundary between the plant and whatever drives it (the in-process
 // reference controller, a transport, a controller box on the bus). SI units.

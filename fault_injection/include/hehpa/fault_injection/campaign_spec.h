@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A fault campaign: one base run (profile, controller, parameters, scenario) and the axes it varies,
 // crossed on a grid or sampled at random from a seed, with the acceptance criteria every run is

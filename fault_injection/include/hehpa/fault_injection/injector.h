@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Applies a scenario to one run, at step boundaries, from around the plant runtime: the plant model
 // stays pure, and the injector only uses the runtime's seams (parameters, forces, reinitialization)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A fault scenario: timed faults on the plant, its sensors and its bus, and one seed for everything
 // random in them. Loaded from YAML and validated like the parameters: an unknown key, a wrong type,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Runs a TraceSink on a thread of its own, so formatting and writing the trace stays out of the
 // real-time loop: Append copies the row into a single-producer single-consumer ring (no lock, no

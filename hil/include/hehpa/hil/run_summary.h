@@ -56,7 +56,7 @@ std::string RunStatus(const SessionResult& result);
 
 /// summary.json: run description, tracking errors and settling times, disturbance recovery, solver
 /// statistics and wall time (status "ok" or "solver_failure" with the failure's flag, time and step;
-/// "overrun" when a real-time run halted at a missed deadline, "stopped" when the driver ended it),
+/// "overrun" when a real-time run halted at a missed deadline, "stopped" when the valve source ended it),
 /// real-time statistics and the run's events.
 nlohmann::ordered_json SummarizeRun(const RunDescription& run, const ParameterSet& parameters,
                                     const MetricsRecorder& metrics, const SessionResult& result);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Bus load of the schema's messages at their cycle times, with worst-case bit stuffing
 // (ISO 11898-1:2015 frame formats, 11-bit identifiers).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The bus contract (io_bridge/bus_schema.json, compiled in): every message between the plant and a
 // controller, with each signal's layout and scaling. The codecs, the DBC and the DDS types all follow

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The narrow CAN port every transport implements (SocketCAN here; an in-memory bus for tests), in the
 // style of Vector SIL Kit's CAN controller: Start, Send, AddFrameHandler, and Poll to receive.

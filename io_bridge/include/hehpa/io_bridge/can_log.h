@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A CanController that writes every frame sent and received through it in `candump -L` format:
 // "(seconds.microseconds) interface id#data" (id##flags+data for CAN FD), replayable with canplayer.

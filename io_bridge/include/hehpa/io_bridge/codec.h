@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Signal and frame codecs that follow the bus schema: bit layout, scaling, E2E protection (CRC-8 SAE
 // J1850 over the data id and payload, 4-bit alive counter), and the receiver's checks.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The bus contract as a DBC file for CANdb++, CANalyzer, SavvyCAN, cantools and the like:
 // io_bridge/hehpa.dbc is GenerateDbc(BusSchema::Builtin()) (`hehpa-emu dbc > io_bridge/hehpa.dbc`).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The HEHPA protocol on DDS topics (Cyclone DDS, C API), behind the PlantLink and ControllerLink
 // ports that the CAN transport also implements. Types: io_bridge/hehpa.idl through idlc.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What a program needs to know about the DDS transport without linking Cyclone DDS: its options, its
 // names, and where the transport is registered. hehpa-emu is a static executable without DDS (Cyclone

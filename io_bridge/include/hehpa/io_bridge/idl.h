@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The bus contract as IDL for DDS (io_bridge/hehpa.idl = GenerateIdl(BusSchema::Builtin()), printed by
 // `hehpa-emu idl`; idlc compiles it to the C types the DDS transport uses). One struct per message,

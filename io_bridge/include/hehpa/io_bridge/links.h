@@ -1,7 +1,8 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The two ends of the plant-controller protocol as narrow ports, whatever carries them: CAN frames
 // (CanPlantLink, CanControllerLink over any CanController) or DDS samples (dds_links.h). The plant's
-// bus driver and the controller node are written against these, so every transport gets the same
+// bus node and the controller node (hil/) are written against these, so every transport gets the same
 // lockstep, real time, watchdog and rejection rules.
 
 #include <chrono>
@@ -51,7 +52,7 @@ class PlantLink {
   virtual const RejectionCounts& rejections() const = 0;
   virtual LinkCounters counters() const = 0;
   /// Bus faults of a scenario on this link's samples (DDS); a CAN link gets them from a faulty
-  /// CanController instead (WithBusFaults), at the frame level. The gate must outlive the link.
+  /// CanController instead (WithMessageGate), at the frame level. The gate must outlive the link.
   virtual void SetFaultGate(MessageGate* /*gate*/) {}
 };
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The HEHPA protocol over any CanController, both ends of it:
 //   plant -> controller: the sensor messages of step k, then Status(step = k) closing the sample;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // SocketCAN transport: a raw CAN socket bound to an interface by name (vcan0 in CI, can0 on a bench),
 // in the way can-utils does it: every system call checked with errno reported, reads checked against

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Acceleration reference profiles, the composite disturbance, and recorded valve inputs (spec
 // section 3). Each reference profile gives a_T and its exact integrals v_T, x_T from (v0, x0).
