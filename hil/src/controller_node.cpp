@@ -9,10 +9,14 @@
 #include "hehpa/emulator/step_clock.h"
 
 namespace hehpa::hil {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+}  // namespace
 
 ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const ParameterSet& parameters,
                                        const profiles::AccelerationProfile& profile, const ControllerNodeOptions& options) {
-  using Clock = std::chrono::steady_clock;
   const std::int64_t steps_per_sample =
       emulator::StepsPerPeriod(parameters.controller.T_s, options.step_ns, "controller.T_s");
   controller_ref::ReferenceController controller(options.kind, parameters.controller, parameters.plant);
