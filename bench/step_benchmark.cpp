@@ -70,7 +70,8 @@ BENCHMARK(BM_ControllerStep);
 // One 100 us I/O step of the plant alone with a changing input (one CVODE restart each), open loop.
 void BM_IntegratorStep(benchmark::State& state) {
   const hil::ParameterSet set = hil::ReferenceParameters();
-  emulator::PlantRuntime runtime(set.plant, set.solver, 100'000, emulator::InitialState(set.plant, profiles::InitialConditionsOf(set.scenario)));
+  emulator::PlantRuntime runtime(set.plant, set.solver, 100'000,
+                                 emulator::InitialState(set.plant, profiles::InitialConditionsOf(set.scenario)));
   std::int64_t k = 0;
   for (auto _ : state) {
     runtime.SetValveInputs({0.5 * ((k++ % 40) < 20 ? 1 : -1) + 1e-3 * static_cast<double>(k % 7), 5.0});
@@ -93,9 +94,9 @@ void BM_ClosedLoopScenario(benchmark::State& state) {
     cvode_steps = result.solver.steps;
     if (result.solver_failed) state.SkipWithError("solver failure");
   }
-  state.counters["closed_loop_step_us"] = benchmark::Counter(
-      1000.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate | benchmark::Counter::kInvert,
-      benchmark::Counter::kIs1000);
+  state.counters["closed_loop_step_us"] =
+      benchmark::Counter(1000.0 * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert, benchmark::Counter::kIs1000);
   state.counters["cvode_steps_per_io_step"] = static_cast<double>(cvode_steps) / 1000.0;
   state.SetLabel("per closed_loop_step_us: 1000 steps of 100 us");
 }

@@ -35,8 +35,9 @@ struct Stream {
   explicit Stream(std::vector<BusFaultRule> rules) : gate(std::move(rules), 7, 100'000) {}
   void Step(std::int64_t k, MessageClass kind = MessageClass::kSensors) {
     gate.BeginStep(k);
-    gate.Submit(kind, [this, k] { arrived.push_back(std::to_string(k)); },
-                [this, k] { arrived.push_back(std::to_string(k) + "c"); });
+    gate.Submit(
+        kind, [this, k] { arrived.push_back(std::to_string(k)); },
+        [this, k] { arrived.push_back(std::to_string(k) + "c"); });
   }
   std::map<std::string, std::uint64_t> Counters() const {
     std::map<std::string, std::uint64_t> m;

@@ -52,7 +52,8 @@ std::string ErrorOf(const std::string& yaml) {
 }
 
 TEST(CampaignSpecTest, GridCrossesTheAxesLastFastest) {
-  const fault_injection::CampaignSpec spec = fault_injection::ParseCampaignSpec(kGridSpec, "c.yaml", "", CheckParameterOverrides);
+  const fault_injection::CampaignSpec spec =
+      fault_injection::ParseCampaignSpec(kGridSpec, "c.yaml", "", CheckParameterOverrides);
   ASSERT_EQ(fault_injection::RunCount(spec), 18);
   const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, 7);
   // Index 7: mu_d digit 7 / 6 = 1, ramp digit (7 / 2) % 3 = 0, controller 7 % 2 = 1.
@@ -77,7 +78,8 @@ vary:
     - {path: "faults[0].amplitude", range: [100 N, 500 N]}
     - {path: seed, values: [1, 2, 3]}
 )";
-  const fault_injection::CampaignSpec a = fault_injection::ParseCampaignSpec(yaml, "a", ""), b = fault_injection::ParseCampaignSpec(yaml, "b", "");
+  const fault_injection::CampaignSpec a = fault_injection::ParseCampaignSpec(yaml, "a", ""),
+                                      b = fault_injection::ParseCampaignSpec(yaml, "b", "");
   EXPECT_EQ(fault_injection::RunCount(a), 50);
   for (std::int64_t i = 0; i < 50; ++i) {
     const auto ra = fault_injection::MaterializeRun(a, i), rb = fault_injection::MaterializeRun(b, i);
@@ -96,11 +98,15 @@ TEST(CampaignSpecTest, RejectsBadSpecsNamingTheKeyAndValue) {
   EXPECT_THAT(ErrorOf("faults: [{kind: pad_wear, shape: step, mu_d: 0.3}]\nvary:\n  axes:\n"
                       "    - {path: \"faults[0].mu_d\", values: [0.2, 9]}\n"),
               HasSubstr("'mu_d' = 9 is out of range [0, 2]"));
-  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: weather, values: [rain]}\n"), HasSubstr("'path' = 'weather' is not one of"));
-  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: controller, values: [pid]}\n"), HasSubstr("controller = 'pid' is not one of"));
-  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: set.plant.m_P, values: [-1]}\n"), HasSubstr("'plant.m_P' = -1 is out of range"));
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: weather, values: [rain]}\n"),
+              HasSubstr("'path' = 'weather' is not one of"));
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: controller, values: [pid]}\n"),
+              HasSubstr("controller = 'pid' is not one of"));
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: set.plant.m_P, values: [-1]}\n"),
+              HasSubstr("'plant.m_P' = -1 is out of range"));
   EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: seed, range: [1, 5]}\n"), HasSubstr("needs 'steps'"));
-  EXPECT_THAT(ErrorOf("vary:\n  mode: random\n  axes:\n    - {path: seed, values: [1]}\n"), HasSubstr("needs 'samples'"));
+  EXPECT_THAT(ErrorOf("vary:\n  mode: random\n  axes:\n    - {path: seed, values: [1]}\n"),
+              HasSubstr("needs 'samples'"));
   EXPECT_THAT(ErrorOf("acceptance:\n  a_error_max: 3 bar\n"), HasSubstr("unit 'bar' does not measure m/s^2"));
   EXPECT_THAT(ErrorOf("scenario: /nonexistent.yaml\n"), HasSubstr("'/nonexistent.yaml': cannot be read"));
   EXPECT_THROW(fault_injection::ParseShard("3/3"), ConfigError);
@@ -149,7 +155,8 @@ TEST_F(CampaignCliTest, EveryRunOnceWithAReportThatReplaysTheFailures) {
   EXPECT_THAT(testing::ReadFile(dir_ / "all/report.html"), HasSubstr("--replay 0"));
 
   // The replay of run 0 reproduces its figures exactly.
-  const auto replay = testing::RunHehpaEmu({"campaign", spec_, "--replay", "0", "--out", dir_ / "replay", "--no-plots"});
+  const auto replay =
+      testing::RunHehpaEmu({"campaign", spec_, "--replay", "0", "--out", dir_ / "replay", "--no-plots"});
   ASSERT_EQ(replay.exit_code, 6) << replay.err;
   json replayed = json::parse(testing::ReadFile(dir_ / "replay/result.json"));
   replayed.erase("wall_ms");
@@ -162,8 +169,8 @@ TEST_F(CampaignCliTest, ShardsAddUpToTheWholeCampaignRunForRun) {
   std::vector<std::string> merge = {"merge", "--out", dir_ / "merged", "--no-plots"};
   for (int i = 0; i < 3; ++i) {
     const std::string out = dir_ / ("shard" + std::to_string(i));
-    const auto r = testing::RunHehpaEmu({"campaign", spec_, "--shard", std::to_string(i) + "/3", "-j", "1", "--out", out,
-                                         "--no-plots"});
+    const auto r = testing::RunHehpaEmu(
+        {"campaign", spec_, "--shard", std::to_string(i) + "/3", "-j", "1", "--out", out, "--no-plots"});
     ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 6) << r.err;
     EXPECT_EQ(ResultsByRun(out).size(), 6u);
     merge.push_back(out);

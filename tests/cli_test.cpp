@@ -166,8 +166,15 @@ TEST(CliTest, BenchJsonReportsStepPercentiles) {
 
 TEST(CliTest, NoisySensorsAreDeterministicToo) {
   TempDir dir;
-  const std::vector<std::string> noisy = {"sim", "--set", "sensors.x_P_noise=1e-6", "--set", "sensors.p_B_noise=2000",
-                                          "--set", "sensors.p_B_quantum=500", "--set", "sensors.a_P_latency_steps=2"};
+  const std::vector<std::string> noisy = {"sim",
+                                          "--set",
+                                          "sensors.x_P_noise=1e-6",
+                                          "--set",
+                                          "sensors.p_B_noise=2000",
+                                          "--set",
+                                          "sensors.p_B_quantum=500",
+                                          "--set",
+                                          "sensors.a_P_latency_steps=2"};
   auto a = noisy, b = noisy;
   a.insert(a.end(), {"--out", dir / "a"});
   b.insert(b.end(), {"--out", dir / "b"});

@@ -103,10 +103,10 @@ TEST(CodecTest, ValidatorAcceptsAValidSequenceAndRejectsEachFault) {
 
   const CanFrame next = ValidFrame(sender, {{"u_s", 1}});
   EXPECT_FALSE(check(next));
-  EXPECT_EQ(check(next), RejectReason::kBadCounter);  // repeated
-  ValidFrame(sender, {{"u_s", 1}});                   // one lost on the way
+  EXPECT_EQ(check(next), RejectReason::kBadCounter);                              // repeated
+  ValidFrame(sender, {{"u_s", 1}});                                               // one lost on the way
   EXPECT_EQ(check(ValidFrame(sender, {{"u_s", 1}})), RejectReason::kBadCounter);  // skipped
-  EXPECT_FALSE(check(ValidFrame(sender, {{"u_s", 1}})));  // back in sequence after the skip
+  EXPECT_FALSE(check(ValidFrame(sender, {{"u_s", 1}})));                          // back in sequence after the skip
 
   CanFrame counter_15 = ValidFrame(other, {{"u_s", 1}});
   counter_15.data[1] |= 0x0F;
@@ -158,20 +158,29 @@ TEST(CodecTest, SchemaParserRejectsBrokenContracts) {
       EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
     }
   };
-  const std::string head = R"({"bus": {"name": "B", "nodes": ["A", "C"]}, "messages": [{"name": "M", "id": 16, "length": 8,
+  const std::string head =
+      R"({"bus": {"name": "B", "nodes": ["A", "C"]}, "messages": [{"name": "M", "id": 16, "length": 8,
     "cycle_time_us": 100, "sender": "A", "data_id": 16, "signals": [
     {"name": "E2E_CRC", "start_bit": 0, "length": 8, "byte_order": "little_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 255, "unit": ""},
     {"name": "E2E_Counter", "start_bit": 8, "length": 4, "byte_order": "little_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 14, "unit": ""})";
   const auto with = [&](const std::string& signal) { return head + "," + signal + "]}]}"; };
   EXPECT_NO_THROW(BusSchema::Parse(head + "]}]}"));
-  expect_error(with(R"({"name": "x", "start_bit": 10, "length": 8, "byte_order": "little_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 1, "unit": ""})"),
-               "overlaps");
-  expect_error(with(R"({"name": "x", "start_bit": 60, "length": 8, "byte_order": "little_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 1, "unit": ""})"),
-               "does not fit");
-  expect_error(with(R"({"name": "x", "start_bit": 12, "length": 8, "byte_order": "little_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 1000, "unit": ""})"),
-               "does not fit in 8 bits");
-  expect_error(with(R"({"name": "x", "start_bit": 12, "length": 8, "byte_order": "big_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 1, "unit": ""})"),
-               "byte_order");
+  expect_error(
+      with(
+          R"({"name": "x", "start_bit": 10, "length": 8, "byte_order": "little_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 1, "unit": ""})"),
+      "overlaps");
+  expect_error(
+      with(
+          R"({"name": "x", "start_bit": 60, "length": 8, "byte_order": "little_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 1, "unit": ""})"),
+      "does not fit");
+  expect_error(
+      with(
+          R"({"name": "x", "start_bit": 12, "length": 8, "byte_order": "little_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 1000, "unit": ""})"),
+      "does not fit in 8 bits");
+  expect_error(
+      with(
+          R"({"name": "x", "start_bit": 12, "length": 8, "byte_order": "big_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 1, "unit": ""})"),
+      "byte_order");
   expect_error("{", "not valid JSON");
 }
 

@@ -29,7 +29,7 @@ struct ClosedLoopRun {
 };
 
 ClosedLoopRun RunClosedLoop(ControllerKind kind, const AccelerationProfile& profile, bool disturbance,
-                  const ParameterSet& set = ReferenceParameters()) {
+                            const ParameterSet& set = ReferenceParameters()) {
   ClosedLoopRun run;
   SessionConfig config;
   config.duration_s = set.scenario.t_end;
@@ -113,8 +113,7 @@ PlantMeasurement MeasurementAt(const ParameterSet& set) {
 
 TEST(ControllerTest, StepIsAPureFunctionOfStateMeasurementAndReference) {
   const ParameterSet set = ReferenceParameters();
-  const ReferenceControllerDesign design =
-      DesignReferenceController(ControllerKind::kFtsmc, set.controller, set.plant);
+  const ReferenceControllerDesign design = DesignReferenceController(ControllerKind::kFtsmc, set.controller, set.plant);
   const ReferenceControllerState state;
   const PlantMeasurement y = MeasurementAt(set);
   const ReferenceSample ref = SinusoidProfile(set.scenario).At(0);

@@ -50,10 +50,10 @@ TEST(DdsCliTest, RealtimeRunWithHehpaCtrl) {
   // CI, where a process can be off the CPU for a few ms. The protocol is tested here, not the watchdog.
   TempDir dir;
   const std::vector<std::string> rate = {"--step-us", "1000", "--set", "controller.T_s=0.001"};
-  std::vector<std::string> plant = {"run",        "--dds",       "--dds-domain", Domain(1), "--mode", "realtime",
-                                    "--on-overrun", "warn",      "--spin-us",    "0",       "--duration", "0.2",
-                                    "--disturbance", "off",      "--ros2-names", "--watchdog-ms", "50",
-                                    "--out",        dir / "rt"};
+  std::vector<std::string> plant = {"run",           "--dds",        "--dds-domain",  Domain(1),   "--mode",
+                                    "realtime",      "--on-overrun", "warn",          "--spin-us", "0",
+                                    "--duration",    "0.2",          "--disturbance", "off",       "--ros2-names",
+                                    "--watchdog-ms", "50",           "--out",         dir / "rt"};
   std::vector<std::string> controller = {"--dds", "--dds-domain", Domain(1), "--ros2-names"};
   plant.insert(plant.end(), rate.begin(), rate.end());
   controller.insert(controller.end(), rate.begin(), rate.end());
@@ -76,8 +76,8 @@ TEST(DdsCliTest, AHungControllerIsSeenThroughLivelinessAndThePlantGoesSafe) {
   // a 2 s real-time run: its liveliness lease (0.5 s) lapses and the plant de-energises the valves.
   TempDir dir;
   const std::vector<std::string> rate = {"--step-us", "1000", "--set", "controller.T_s=0.001"};
-  std::vector<std::string> plant = {"run",        "--dds",    "--dds-domain", Domain(2), "--mode", "realtime",
-                                    "--on-overrun", "warn",   "--spin-us",    "0",       "--duration", "2",
+  std::vector<std::string> plant = {"run",           "--dds", "--dds-domain", Domain(2), "--mode",     "realtime",
+                                    "--on-overrun",  "warn",  "--spin-us",    "0",       "--duration", "2",
                                     "--watchdog-ms", "60000", "--out",        dir / "rt"};
   std::vector<std::string> controller = {"--dds", "--dds-domain", Domain(2)};
   plant.insert(plant.end(), rate.begin(), rate.end());
@@ -92,7 +92,8 @@ TEST(DdsCliTest, AHungControllerIsSeenThroughLivelinessAndThePlantGoesSafe) {
   const auto summary = nlohmann::json::parse(ReadFile(dir / "rt/summary.json"));
   EXPECT_EQ(summary["bus"]["watchdog_trips"], 1);
   bool liveliness = false;
-  for (const auto& e : summary["events"]) liveliness |= e["what"].get<std::string>().find("liveliness") != std::string::npos;
+  for (const auto& e : summary["events"])
+    liveliness |= e["what"].get<std::string>().find("liveliness") != std::string::npos;
   EXPECT_TRUE(liveliness) << summary["events"].dump();
   const auto trace = ReadTrace(dir / "rt/trace.csv");
   EXPECT_EQ(trace["u_s"].back(), 0.0);
@@ -101,7 +102,8 @@ TEST(DdsCliTest, AHungControllerIsSeenThroughLivelinessAndThePlantGoesSafe) {
 
 TEST(DdsCliTest, ConfigurationErrorsNameWhatIsWrong) {
   TempDir dir;
-  ProcessResult r = RunHehpaEmu({"run", "--dds", "--dds-config", dir / "missing.xml", "--mode", "lockstep", "--out", dir / "x"});
+  ProcessResult r =
+      RunHehpaEmu({"run", "--dds", "--dds-config", dir / "missing.xml", "--mode", "lockstep", "--out", dir / "x"});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("missing.xml"), std::string::npos) << r.err;
 

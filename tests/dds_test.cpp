@@ -49,10 +49,9 @@ LinkPair DdsLinks(io_bridge::RunMode mode, double watchdog_s) {
 
 // A DDS round trip is ~0.1 ms at the median and ~1 ms at worst on a loaded 2-CPU machine.
 INSTANTIATE_TEST_SUITE_P(Dds, LinkProtocolTest,
-                         ::testing::Values(Transport{"dds", DdsLinks, 3e-3,
-                                                     [](LinkPair& links, io_bridge::MessageGate& gate) {
-                                                       links.plant->SetFaultGate(&gate);
-                                                     }}),
+                         ::testing::Values(Transport{
+                             "dds", DdsLinks, 3e-3,
+                             [](LinkPair& links, io_bridge::MessageGate& gate) { links.plant->SetFaultGate(&gate); }}),
                          TransportName);
 
 std::uint64_t Counter(const io_bridge::LinkCounters& counters, const std::string& key) {
@@ -195,7 +194,11 @@ TEST(DdsTest, LapsedLivelinessPutsARealtimePlantInItsSafeState) {
       std::move(links),
       [](io_bridge::ControllerLink& link) {
         ScriptedController(
-            link, [](std::uint32_t) { return std::optional<ValveInputs>(ValveInputs{1.0, 5.0}); }, nullptr,
+            link,
+            [](std::uint32_t) {
+              return std::optional<ValveInputs>(ValveInputs{1.0, 5.0});
+            },
+            nullptr,
             /*tick=*/false, [](std::uint32_t k) { return k >= 100; });
       },
       0.5, options);
@@ -218,7 +221,11 @@ TEST(DdsTest, LapsedLivelinessEndsALockstepRunAsALostController) {
       std::move(links),
       [](io_bridge::ControllerLink& link) {
         ScriptedController(
-            link, [](std::uint32_t) { return std::optional<ValveInputs>(ValveInputs{1.0, 5.0}); }, nullptr,
+            link,
+            [](std::uint32_t) {
+              return std::optional<ValveInputs>(ValveInputs{1.0, 5.0});
+            },
+            nullptr,
             /*tick=*/true, [](std::uint32_t k) { return k >= 50; });
       },
       0.1, options);
@@ -236,7 +243,8 @@ TEST(DdsTest, AnIncompatibleDeadlineIsNamedWhenNoControllerCanStart) {
     io_bridge::DdsControllerLink link(Options(), 100'000);
     while (!done) {
       for (const auto& sample : link.Poll(microseconds(20'000))) {
-        if (sample.status.state == io_bridge::PlantRunState::kWaiting) link.SendControl(io_bridge::ControlCommand::kStart);
+        if (sample.status.state == io_bridge::PlantRunState::kWaiting)
+          link.SendControl(io_bridge::ControlCommand::kStart);
       }
     }
   });
@@ -305,8 +313,9 @@ TEST(DdsTest, ControllerOnCanWhileDdsMonitorsEverySample) {
   }
   EXPECT_TRUE(dds_link.ReadyToStart());
   ControllerNodeResult node;
-  std::thread controller(
-      [&] { node = RunControllerNode(controller_link, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10}); });
+  std::thread controller([&] {
+    node = RunControllerNode(controller_link, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10});
+  });
   PlantBusNode plant(links, Lockstep());
   Rows rows;
   RunSession(set, config, profile, plant, {&rows});

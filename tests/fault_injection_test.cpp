@@ -95,7 +95,8 @@ faults:
     signal: p_B
     mode: drift
     rate: 2 bar/s
-)", "test");
+)",
+                                                                               "test");
   EXPECT_EQ(s.seed, 42u);
   ASSERT_EQ(s.faults.size(), 2u);
   EXPECT_DOUBLE_EQ(s.faults[0].start_s, 0.03);
@@ -117,7 +118,8 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
     return "accepted";
   };
   const std::string header = "faults:\n  - kind: disturbance\n    shape: pulse\n    duration: 10 ms\n";
-  EXPECT_THAT(error_of(header + "    amplitude: 3 bar\n"), HasSubstr("'amplitude' = '3 bar': unit 'bar' does not measure N"));
+  EXPECT_THAT(error_of(header + "    amplitude: 3 bar\n"),
+              HasSubstr("'amplitude' = '3 bar': unit 'bar' does not measure N"));
   EXPECT_THAT(error_of(header + "    amplitude: 100\n    amplitud: 3\n"), HasSubstr("unknown key 'amplitud'"));
   EXPECT_THAT(error_of(header + "    amplitude: lots\n"), HasSubstr("'amplitude' expects a number"));
   EXPECT_THAT(error_of(header + "    amplitude: .nan\n"), HasSubstr("is not finite"));
@@ -125,10 +127,12 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
   EXPECT_THAT(error_of(header), HasSubstr("'amplitude' is required"));
   EXPECT_THAT(error_of(header + "    amplitude: 1\n    start: -1\n"), HasSubstr("'start' = -1 is out of range"));
   EXPECT_THAT(error_of("faults:\n  - kind: earthquake\n"), HasSubstr("'kind' = 'earthquake' is not one of"));
-  EXPECT_THAT(error_of("faults:\n  - kind: parameter\n    key: m_Q\n    value: 1\n"), HasSubstr("unknown parameter 'plant.m_Q'"));
+  EXPECT_THAT(error_of("faults:\n  - kind: parameter\n    key: m_Q\n    value: 1\n"),
+              HasSubstr("unknown parameter 'plant.m_Q'"));
   EXPECT_THAT(error_of("faults:\n  - kind: parameter\n    key: beta_E\n    value: -5\n"),
               HasSubstr("'plant.beta_E' = -5 is out of range"));
-  EXPECT_THAT(error_of("faults:\n  - kind: parameter\n    key: eta_mode\n    value: 1\n"), HasSubstr("not a real number"));
+  EXPECT_THAT(error_of("faults:\n  - kind: parameter\n    key: eta_mode\n    value: 1\n"),
+              HasSubstr("not a real number"));
   EXPECT_THAT(error_of("faults:\n  - kind: sensor\n    signal: p_X\n    mode: bias\n    value: 1\n"),
               HasSubstr("'signal' = 'p_X' is not one of"));
   EXPECT_THAT(error_of("faults:\n  - kind: pad_wear\n    mu_d: 0.3\n"), HasSubstr("needs 'ramp'"));
@@ -139,7 +143,8 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
               HasSubstr("'trigger' = 'radio' is not one of: time, bus"));
   EXPECT_THAT(error_of("faults: [1, 2\n"), HasSubstr("not valid YAML"));
   EXPECT_THAT(error_of("fault: []\n"), HasSubstr("unknown key 'fault'"));
-  EXPECT_THAT(error_of(header + "    amplitude: 1\n    bogus: 1\n"), HasSubstr("s.yaml: faults[0] (disturbance) (line 2)"));
+  EXPECT_THAT(error_of(header + "    amplitude: 1\n    bogus: 1\n"),
+              HasSubstr("s.yaml: faults[0] (disturbance) (line 2)"));
 }
 
 TEST(ScenarioTest, UnreadableFileIsNamed) {
@@ -185,7 +190,8 @@ faults:
     amplitude: 400 N
     amplitude_min: 100 N
 )";
-  const FaultRun a = RunWithFaults("seed: 3\n" + yaml), b = RunWithFaults("seed: 3\n" + yaml), c = RunWithFaults("seed: 4\n" + yaml);
+  const FaultRun a = RunWithFaults("seed: 3\n" + yaml), b = RunWithFaults("seed: 3\n" + yaml),
+                 c = RunWithFaults("seed: 4\n" + yaml);
   ASSERT_EQ(a.rows.rows.size(), b.rows.rows.size());
   bool differs_from_c = false;
   double peak = 0;
@@ -243,7 +249,8 @@ faults:
 }
 
 TEST(PadWearFaultTest, RampMovesThePlantsCoefficientAndVolume) {
-  BoundInjector b("faults:\n  - kind: pad_wear\n    start: 10 ms\n    ramp: 10 ms\n    mu_d: 0.25\n    volume_factor: 1.2\n");
+  BoundInjector b(
+      "faults:\n  - kind: pad_wear\n    start: 10 ms\n    ramp: 10 ms\n    mu_d: 0.25\n    volume_factor: 1.2\n");
   const PlantParameters& nominal = b.set.plant;
   EXPECT_DOUBLE_EQ(b.At(150).mu_d0, nominal.mu_d0 + 0.5 * (0.25 - nominal.mu_d0));
   EXPECT_DOUBLE_EQ(b.At(150).V_B, nominal.V_B * 1.1);
@@ -252,14 +259,15 @@ TEST(PadWearFaultTest, RampMovesThePlantsCoefficientAndVolume) {
 }
 
 TEST(ViscosityFaultTest, ThickerOilLosesMorePressureOnTheWayToTheValve) {
-  BoundInjector b("faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n    duration: 50 ms\n    mu_visc: 0.384\n");
+  BoundInjector b(
+      "faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n    duration: 50 ms\n    mu_visc: 0.384\n");
   const ParameterSet& set = b.set;
   // 16 x the viscosity: Blasius doubles the loss fraction, (1 - eta_H) ~ mu^0.25.
   EXPECT_NEAR(1.0 - b.At(300).eta_H, 2.0 * (1.0 - set.plant.eta_H), 1e-12);
   EXPECT_EQ(b.At(800).eta_H, set.plant.eta_H);  // the window ended
 
   const FaultRun run = RunWithFaults(std::string("faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n") +
-                           "    duration: 50 ms\n    mu_visc: 0.384\n");
+                                     "    duration: 50 ms\n    mu_visc: 0.384\n");
   ExpectUntouchedBefore(run, 200);
   const TraceRow& inside = run.rows.rows[400];
   EXPECT_NEAR(inside.outputs.p_P / inside.x[kSupplyPressure], 1.0 - 2.0 * (1.0 - set.plant.eta_H), 1e-9);
@@ -271,7 +279,8 @@ TEST(ViscosityFaultTest, BlasiusModeFeelsTheViscosityDirectly) {
   ParameterSet set = ReferenceParameters();
   set.plant.eta_mode = EtaMode::kBlasius;
   const FaultRun thin = RunWithFaults("", set);
-  const FaultRun thick = RunWithFaults("faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n    mu_visc: 0.384\n", set);
+  const FaultRun thick =
+      RunWithFaults("faults:\n  - kind: viscosity\n    shape: step\n    start: 20 ms\n    mu_visc: 0.384\n", set);
   const TraceRow& a = thin.rows.rows[500];
   const TraceRow& b = thick.rows.rows[500];
   // The pipe loss p_S - p_P is larger with the thicker oil.
@@ -324,7 +333,8 @@ faults:
   for (std::size_t k = 100; k < 200; ++k) {
     ASSERT_NEAR(reading_error(k, &PlantMeasurement::p_B, kBrakeChamberPressure), 1e5, 1e-6) << k;
     ASSERT_DOUBLE_EQ(rows[k].measurement.x_P, 2 * rows[k].x[kPistonPosition]) << k;
-    ASSERT_NEAR(reading_error(k, &PlantMeasurement::v_P, kPistonVelocity), (static_cast<double>(k) - 100) * 1e-4, 1e-12);
+    ASSERT_NEAR(reading_error(k, &PlantMeasurement::v_P, kPistonVelocity), (static_cast<double>(k) - 100) * 1e-4,
+                1e-12);
     ASSERT_EQ(rows[k].measurement.p_S, rows[100].x[kSupplyPressure]) << "stuck at the reading of the onset";
     ASSERT_EQ(rows[k].measurement.x_SV, rows[99].measurement.x_SV) << "dropout holds the last delivered reading";
     ASSERT_EQ(rows[k].faults, 0b11111u);
@@ -377,7 +387,8 @@ faults:
   EXPECT_EQ(injector.active_mask(), 0b100u);
   std::vector<std::string> texts;
   for (const auto& e : injector.TakeEvents()) texts.push_back(e.text);
-  EXPECT_THAT(texts, ::testing::Contains(HasSubstr("fault command ignored: the scenario has no bus-triggered fault 2")));
+  EXPECT_THAT(texts,
+              ::testing::Contains(HasSubstr("fault command ignored: the scenario has no bus-triggered fault 2")));
   EXPECT_THAT(texts, ::testing::Contains(HasSubstr("fault start: faults[0]")));
   EXPECT_THAT(texts, ::testing::Contains(HasSubstr("fault end: faults[0]")));
 }

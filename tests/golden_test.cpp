@@ -29,8 +29,8 @@ namespace fs = std::filesystem;
 
 struct GoldenCase {
   std::string name;
-  std::vector<std::string> args;                            ///< {out}, {src} and {case:NAME} replaced
-  std::vector<std::pair<std::string, std::string>> files;   ///< file under {out} -> sha256 ("-" unknown)
+  std::vector<std::string> args;                           ///< {out}, {src} and {case:NAME} replaced
+  std::vector<std::pair<std::string, std::string>> files;  ///< file under {out} -> sha256 ("-" unknown)
 };
 
 std::vector<std::string> Words(const std::string& text) {
@@ -62,7 +62,8 @@ std::vector<GoldenCase> ReadCases(const std::string& path) {
 
 void ReplaceAll(std::string& s, const std::string& from, const std::string& to) {
   if (from.empty()) return;
-  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+    s.replace(at, from.size(), to);
 }
 
 // Machine- and time-dependent fields out; paths relative to placeholders.
@@ -135,7 +136,8 @@ TEST(GoldenTest, EveryListedRunWritesTheRecordedBytes) {
       ReplaceAll(a, "{out}", out);
       ReplaceAll(a, "{src}/", src);
       ReplaceAll(a, "{src}", src);
-      for (const GoldenCase& other : cases) ReplaceAll(a, "{case:" + other.name + "}", (dir.path() / other.name).string());
+      for (const GoldenCase& other : cases)
+        ReplaceAll(a, "{case:" + other.name + "}", (dir.path() / other.name).string());
       args.push_back(a);
     }
     const testing::ProcessResult r = testing::RunHehpaEmu(args);

@@ -61,9 +61,10 @@ std::map<std::string, std::vector<std::pair<std::string, std::string>>> ReadIdlS
 TEST(IdlTest, EverySchemaSignalIsAFieldOfItsStructWithAFittingType) {
   const auto structs = ReadIdlStructs(testing::ReadFile(testing::SourcePath("io_bridge/hehpa.idl")));
   ASSERT_EQ(structs.size(), 7u);
-  const std::map<std::string, int> integer_bits = {{"boolean", 1},         {"octet", 8},          {"int8", 8},
-                                                   {"unsigned short", 16}, {"short", 16},         {"unsigned long", 32},
-                                                   {"long", 32},           {"unsigned long long", 64}, {"long long", 64}};
+  const std::map<std::string, int> integer_bits = {
+      {"boolean", 1},   {"octet", 8},          {"int8", 8},  {"unsigned short", 16},
+      {"short", 16},    {"unsigned long", 32}, {"long", 32}, {"unsigned long long", 64},
+      {"long long", 64}};
   std::size_t signals = 0;
   for (const MessageSpec& m : BusSchema::Builtin().messages()) {
     const auto it = structs.find(IdlStructName(m));

@@ -40,14 +40,16 @@ void Connect(io_bridge::PlantLink& plant, io_bridge::ControllerLink& controller,
   bool heard = false;
   while (Clock::now() < give_up) {
     plant.SendStatus(waiting);
-    for (const auto& sample : controller.Poll(microseconds(20'000))) heard |= sample.status.state == io_bridge::PlantRunState::kWaiting;
+    for (const auto& sample : controller.Poll(microseconds(20'000)))
+      heard |= sample.status.state == io_bridge::PlantRunState::kWaiting;
     plant.Poll(microseconds(0));
     if (heard && plant.ReadyToStart()) return;
   }
   ADD_FAILURE() << "the two ends did not connect within 10 s";
 }
 
-void ScriptedController(io_bridge::ControllerLink& link, std::function<std::optional<ValveInputs>(std::uint32_t)> command,
+void ScriptedController(io_bridge::ControllerLink& link,
+                        std::function<std::optional<ValveInputs>(std::uint32_t)> command,
                         std::function<std::optional<io_bridge::ControlCommand>(std::uint32_t)> extra, bool tick,
                         std::function<bool(std::uint32_t)> until) {
   const auto give_up = Clock::now() + std::chrono::seconds(20);
@@ -72,7 +74,8 @@ void ScriptedController(io_bridge::ControllerLink& link, std::function<std::opti
 std::function<void(io_bridge::ControllerLink&)> ControllerFallingSilentAfter(std::uint32_t last) {
   return [last](io_bridge::ControllerLink& link) {
     ScriptedController(
-        link, [last](std::uint32_t k) -> std::optional<ValveInputs> {
+        link,
+        [last](std::uint32_t k) -> std::optional<ValveInputs> {
           if (k <= last) return ValveInputs{1.0, 5.0};
           return std::nullopt;
         },
@@ -80,8 +83,8 @@ std::function<void(io_bridge::ControllerLink&)> ControllerFallingSilentAfter(std
   };
 }
 
-BusRun RunAgainst(LinkPair links, const std::function<void(io_bridge::ControllerLink&)>& controller_body, double duration_s,
-                  PlantBusNodeOptions options, ScenarioBinding* faults) {
+BusRun RunAgainst(LinkPair links, const std::function<void(io_bridge::ControllerLink&)>& controller_body,
+                  double duration_s, PlantBusNodeOptions options, ScenarioBinding* faults) {
   ParameterSet set = ReferenceParameters();
   set.scenario.t_end = duration_s;
   SessionConfig config;
@@ -139,7 +142,7 @@ TEST_P(LinkProtocolTest, SensorsArriveAsTheBusQuantizerPredicts) {
   const PlantMeasurement& r = samples[0].measurement;
   for (std::size_t i = 0; i < kSensorChannelCount; ++i) {
     const auto field = kSensorChannels[i].field;
-    EXPECT_EQ(r.*field, q.*field) << kSensorChannels[i].name;                                   // bit for bit
+    EXPECT_EQ(r.*field, q.*field) << kSensorChannels[i].name;                                      // bit for bit
     EXPECT_NEAR(r.*field, y.*field, 1e-4 * std::abs(y.*field) + 1e-9) << kSensorChannels[i].name;  // and close
   }
   EXPECT_NEAR(r.x_P, y.x_P, 5e-9);  // 10 nm resolution
@@ -186,8 +189,9 @@ TEST_P(LinkProtocolTest, LockstepIsIdenticalToSimWithBusQuantization) {
   // Over the transport: the plant here, the controller node on another thread.
   LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);
   ControllerNodeResult node;
-  std::thread controller(
-      [&] { node = RunControllerNode(*links.controller, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10}); });
+  std::thread controller([&] {
+    node = RunControllerNode(*links.controller, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10});
+  });
   PlantBusNode plant(*links.plant, Lockstep());
   Rows actual;
   const SessionResult result = RunSession(set, config, profile, plant, {&actual});
@@ -213,7 +217,8 @@ TEST_P(LinkProtocolTest, WatchdogTripsAfterTwoAndAHalfPeriodsWithoutCommandAndOn
       GetParam().make(io_bridge::RunMode::kLockstep, 250e-6),
       [](io_bridge::ControllerLink& link) {
         ScriptedController(
-            link, [](std::uint32_t k) -> std::optional<ValveInputs> {
+            link,
+            [](std::uint32_t k) -> std::optional<ValveInputs> {
               if (k >= 10 && k < 15) return std::nullopt;
               return ValveInputs{1.0, 5.0};
             },
@@ -227,7 +232,7 @@ TEST_P(LinkProtocolTest, WatchdogTripsAfterTwoAndAHalfPeriodsWithoutCommandAndOn
   EXPECT_NEAR(u_s(11), 1.0, 1e-5);  // 200 us without a command: still held
   EXPECT_EQ(u_s(12), 0.0);          // tripped: de-energised
   EXPECT_EQ(run.rows.rows[12].valves.u_PC, 0.0);
-  EXPECT_EQ(u_s(16), 0.0);          // commands are back, but the plant stays safe...
+  EXPECT_EQ(u_s(16), 0.0);  // commands are back, but the plant stays safe...
   EXPECT_EQ(u_s(19), 0.0);
   EXPECT_NEAR(u_s(20), 1.0, 1e-5);  // ...until the reset
   EXPECT_EQ(run.node->watchdog_trips(), 1u);
@@ -240,7 +245,10 @@ TEST_P(LinkProtocolTest, StopMessageEndsTheRun) {
       GetParam().make(io_bridge::RunMode::kLockstep, 250e-6),
       [](io_bridge::ControllerLink& link) {
         ScriptedController(
-            link, [](std::uint32_t) { return std::optional<ValveInputs>(ValveInputs{0, 5}); },
+            link,
+            [](std::uint32_t) {
+              return std::optional<ValveInputs>(ValveInputs{0, 5});
+            },
             [](std::uint32_t k) -> std::optional<io_bridge::ControlCommand> {
               if (k == 30) return io_bridge::ControlCommand::kStop;
               return std::nullopt;
@@ -266,8 +274,8 @@ TEST_P(LinkProtocolTest, RealtimeWatchdogTripsWhenTheControllerFallsSilent) {
   PlantBusNodeOptions options;
   options.mode = io_bridge::RunMode::kRealtime;
   options.watchdog_s = GetParam().realtime_watchdog_s;
-  const BusRun run =
-      RunAgainst(GetParam().make(io_bridge::RunMode::kRealtime, options.watchdog_s), ControllerFallingSilentAfter(99), 0.05, options);
+  const BusRun run = RunAgainst(GetParam().make(io_bridge::RunMode::kRealtime, options.watchdog_s),
+                                ControllerFallingSilentAfter(99), 0.05, options);
   ASSERT_EQ(run.rows.rows.size(), 501u);
   EXPECT_EQ(run.node->watchdog_trips(), 1u);
   std::size_t tripped_at = 0;
@@ -291,7 +299,8 @@ faults:
   - {kind: bus, message: sensors, mode: corrupt, start: 0.5 ms, end: 1.0 ms}
   - {kind: bus, message: status, mode: duplicate, start: 1.2 ms, end: 1.5 ms}
   - {kind: bus, message: command, mode: drop, start: 2 ms, end: 3 ms}
-)", "bus-faults");
+)",
+                                                    "bus-faults");
   ParameterSet set = ReferenceParameters();
   set.scenario.t_end = 0.004;
   ScenarioBinding faults(scenario, set, 100'000);
@@ -319,7 +328,9 @@ faults:
   }
   // Corrupted samples fail the receiver's check (CAN: the CRC; DDS: the value check), repeated
   // Status its counter check.
-  EXPECT_GE(seen_by_controller[io_bridge::RejectReason::kBadCrc] + seen_by_controller[io_bridge::RejectReason::kOutOfRange], 5u);
+  EXPECT_GE(
+      seen_by_controller[io_bridge::RejectReason::kBadCrc] + seen_by_controller[io_bridge::RejectReason::kOutOfRange],
+      5u);
   EXPECT_GE(seen_by_controller[io_bridge::RejectReason::kBadCounter], 3u);
   std::map<std::string, std::uint64_t> counters;
   for (const auto& [key, value] : gate.counters()) counters[key] = value;

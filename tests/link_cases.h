@@ -57,7 +57,8 @@ void Connect(io_bridge::PlantLink& plant, io_bridge::ControllerLink& controller,
 
 /// A controller that answers every sample with `command(k)` (nullopt: none) and a tick, sends
 /// `extra(k)` control messages, and ends when the plant stops, or when `until(k)` says so.
-void ScriptedController(io_bridge::ControllerLink& link, std::function<std::optional<ValveInputs>(std::uint32_t)> command,
+void ScriptedController(io_bridge::ControllerLink& link,
+                        std::function<std::optional<ValveInputs>(std::uint32_t)> command,
                         std::function<std::optional<io_bridge::ControlCommand>(std::uint32_t)> extra = nullptr,
                         bool tick = true, std::function<bool(std::uint32_t)> until = nullptr);
 
@@ -73,8 +74,8 @@ struct BusRun {
 
 /// A run of `duration_s` against `controller_body` on its own thread; the controller link is
 /// destroyed when the body returns (a controller that goes away). `faults`: a scenario bound to it.
-BusRun RunAgainst(LinkPair links, const std::function<void(io_bridge::ControllerLink&)>& controller_body, double duration_s,
-                  PlantBusNodeOptions options = Lockstep(), ScenarioBinding* faults = nullptr);
+BusRun RunAgainst(LinkPair links, const std::function<void(io_bridge::ControllerLink&)>& controller_body,
+                  double duration_s, PlantBusNodeOptions options = Lockstep(), ScenarioBinding* faults = nullptr);
 
 class LinkProtocolTest : public ::testing::TestWithParam<Transport> {};
 

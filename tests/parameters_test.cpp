@@ -33,8 +33,8 @@ TEST(ParametersTest, ReferenceSetHasThePapersValues) {
   const ParameterSet p = ReferenceParameters();
   EXPECT_EQ(p.plant.m_P, 75.0);
   EXPECT_EQ(p.plant.m_L, 951.0);
-  EXPECT_EQ(p.plant.n_v, 0.012);         // printed "0, 012"
-  EXPECT_EQ(p.plant.K_U, 3.4e-5);        // m/V, printed V/m
+  EXPECT_EQ(p.plant.n_v, 0.012);   // printed "0, 012"
+  EXPECT_EQ(p.plant.K_U, 3.4e-5);  // m/V, printed V/m
   EXPECT_EQ(p.plant.eta_H, 0.913);
   EXPECT_EQ(p.plant.p_ST, 1e7);
   EXPECT_EQ(p.plant.eta_mode, EtaMode::kConstant);
@@ -58,7 +58,7 @@ TEST(ParametersTest, SchemaCoversEverySectionWithUnitsAndRanges) {
     EXPECT_EQ(numeric, !info.range.empty()) << info.key;
     EXPECT_EQ(info.kind == ParameterInfo::Kind::kChoice, !info.choices.empty()) << info.key;
   }
-  EXPECT_EQ(per_section["plant"], 61);       // every key of hehpa-reference-params.json
+  EXPECT_EQ(per_section["plant"], 61);  // every key of hehpa-reference-params.json
   EXPECT_EQ(per_section["controller"], 47);
   EXPECT_EQ(per_section["scenario"], 17);
   EXPECT_GT(per_section["solver"], 0);

@@ -15,7 +15,6 @@
 namespace hehpa {
 namespace {
 
-
 PlantParameters Plant() { return ReferenceParameters().plant; }
 
 // A typical operating point of the sine run: moving at 0.3 m/s, brake at 45 bar, supply at 100 bar.
@@ -67,8 +66,8 @@ TEST(PlantModelTest, FillFlowFollowsTheOrificeEquation) {
   const PlantModel model(p);
   PlantState x = OperatingPoint();
   const double p_P = p.eta_H * x[kSupplyPressure];
-  const double expected = p.C_d3 * p.w_SV * x[kServoSpoolPosition] *
-                          std::sqrt(2 * (p_P - x[kBrakeChamberPressure]) / p.rho_H);
+  const double expected =
+      p.C_d3 * p.w_SV * x[kServoSpoolPosition] * std::sqrt(2 * (p_P - x[kBrakeChamberPressure]) / p.rho_H);
   EXPECT_NEAR(model.Outputs(0, x, {}).q_A, expected, 1e-7 * expected);
 }
 
@@ -132,8 +131,9 @@ TEST(PlantModelTest, SupplyEquilibriumHoldsOpenLoop) {
   const PlantParameters& p = set.plant;
   const PlantState x0 = InitialState(p, InitialConditionsOf(set.scenario));
   const double x_PC0 = x0[kPressureControlSpoolPosition];
-  const double u_PC = (-p.c_PC * x_PC0 + 0.25 * std::numbers::pi * p.C_f * p.D_PC * p.D_PC * (set.scenario.pS0 - p.p_h3)) /
-                      (p.m_PC * p.K_PC);
+  const double u_PC =
+      (-p.c_PC * x_PC0 + 0.25 * std::numbers::pi * p.C_f * p.D_PC * p.D_PC * (set.scenario.pS0 - p.p_h3)) /
+      (p.m_PC * p.K_PC);
   PlantRuntime runtime(p, set.solver, 100'000, x0);
   runtime.SetValveInputs({0.0, u_PC});
   for (int k = 0; k < 1000; ++k) ASSERT_TRUE(runtime.Step().ok());
@@ -235,8 +235,7 @@ TEST(PlantModelTest, AnalyticJacobianMatchesCentralDifferences) {
       for (int i = 0; i < kStateSize; ++i) {
         // Tolerance relative to the largest entry of the row (the rows mix very different units).
         const double row_scale = std::max(analytic.row(i).cwiseAbs().maxCoeff(), 1e-12);
-        EXPECT_NEAR(analytic(i, j), numeric[i], 1e-6 * row_scale)
-            << c.name << ": d(dx" << i << ")/dx" << j;
+        EXPECT_NEAR(analytic(i, j), numeric[i], 1e-6 * row_scale) << c.name << ": d(dx" << i << ")/dx" << j;
       }
     }
   }

@@ -61,7 +61,8 @@ TEST(ProtocolTest, ARejectedCommandIsNeverApplied) {
         const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
         while (std::chrono::steady_clock::now() < give_up) {
           for (const auto& sample : link.Poll(std::chrono::microseconds(50'000))) {
-            if (sample.status.state == io_bridge::PlantRunState::kWaiting) link.SendControl(io_bridge::ControlCommand::kStart);
+            if (sample.status.state == io_bridge::PlantRunState::kWaiting)
+              link.SendControl(io_bridge::ControlCommand::kStart);
             if (sample.status.state == io_bridge::PlantRunState::kStopped) return;
             if (sample.status.state != io_bridge::PlantRunState::kRunning) continue;
             const std::uint32_t k = sample.status.step;

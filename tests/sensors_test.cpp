@@ -74,9 +74,9 @@ TEST(SensorsTest, SamplePeriodHoldsAndLatencyDelays) {
   SensorBank bank(p);
   for (std::int64_t k = 0; k < 20; ++k) {
     const PlantMeasurement reading = bank.Read(k, Truth(k));
-    EXPECT_EQ(reading.x_P, Truth(k - k % 4).x_P) << k;        // the sample of the last multiple of 4
+    EXPECT_EQ(reading.x_P, Truth(k - k % 4).x_P) << k;                         // the sample of the last multiple of 4
     EXPECT_EQ(reading.a_P, Truth(std::max<std::int64_t>(0, k - 3)).a_P) << k;  // three steps late
-    EXPECT_EQ(reading.v_P, Truth(k).v_P);                       // the others untouched
+    EXPECT_EQ(reading.v_P, Truth(k).v_P);                                      // the others untouched
   }
 }
 

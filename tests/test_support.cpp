@@ -20,8 +20,8 @@ namespace hehpa::testing {
 
 TempDir::TempDir() {
   std::random_device random;
-  path_ = std::filesystem::temp_directory_path() / ("hehpa-test-" + std::to_string(random()) + "-" +
-                                                    std::to_string(getpid()));
+  path_ = std::filesystem::temp_directory_path() /
+          ("hehpa-test-" + std::to_string(random()) + "-" + std::to_string(getpid()));
   std::filesystem::create_directories(path_);
 }
 
@@ -80,7 +80,9 @@ ProcessResult BackgroundProcess::Wait() {
   return result;
 }
 
-ProcessResult RunHehpaEmu(const std::vector<std::string>& args) { return BackgroundProcess(HEHPA_EMU_PATH, args).Wait(); }
+ProcessResult RunHehpaEmu(const std::vector<std::string>& args) {
+  return BackgroundProcess(HEHPA_EMU_PATH, args).Wait();
+}
 
 Trace ReadTrace(const std::string& path) {
   std::ifstream in(path);
@@ -133,12 +135,13 @@ std::string SourcePath(const std::string& relative) { return std::string(HEHPA_S
   std::size_t compared = 0;
   for (std::size_t a = 0; a < actual[0].size(); ++a) {
     const auto e = std::find(expected[0].begin(), expected[0].end(), actual[0][a]);
-    if (e == expected[0].end()) return ::testing::AssertionFailure() << "column " << actual[0][a] << " only in " << actual_path;
+    if (e == expected[0].end())
+      return ::testing::AssertionFailure() << "column " << actual[0][a] << " only in " << actual_path;
     const auto c = static_cast<std::size_t>(e - expected[0].begin());
     for (std::size_t r = 1; r < actual.size(); ++r) {
       if (actual[r].at(a) != expected[r].at(c)) {
-        return ::testing::AssertionFailure() << actual[0][a] << " differs at row " << r << ": " << actual[r][a]
-                                             << " against " << expected[r][c];
+        return ::testing::AssertionFailure()
+               << actual[0][a] << " differs at row " << r << ": " << actual[r][a] << " against " << expected[r][c];
       }
     }
     ++compared;

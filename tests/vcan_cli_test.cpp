@@ -61,15 +61,15 @@ TEST(VcanCliTest, ScenarioBusFaultsHitTheFramesAndTheWatchdogCatchesTheCommandLo
   // controller), repeated Status frames (bad counter), 1 ms without commands (the watchdog trips),
   // error frames on the bus.
   TempDir dir;
-  const BusPair run = RunPlantAndController(
-      {"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.04", "--scenario",
-       testing::SourcePath("profiles/scenarios/bus-faults.yaml"), "--out", dir / "bus"},
-      {"--can", kInterface, "--controller", "ftsmc"});
+  const BusPair run =
+      RunPlantAndController({"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.04", "--scenario",
+                             testing::SourcePath("profiles/scenarios/bus-faults.yaml"), "--out", dir / "bus"},
+                            {"--can", kInterface, "--controller", "ftsmc"});
   ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
   ASSERT_EQ(run.controller.exit_code, 0) << run.controller.err;
   const auto summary = nlohmann::json::parse(ReadFile(dir / "bus/summary.json"));
   EXPECT_GE(summary["bus"]["watchdog_trips"].get<int>(), 1);
-  EXPECT_EQ(summary["bus"]["faults"]["fault_dropped"], 10);  // 1 ms of commands at 100 us
+  EXPECT_EQ(summary["bus"]["faults"]["fault_dropped"], 10);     // 1 ms of commands at 100 us
   EXPECT_EQ(summary["bus"]["faults"]["fault_duplicated"], 30);  // Status over 3 ms
   EXPECT_EQ(summary["bus"]["faults"]["fault_error_frames"], 5);
   EXPECT_GT(summary["bus"]["faults"]["fault_corrupted"].get<int>(), 0);
@@ -88,8 +88,8 @@ TEST(VcanCliTest, ScenarioBusFaultsHitTheFramesAndTheWatchdogCatchesTheCommandLo
   EXPECT_GE(std::stoi(run.controller.out.substr(number_at + 1)), 60) << run.controller.out;
   // The fault windows are in the trace's faults column.
   const auto trace = ReadTrace(dir / "bus/trace.csv");
-  EXPECT_EQ(trace["faults"][60], 1.0);   // 6 ms: sensor-corruption
-  EXPECT_EQ(trace["faults"][205], 4.0);  // 20.5 ms: command-loss
+  EXPECT_EQ(trace["faults"][60], 1.0);    // 6 ms: sensor-corruption
+  EXPECT_EQ(trace["faults"][205], 4.0);   // 20.5 ms: command-loss
   EXPECT_EQ(trace["faults"][330], 16.0);  // 33 ms: pB-dropout
   EXPECT_EQ(trace["faults"][350], 0.0);
 }
@@ -98,11 +98,11 @@ TEST(VcanCliTest, AFaultCommandFromTheControllerStartsABusTriggeredFault) {
   // Pad wear that waits for the bus: hehpa-ctrl sends FaultCommand(start, 0) with its answer to
   // sample 100; the plant wears its pads from step 101 for 5 ms.
   TempDir dir;
-  testing::WriteFile(dir / "s.yaml", "faults:\n  - {kind: pad_wear, trigger: bus, shape: step, duration: 5 ms, mu_d: 0.3}\n");
-  const BusPair run = RunPlantAndController(
-      {"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.02", "--scenario", dir / "s.yaml", "--out",
-       dir / "bus"},
-      {"--can", kInterface, "--fault-command", "100:0"});
+  testing::WriteFile(dir / "s.yaml",
+                     "faults:\n  - {kind: pad_wear, trigger: bus, shape: step, duration: 5 ms, mu_d: 0.3}\n");
+  const BusPair run = RunPlantAndController({"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.02",
+                                             "--scenario", dir / "s.yaml", "--out", dir / "bus"},
+                                            {"--can", kInterface, "--fault-command", "100:0"});
   ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
   ASSERT_EQ(run.controller.exit_code, 0) << run.controller.err;
   const auto trace = ReadTrace(dir / "bus/trace.csv");
@@ -188,9 +188,9 @@ TEST(VcanCliTest, RealtimeRunWithHehpaCtrl) {
   // what is tested, not the tracking (the gains are tuned for 10 kHz).
   TempDir dir;
   const std::vector<std::string> rate = {"--step-us", "10000", "--set", "controller.T_s=0.01"};
-  std::vector<std::string> plant = {"run", "--can", kInterface, "--mode", "realtime", "--on-overrun", "warn",
-                                    "--spin-us", "0", "--duration", "0.3", "--disturbance", "off",
-                                    "--out", dir / "rt"};
+  std::vector<std::string> plant = {"run",          "--can",         kInterface,  "--mode", "realtime",
+                                    "--on-overrun", "warn",          "--spin-us", "0",      "--duration",
+                                    "0.3",          "--disturbance", "off",       "--out",  dir / "rt"};
   std::vector<std::string> controller = {"--can", kInterface};
   plant.insert(plant.end(), rate.begin(), rate.end());
   controller.insert(controller.end(), rate.begin(), rate.end());
@@ -210,8 +210,7 @@ TEST(VcanCliTest, FramesFromOutsideTheProtocolAreCountedAndNeverApplied) {
   TempDir dir;
   const BusPair run = RunPlantAndController(
       {"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.005", "--out", dir / "bus"},
-      {"--can", kInterface},
-      [] {
+      {"--can", kInterface}, [] {
         std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the plant is waiting for start
         // An unknown id, a ValveCommand with a wrong CRC (would command 10 V), and a short one.
         for (const char* frame : {"555#0011223344556677", "100#00001027A0000000", "100#0011"}) {

@@ -62,14 +62,15 @@ class BenchCommand final : public Subcommand {
     const std::size_t steps = timer.step_us.size();
     const emulator::Percentiles step = emulator::ComputePercentiles(timer.step_us);
     const emulator::Percentiles scenario = emulator::ComputePercentiles(scenario_ms);
-    const cli::json out = {{"step_us_p50", step.p50}, {"step_us_p99", step.p99},     {"step_us_p999", step.p999},
-                           {"step_us_max", step.max}, {"scenario_ms", scenario.p50}, {"steps", steps},
+    const cli::json out = {{"step_us_p50", step.p50}, {"step_us_p99", step.p99},       {"step_us_p999", step.p999},
+                           {"step_us_max", step.max}, {"scenario_ms", scenario.p50},   {"steps", steps},
                            {"repeats", repeats_},     {"step_us", parameters_.step_us}};
     if (as_json_) {
       std::cout << out.dump() << "\n";
     } else {
       std::printf("closed-loop step (sine, ftsmc, disturbance on), %zu steps over %d runs:\n", steps, repeats_);
-      std::printf("  p50 %.3f us   p99 %.3f us   p99.9 %.3f us   max %.3f us\n", step.p50, step.p99, step.p999, step.max);
+      std::printf("  p50 %.3f us   p99 %.3f us   p99.9 %.3f us   max %.3f us\n", step.p50, step.p99, step.p999,
+                  step.max);
       std::printf("  whole %s s scenario (median of %d): %.3f ms\n", emulator::FormatNumber(config.duration_s).c_str(),
                   repeats_, scenario.p50);
     }

@@ -34,18 +34,27 @@ class BusLoadCommand final : public Subcommand {
     if (as_json_) {
       json messages = json::array();
       for (const auto& m : load.messages) {
-        messages.push_back({{"name", m.name}, {"id", m.id}, {"bytes", m.bytes}, {"cycle_time_us", m.cycle_time_us},
-                            {"classic_bits", m.classic_bits}, {"classic_load", m.classic_load}, {"fd_load", m.fd_load}});
+        messages.push_back({{"name", m.name},
+                            {"id", m.id},
+                            {"bytes", m.bytes},
+                            {"cycle_time_us", m.cycle_time_us},
+                            {"classic_bits", m.classic_bits},
+                            {"classic_load", m.classic_load},
+                            {"fd_load", m.fd_load}});
       }
-      std::cout << json{{"bitrate", bitrate_}, {"data_bitrate", data_bitrate_}, {"classic_load", load.classic_load},
-                        {"fd_load", load.fd_load}, {"messages", messages}}
+      std::cout << json{{"bitrate", bitrate_},
+                        {"data_bitrate", data_bitrate_},
+                        {"classic_load", load.classic_load},
+                        {"fd_load", load.fd_load},
+                        {"messages", messages}}
                        .dump(1)
                 << "\n";
       return kExitSuccess;
     }
     std::printf("bus load at %s bit/s (CAN FD data phase %s bit/s), worst-case bit stuffing\n",
                 emulator::FormatNumber(bitrate_).c_str(), emulator::FormatNumber(data_bitrate_).c_str());
-    std::printf("  %-20s %5s %5s %10s %6s %10s %10s\n", "message", "id", "bytes", "cycle [us]", "bits", "classic", "CAN FD");
+    std::printf("  %-20s %5s %5s %10s %6s %10s %10s\n", "message", "id", "bytes", "cycle [us]", "bits", "classic",
+                "CAN FD");
     for (const auto& m : load.messages) {
       std::printf("  %-20s 0x%03X %5d %10d %6d %9.2f%% %9.2f%%\n", m.name.c_str(), m.id, m.bytes, m.cycle_time_us,
                   m.classic_bits, 100 * m.classic_load, 100 * m.fd_load);

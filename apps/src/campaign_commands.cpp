@@ -54,7 +54,7 @@ class MergeCommand final : public Subcommand {
   int Run(char** /*argv*/) override {
     PythonPlotter plotter;
     return campaign::RunCampaignMerge(out_, inputs_, no_plots_ ? nullptr : &plotter) ? kExitSuccess
-                                                                                      : kExitCampaignFailures;
+                                                                                     : kExitCampaignFailures;
   }
 
  private:

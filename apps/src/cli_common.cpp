@@ -66,7 +66,8 @@ io_bridge::DdsOptions DdsCliOptions::Resolve() const {
     std::ifstream in(config_path);
     std::ostringstream text;
     text << in.rdbuf();
-    if (!in || text.str().empty()) throw emulator::ConfigError("--dds-config '" + config_path + "': cannot read the file");
+    if (!in || text.str().empty())
+      throw emulator::ConfigError("--dds-config '" + config_path + "': cannot read the file");
     options.config = text.str();
     options.config_source = "configuration " + config_path;
   } else if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri != nullptr && *uri != '\0') {

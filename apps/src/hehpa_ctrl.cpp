@@ -18,8 +18,9 @@
 namespace hehpa::apps {
 
 int RunHehpaCtrl(int argc, char** argv) {
-  CLI::App app{"HEHPA-HIL reference controller as a bus node: reads the plant's sensor frames, sends valve commands "
-               "(and lockstep ticks)"};
+  CLI::App app{
+      "HEHPA-HIL reference controller as a bus node: reads the plant's sensor frames, sends valve commands "
+      "(and lockstep ticks)"};
   cli::ParameterOptions parameters;
   cli::CanOptions can_options;
   cli::DdsCliOptions dds_options;
@@ -45,7 +46,8 @@ int RunHehpaCtrl(int argc, char** argv) {
 
   try {
     const hil::ParameterSet set = parameters.Load();
-    const std::unique_ptr<profiles::AccelerationProfile> profile = profiles::MakeAccelerationProfile(profile_name, set.scenario);
+    const std::unique_ptr<profiles::AccelerationProfile> profile =
+        profiles::MakeAccelerationProfile(profile_name, set.scenario);
     if (can_options.interface.empty() == !dds_options.enabled) {
       throw emulator::ConfigError("give one transport for the controller: --can IFACE or --dds");
     }
@@ -53,7 +55,8 @@ int RunHehpaCtrl(int argc, char** argv) {
     std::unique_ptr<io_bridge::ControllerLink> link;
     try {
       if (dds_options.enabled) {
-        if (!io_bridge::RegisteredDdsTransport().available()) throw emulator::ConfigError("--dds: this build has no DDS transport");
+        if (!io_bridge::RegisteredDdsTransport().available())
+          throw emulator::ConfigError("--dds: this build has no DDS transport");
         link = io_bridge::RegisteredDdsTransport().make_controller_link(dds_options.Resolve(), parameters.step_ns());
       } else {
         can = can_options.Open();
@@ -63,7 +66,8 @@ int RunHehpaCtrl(int argc, char** argv) {
       throw emulator::ConfigError(e.what());
     }
     hil::ControllerNodeOptions options;
-    options.kind = controller == "ftsmc" ? controller_ref::ControllerKind::kFtsmc : controller_ref::ControllerKind::kSmc;
+    options.kind =
+        controller == "ftsmc" ? controller_ref::ControllerKind::kFtsmc : controller_ref::ControllerKind::kSmc;
     for (const std::string& text : fault_commands) {
       // STEP:FAULT or STEP:FAULT:stop
       const auto first = text.find(':');
@@ -71,11 +75,16 @@ int RunHehpaCtrl(int argc, char** argv) {
       const std::string step = text.substr(0, first);
       const std::string fault = first == std::string::npos ? "" : text.substr(first + 1, second - first - 1);
       const std::string action = second == std::string::npos ? "start" : text.substr(second + 1);
-      const auto whole = [](const std::string& s) { return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos; };
-      if (!whole(step) || !whole(fault) || fault.size() > 2 || std::stoi(fault) > 51 || (action != "start" && action != "stop")) {
-        throw emulator::ConfigError("--fault-command '" + text + "' expects STEP:FAULT or STEP:FAULT:stop (FAULT 0..51)");
+      const auto whole = [](const std::string& s) {
+        return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
+      };
+      if (!whole(step) || !whole(fault) || fault.size() > 2 || std::stoi(fault) > 51 ||
+          (action != "start" && action != "stop")) {
+        throw emulator::ConfigError("--fault-command '" + text +
+                                    "' expects STEP:FAULT or STEP:FAULT:stop (FAULT 0..51)");
       }
-      options.fault_commands.push_back({std::stoll(step), io_bridge::FaultCommand{std::stoi(fault), action == "start"}});
+      options.fault_commands.push_back(
+          {std::stoll(step), io_bridge::FaultCommand{std::stoi(fault), action == "start"}});
     }
     options.step_ns = parameters.step_ns();
     options.idle_timeout_s = timeout_s;
@@ -85,14 +94,15 @@ int RunHehpaCtrl(int argc, char** argv) {
       const std::size_t samples = result.round_trip_us.size();
       const emulator::Percentiles p = emulator::ComputePercentiles(result.round_trip_us);
       std::cout << cli::json{{"round_trip_us_p50", p.p50}, {"round_trip_us_p99", p.p99}, {"round_trip_us_p999", p.p999},
-                             {"round_trip_us_max", p.max}, {"samples", samples}, {"link", link->name()}}
+                             {"round_trip_us_max", p.max}, {"samples", samples},         {"link", link->name()}}
                        .dump()
                 << "\n";
     }
     std::cout << "hehpa-ctrl: " << result.samples << " samples answered, " << result.incomplete_samples
               << " incomplete; rejected:";
     for (int r = 0; r < io_bridge::kRejectReasonCount; ++r) {
-      std::cout << ' ' << io_bridge::ToString(static_cast<io_bridge::RejectReason>(r)) << '=' << result.rejections.by_reason[static_cast<std::size_t>(r)];
+      std::cout << ' ' << io_bridge::ToString(static_cast<io_bridge::RejectReason>(r)) << '='
+                << result.rejections.by_reason[static_cast<std::size_t>(r)];
     }
     std::cout << "\n";
     if (!result.plant_stopped) {

@@ -89,4 +89,3 @@ void RenderCampaignPlots(const std::string& out_dir, const std::string& results_
 }
 
 }  // namespace hehpa::apps
-

@@ -37,32 +37,39 @@ using emulator::FormatNumber;
   std::string twin_text = twin.string();
   argv[0] = twin_text.data();
   execv(twin_text.c_str(), argv);
-  throw emulator::SetupError("--dds: cannot start " + twin_text + " (hehpa-emu's twin with the DDS transport): " +
-                             std::strerror(errno));
+  throw emulator::SetupError("--dds: cannot start " + twin_text +
+                             " (hehpa-emu's twin with the DDS transport): " + std::strerror(errno));
 }
 
 class RunCommand final : public Subcommand {
  public:
   void Register(CLI::App& app) override {
-    command_ = app.add_subcommand("run", "the plant as a bus node (CAN, DDS, or both), with a controller on the other end");
+    command_ =
+        app.add_subcommand("run", "the plant as a bus node (CAN, DDS, or both), with a controller on the other end");
     run_.AddTo(*command_);
     can_.AddTo(*command_, /*required=*/false);
     dds_.AddTo(*command_);
-    command_->add_option("--controller-on", controller_on_,
-                         "with both transports, the one the controller is on (the other is for monitoring; default can)")
+    command_
+        ->add_option("--controller-on", controller_on_,
+                     "with both transports, the one the controller is on (the other is for monitoring; default can)")
         ->check(CLI::IsMember({"can", "dds"}));
-    command_->add_option("--mode", mode_, "realtime (wall clock) or lockstep (each step waits for the controller's tick)")
+    command_
+        ->add_option("--mode", mode_, "realtime (wall clock) or lockstep (each step waits for the controller's tick)")
         ->check(CLI::IsMember({"realtime", "lockstep"}))
         ->required();
-    command_->add_option("--watchdog-ms", watchdog_ms_,
-                         "command watchdog [ms] (default 2.5 command periods: the I/O step, or ValveCommand's "
-                         "cycle time if longer)")
+    command_
+        ->add_option("--watchdog-ms", watchdog_ms_,
+                     "command watchdog [ms] (default 2.5 command periods: the I/O step, or ValveCommand's "
+                     "cycle time if longer)")
         ->check(CLI::PositiveNumber);
-    command_->add_option("--start-timeout", start_timeout_s_, "seconds to wait for Control(start)")->check(CLI::PositiveNumber);
-    command_->add_option("--lockstep-timeout", lockstep_timeout_s_,
-                         "seconds to wait for a tick before the controller counts as lost")
+    command_->add_option("--start-timeout", start_timeout_s_, "seconds to wait for Control(start)")
         ->check(CLI::PositiveNumber);
-    command_->add_option("--bitrate", bitrate_, "the bench bus's bit rate: warn above 70% load")->check(CLI::PositiveNumber);
+    command_
+        ->add_option("--lockstep-timeout", lockstep_timeout_s_,
+                     "seconds to wait for a tick before the controller counts as lost")
+        ->check(CLI::PositiveNumber);
+    command_->add_option("--bitrate", bitrate_, "the bench bus's bit rate: warn above 70% load")
+        ->check(CLI::PositiveNumber);
     command_->add_option("--data-bitrate", data_bitrate_, "CAN FD data-phase bit rate")->check(CLI::PositiveNumber);
   }
 
@@ -93,8 +100,9 @@ void RunCommand::WarnAboutBusLoad() const {
       io_bridge::ComputeBusLoad(io_bridge::BusSchema::Builtin(), bitrate_, data_bitrate_);
   const double used = can_.fd ? load.fd_load : load.classic_load;
   if (used > 0.7) {
-    std::cerr << "hehpa-emu: warning: the schema's cyclic messages need " << emulator::FormatNumber(std::round(used * 1000) / 10)
-              << "% of a " << emulator::FormatNumber(bitrate_) << " bit/s bus" << (can_.fd ? " (CAN FD)" : "")
+    std::cerr << "hehpa-emu: warning: the schema's cyclic messages need "
+              << emulator::FormatNumber(std::round(used * 1000) / 10) << "% of a " << emulator::FormatNumber(bitrate_)
+              << " bit/s bus" << (can_.fd ? " (CAN FD)" : "")
               << " (worst-case stuffing), above 70%; see hehpa-emu bus-load\n";
   }
 }
@@ -106,7 +114,7 @@ int RunCommand::RunBus() {
   if (controller_on.empty()) controller_on = with_can ? "can" : "dds";
   if ((controller_on == "can" && !with_can) || (controller_on == "dds" && !dds_.enabled)) {
     throw emulator::ConfigError("--controller-on " + controller_on + ": that transport is not enabled (give --" +
-                      (controller_on == "can" ? std::string("can IFACE") : std::string("dds")) + ")");
+                                (controller_on == "can" ? std::string("can IFACE") : std::string("dds")) + ")");
   }
   const hil::ParameterSet set = run_.parameters.Load();
   emulator::StepCount(set.scenario.t_end, run_.parameters.step_ns());
@@ -146,7 +154,8 @@ int RunCommand::RunBus() {
     }
     if (dds_.enabled) {
       dds_options = dds_.Resolve();
-      dds_link = io_bridge::RegisteredDdsTransport().make_plant_link(dds_options, node_options.mode, node_options.watchdog_s);
+      dds_link =
+          io_bridge::RegisteredDdsTransport().make_plant_link(dds_options, node_options.mode, node_options.watchdog_s);
     }
   } catch (const io_bridge::TransportError& e) {
     throw emulator::ConfigError(e.what());  // a missing interface or a bad DDS configuration is a configuration error

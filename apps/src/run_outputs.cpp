@@ -19,11 +19,12 @@ namespace hehpa::apps {
 using emulator::FormatNumber;
 
 RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, const hil::SessionConfig& config,
-                   const std::string& controller, const profiles::AccelerationProfile& profile, hil::ValveSource& source,
-                   bool controller_internal_columns, const fs::path& dir) {
+                   const std::string& controller, const profiles::AccelerationProfile& profile,
+                   hil::ValveSource& source, bool controller_internal_columns, const fs::path& dir) {
   fs::create_directories(dir);
   std::unique_ptr<hil::CsvTraceWriter> writer;
-  if (options.trace == "full") writer = std::make_unique<hil::CsvTraceWriter>((dir / "trace.csv").string(), controller_internal_columns);
+  if (options.trace == "full")
+    writer = std::make_unique<hil::CsvTraceWriter>((dir / "trace.csv").string(), controller_internal_columns);
   hil::MetricsRecorder metrics;
   metrics.Reserve(static_cast<std::size_t>(emulator::StepCount(config.duration_s, config.step_ns)) + 1);
   std::vector<hil::TraceSink*> sinks = {&metrics};
@@ -34,8 +35,13 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
   const hil::SessionResult result = hil::RunSession(set, config, profile, source, sinks);
   if (async_writer) async_writer->Drain();
   if (writer) writer->Close();
-  hil::RunDescription description{options.profile, controller, config.disturbance, config.duration_s, config.step_ns,
-                             options.parameters.params_file, options.parameters.overrides};
+  hil::RunDescription description{options.profile,
+                                  controller,
+                                  config.disturbance,
+                                  config.duration_s,
+                                  config.step_ns,
+                                  options.parameters.params_file,
+                                  options.parameters.overrides};
   RunOutputs outputs;
   outputs.description = description;
   outputs.figures = hil::ComputeRunFigures(description, set, metrics);
@@ -65,7 +71,6 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
   outputs.summary["out_dir"] = dir.string();
   return outputs;
 }
-
 
 namespace {
 
@@ -127,7 +132,9 @@ void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, co
       {"disturbance recovery [ms]",
        [](O o) { return Milliseconds(o.figures.disturbance ? o.figures.disturbance->recovery_s : std::nullopt); }},
       {"release recovery [ms]",
-       [](O o) { return Milliseconds(o.figures.disturbance ? o.figures.disturbance->release_recovery_s : std::nullopt); }},
+       [](O o) {
+         return Milliseconds(o.figures.disturbance ? o.figures.disturbance->release_recovery_s : std::nullopt);
+       }},
       {"solver steps / rhs / jac",
        [](O o) {
          const emulator::SolverStatistics& v = o.result.solver;

@@ -49,7 +49,8 @@ struct RunOptions {
     command.add_option("--disturbance", disturbance, "composite disturbance Phi_D: on or off")
         ->check(CLI::IsMember({"on", "off"}));
     command.add_option("--out", out_dir, "output directory (trace.csv, summary.json, plots/)")->required();
-    command.add_option("--scenario", scenario_file, "fault scenario (YAML): disturbances, drifts, sensor and bus faults");
+    command.add_option("--scenario", scenario_file,
+                       "fault scenario (YAML): disturbances, drifts, sensor and bus faults");
     command.add_option("--trace", trace, "full: write trace.csv; off: summary only (long real-time runs)")
         ->check(CLI::IsMember({"full", "off"}));
     command.add_option("--on-overrun", on_overrun, "real time: halt at the first missed deadline, or warn")
@@ -79,8 +80,8 @@ struct RunOptions {
 /// Runs one session into `dir`: trace.csv (unless --trace off), summary.json's content, and the
 /// messages a user needs on failure. `controller` names the run in the summary.
 RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, const hil::SessionConfig& config,
-                   const std::string& controller, const profiles::AccelerationProfile& profile, hil::ValveSource& source,
-                   bool controller_internal_columns, const fs::path& dir);
+                   const std::string& controller, const profiles::AccelerationProfile& profile,
+                   hil::ValveSource& source, bool controller_internal_columns, const fs::path& dir);
 
 /// The readable summary on the terminal, one column per run (label, outputs).
 void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, const RunOutputs*>>& runs);

@@ -64,11 +64,13 @@ int SimCommand::Run(char** /*argv*/) {
   const fs::path out_dir(run_.out_dir);
   std::error_code error;
   fs::create_directories(out_dir, error);
-  if (error) throw emulator::ConfigError("--out '" + run_.out_dir + "': cannot create the directory: " + error.message());
+  if (error)
+    throw emulator::ConfigError("--out '" + run_.out_dir + "': cannot create the directory: " + error.message());
 
   const std::optional<fault_injection::FaultScenario> scenario = run_.LoadFaultScenario();
   if (scenario && scenario->HasBusFaults()) {
-    throw emulator::ConfigError(scenario->origin + ": bus faults act on a transport: give this scenario to `run` (sim has no bus)");
+    throw emulator::ConfigError(scenario->origin +
+                                ": bus faults act on a transport: give this scenario to `run` (sim has no bus)");
   }
   const std::vector<std::string> controllers =
       compare_ ? std::vector<std::string>{"ftsmc", "smc"} : std::vector<std::string>{controller_};

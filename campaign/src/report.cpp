@@ -27,7 +27,6 @@ std::string Short(double x) {
   return text;
 }
 
-
 double Figure(const json& line, const char* key) {
   const auto it = line.find("figures");
   if (it == line.end() || !it->contains(key) || !(*it)[key].is_number()) return std::nan("");
@@ -49,7 +48,8 @@ std::vector<const json*> Ranked(const std::vector<json>& lines) {
 std::string ValuesText(const json& line) {
   std::string text;
   if (line.contains("values")) {
-    for (const auto& [k, v] : line["values"].items()) text += (text.empty() ? "" : ", ") + k + "=" + v.get<std::string>();
+    for (const auto& [k, v] : line["values"].items())
+      text += (text.empty() ? "" : ", ") + k + "=" + v.get<std::string>();
   }
   return text.empty() ? "(base run)" : text;
 }
@@ -98,9 +98,8 @@ std::string ReplayCommand(const fault_injection::CampaignSpec& spec, std::int64_
          (fs::path(out_dir) / ("replay-" + std::to_string(run))).string();
 }
 
-
 bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec* spec, const std::vector<json>& lines,
-                std::int64_t expected_runs, double wall_s, int worst, Plotter* plotter) {
+                 std::int64_t expected_runs, double wall_s, int worst, Plotter* plotter) {
   std::map<std::string, std::size_t> verdicts;
   for (const json& l : lines) ++verdicts[l.value("verdict", "?")];
   const std::vector<const json*> ranked = Ranked(lines);
@@ -171,26 +170,32 @@ bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec
   }
   if (shown == 40) terminal += "  ... (all of it in " + (fs::path(out_dir) / "report.txt").string() + ")\n";
 
-  json report = {{"campaign", spec ? spec->name : ""}, {"runs", expected_runs}, {"results", lines.size()},
-                 {"verdicts", verdicts}, {"wall_s", wall_s}};
+  json report = {{"campaign", spec ? spec->name : ""},
+                 {"runs", expected_runs},
+                 {"results", lines.size()},
+                 {"verdicts", verdicts},
+                 {"wall_s", wall_s}};
   json worst_json = json::array();
   for (std::size_t i = 0; i < ranked.size() && i < 10; ++i) worst_json.push_back(*ranked[i]);
   report["worst"] = worst_json;
   hil::WriteJsonFile(fs::path(out_dir) / "report.json", report);
 
   std::ostringstream html;
-  html << "<!doctype html><html><head><meta charset='utf-8'><title>HEHPA campaign " << HtmlEscape(spec ? spec->name : "")
+  html << "<!doctype html><html><head><meta charset='utf-8'><title>HEHPA campaign "
+       << HtmlEscape(spec ? spec->name : "")
        << "</title><style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
           "td,th{border:1px solid #ccc;padding:3px 8px;text-align:left}.fail{color:#b00}.pass{color:#070}"
           "code{background:#f4f4f4}</style></head><body>\n";
-  html << "<h1>Campaign " << HtmlEscape(spec ? spec->name : "") << "</h1>\n<p>" << lines.size() << " of " << expected_runs
-       << " runs" << (spec ? ", spec <code>" + HtmlEscape(spec->path) + "</code>" : "") << "</p>\n";
+  html << "<h1>Campaign " << HtmlEscape(spec ? spec->name : "") << "</h1>\n<p>" << lines.size() << " of "
+       << expected_runs << " runs" << (spec ? ", spec <code>" + HtmlEscape(spec->path) + "</code>" : "") << "</p>\n";
   html << "<h2>Verdicts</h2><table><tr><th>verdict</th><th>runs</th></tr>";
   for (const auto& [verdict, count] : verdicts) html << "<tr><td>" << verdict << "</td><td>" << count << "</td></tr>";
   html << "</table>\n";
   if (!plot_note.empty()) html << "<p>" << HtmlEscape(plot_note) << "</p>\n";
-  if (fs::exists(fs::path(out_dir) / "verdicts.png")) html << "<h2>Verdict over the fault parameters</h2><img src='verdicts.png'>\n";
-  if (fs::exists(fs::path(out_dir) / "worst-runs.png")) html << "<h2>Traces of the worst runs</h2><img src='worst-runs.png'>\n";
+  if (fs::exists(fs::path(out_dir) / "verdicts.png"))
+    html << "<h2>Verdict over the fault parameters</h2><img src='verdicts.png'>\n";
+  if (fs::exists(fs::path(out_dir) / "worst-runs.png"))
+    html << "<h2>Traces of the worst runs</h2><img src='worst-runs.png'>\n";
   html << "<h2>Runs, worst first</h2><table><tr><th>run</th><th>verdict</th><th>a_error_max [m/s^2]</th>"
           "<th>a_error_rms [m/s^2]</th><th>p_B_max [Pa]</th><th>values</th><th>why</th><th>replay</th></tr>\n";
   for (const json* l : ranked) {
@@ -200,11 +205,11 @@ bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec
     }
     if (l->contains("message")) why += (why.empty() ? "" : "; ") + (*l)["message"].get<std::string>();
     const std::int64_t run = l->value("run", std::int64_t{-1});
-    html << "<tr><td>" << run << "</td><td class='" << (Failed(*l) ? "fail" : "pass") << "'>" << l->value("verdict", "?")
-         << "</td><td>" << Short(Figure(*l, "a_error_max")) << "</td><td>" << Short(Figure(*l, "a_error_rms"))
-         << "</td><td>" << Short(Figure(*l, "p_B_max")) << "</td><td>" << HtmlEscape(ValuesText(*l)) << "</td><td>"
-         << HtmlEscape(why) << "</td><td><code>" << (spec ? HtmlEscape(ReplayCommand(*spec, run, out_dir)) : "")
-         << "</code></td></tr>\n";
+    html << "<tr><td>" << run << "</td><td class='" << (Failed(*l) ? "fail" : "pass") << "'>"
+         << l->value("verdict", "?") << "</td><td>" << Short(Figure(*l, "a_error_max")) << "</td><td>"
+         << Short(Figure(*l, "a_error_rms")) << "</td><td>" << Short(Figure(*l, "p_B_max")) << "</td><td>"
+         << HtmlEscape(ValuesText(*l)) << "</td><td>" << HtmlEscape(why) << "</td><td><code>"
+         << (spec ? HtmlEscape(ReplayCommand(*spec, run, out_dir)) : "") << "</code></td></tr>\n";
   }
   html << "</table></body></html>\n";
   hil::WriteTextFile(fs::path(out_dir) / "report.html", html.str());

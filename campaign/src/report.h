@@ -23,7 +23,7 @@ std::string ReplayCommand(const fault_injection::CampaignSpec& spec, std::int64_
 /// Writes the report of `lines` (of `expected_runs`) into out_dir; `spec` null when it is gone (a
 /// merge of an old spec: no replays). Returns true when every run has a result and passed.
 bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec* spec,
-                const std::vector<nlohmann::ordered_json>& lines, std::int64_t expected_runs, double wall_s, int worst,
-                Plotter* plotter);
+                 const std::vector<nlohmann::ordered_json>& lines, std::int64_t expected_runs, double wall_s, int worst,
+                 Plotter* plotter);
 
 }  // namespace hehpa::campaign

@@ -77,10 +77,12 @@ std::vector<json> ReadCampaignResults(const std::string& path, bool repair) {
     ++number;
     try {
       json line = json::parse(text.substr(start, end - start));
-      if (!line.is_object() || !line.contains("run") || !line["run"].is_number_integer()) throw json::other_error::create(0, "no run", nullptr);
+      if (!line.is_object() || !line.contains("run") || !line["run"].is_number_integer())
+        throw json::other_error::create(0, "no run", nullptr);
       lines.push_back(std::move(line));
     } catch (const json::exception&) {
-      throw emulator::ConfigError("results file '" + path + "': line " + std::to_string(number) + " is not a run's result");
+      throw emulator::ConfigError("results file '" + path + "': line " + std::to_string(number) +
+                                  " is not a run's result");
     }
     start = end + 1;
   }

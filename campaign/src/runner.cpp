@@ -42,7 +42,10 @@ using Clock = std::chrono::steady_clock;
 json BaseLine(const fault_injection::CampaignRun& run) {
   json values = json::object();
   for (const auto& [path, value] : run.values) values[path] = value;
-  return {{"run", run.index}, {"values", values}, {"seed", run.seed}, {"controller", run.controller},
+  return {{"run", run.index},
+          {"values", values},
+          {"seed", run.seed},
+          {"controller", run.controller},
           {"profile", run.profile}};
 }
 
@@ -131,7 +134,7 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const std::vector<std
         line = {{"run", w.run}};
       }
       line["verdict"] = w.killed_for_time ? "timeout" : "crashed";
-      line["message"] = w.killed_for_time ? "killed after " + emulator::FormatNumber(timeout_s) + " s"
+      line["message"] = w.killed_for_time     ? "killed after " + emulator::FormatNumber(timeout_s) + " s"
                         : WIFSIGNALED(status) ? "the worker died of " + SignalName(WTERMSIG(status))
                                               : "the worker exited with status " + std::to_string(WEXITSTATUS(status)) +
                                                     " without a result";
@@ -145,7 +148,8 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const std::vector<std
   while (next < todo.size() || !workers.empty()) {
     while (next < todo.size() && static_cast<int>(workers.size()) < jobs) {
       int fds[2];
-      if (pipe2(fds, O_CLOEXEC) != 0) throw emulator::SetupError(std::string("campaign: pipe: ") + std::strerror(errno));
+      if (pipe2(fds, O_CLOEXEC) != 0)
+        throw emulator::SetupError(std::string("campaign: pipe: ") + std::strerror(errno));
       std::fflush(nullptr);  // nothing buffered is written twice by the child
       const pid_t pid = fork();
       if (pid < 0) throw emulator::SetupError(std::string("campaign: fork: ") + std::strerror(errno));
@@ -187,8 +191,11 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const std::vector<std
 }
 
 json CampaignInfo(const fault_injection::CampaignSpec& spec, const fault_injection::Shard& shard) {
-  return {{"spec", fs::absolute(spec.path).string()}, {"digest", spec.digest}, {"name", spec.name},
-          {"runs", fault_injection::RunCount(spec)}, {"shard", shard.ToString()}};
+  return {{"spec", fs::absolute(spec.path).string()},
+          {"digest", spec.digest},
+          {"name", spec.name},
+          {"runs", fault_injection::RunCount(spec)},
+          {"shard", shard.ToString()}};
 }
 
 }  // namespace
@@ -202,19 +209,22 @@ fault_injection::CampaignSpec LoadCampaign(const std::string& path) {
   return fault_injection::LoadCampaignSpec(path, CheckParameterOverrides);
 }
 
-json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run, const std::string& trace_path) {
+json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run,
+                        const std::string& trace_path) {
   json line = BaseLine(run);
   const hil::ParameterSet set = hil::LoadParameterSet(spec.params_file, run.overrides, spec.duration_s);
   const fault_injection::FaultScenario& scenario = run.scenario;
   if (scenario.HasBusFaults()) {
-    throw emulator::ConfigError(spec.origin + ": bus faults need a transport; campaign runs are in-process (use run --scenario)");
+    throw emulator::ConfigError(spec.origin +
+                                ": bus faults need a transport; campaign runs are in-process (use run --scenario)");
   }
   hil::SessionConfig config;
   config.step_ns = static_cast<std::int64_t>(spec.step_us) * 1000;
   config.duration_s = set.scenario.t_end;
   config.disturbance = run.disturbance;
   std::string profile_name = run.profile;
-  if (profile_name != "sine" && profile_name != "pulse" && !fs::path(profile_name).is_absolute() && !spec.base_dir.empty()) {
+  if (profile_name != "sine" && profile_name != "pulse" && !fs::path(profile_name).is_absolute() &&
+      !spec.base_dir.empty()) {
     profile_name = (fs::path(spec.base_dir) / profile_name).string();
   }
   const auto profile = profiles::MakeAccelerationProfile(profile_name, set.scenario);
@@ -235,10 +245,14 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
   if (writer) writer->Close();
 
   const hil::AcceptanceFigures f = hil::ComputeAcceptanceFigures(metrics, result, spec.acceptance.settle_after_s);
-  const json figures = {{"a_error_max", f.a_error_max},   {"a_error_rms", f.a_error_rms},
-                        {"p_B_max", f.p_B_max},           {"p_S_min", f.p_S_min},
-                        {"p_S_max", f.p_S_max},           {"solver_failed", f.solver_failed},
-                        {"safe_state_entries", f.safe_state_entries}, {"rows", f.rows}};
+  const json figures = {{"a_error_max", f.a_error_max},
+                        {"a_error_rms", f.a_error_rms},
+                        {"p_B_max", f.p_B_max},
+                        {"p_S_min", f.p_S_min},
+                        {"p_S_max", f.p_S_max},
+                        {"solver_failed", f.solver_failed},
+                        {"safe_state_entries", f.safe_state_entries},
+                        {"rows", f.rows}};
   const std::vector<std::string> failed = hil::FailedCriteria(spec.acceptance, f, result);
   line["verdict"] = failed.empty() ? "pass" : "fail";
   if (!failed.empty()) line["failed"] = failed;
@@ -259,7 +273,8 @@ bool RunCampaign(const CampaignOptions& options) {
 
   if (options.replay >= 0) {
     if (options.replay >= total) {
-      throw emulator::ConfigError("--replay " + std::to_string(options.replay) + ": the campaign has runs 0 to " + std::to_string(total - 1));
+      throw emulator::ConfigError("--replay " + std::to_string(options.replay) + ": the campaign has runs 0 to " +
+                                  std::to_string(total - 1));
     }
     const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, options.replay);
     const json line = ExecuteCampaignRun(spec, run, (dir / "trace.csv").string());
@@ -267,7 +282,8 @@ bool RunCampaign(const CampaignOptions& options) {
     hil::WriteTextFile(dir / "scenario.yaml", run.scenario_yaml);
     std::cout << line.dump(1) << "\n  trace " << (dir / "trace.csv").string() << "\n";
     if (options.plotter != nullptr) {
-      options.plotter->DrawTraces((dir / "plots").string(), {{"run " + std::to_string(options.replay), (dir / "trace.csv").string()}});
+      options.plotter->DrawTraces((dir / "plots").string(),
+                                  {{"run " + std::to_string(options.replay), (dir / "trace.csv").string()}});
     }
     return !Failed(line);
   }
@@ -277,17 +293,20 @@ bool RunCampaign(const CampaignOptions& options) {
   const json info = CampaignInfo(spec, shard);
   if (fs::exists(results_path) || fs::exists(info_path)) {
     if (!options.resume) {
-      throw emulator::ConfigError("--out '" + options.out_dir + "' already holds campaign results: add --resume to finish them, or choose another --out");
+      throw emulator::ConfigError(
+          "--out '" + options.out_dir +
+          "' already holds campaign results: add --resume to finish them, or choose another --out");
     }
     const json previous = hil::ReadJsonFile(info_path);
     if (previous.value("digest", "") != spec.digest || previous.value("shard", "") != shard.ToString()) {
       throw emulator::ConfigError("--resume: '" + options.out_dir + "' holds results of another spec or shard (" +
-                        previous.value("spec", "?") + ", shard " + previous.value("shard", "?") + ")");
+                                  previous.value("spec", "?") + ", shard " + previous.value("shard", "?") + ")");
     }
   }
   hil::WriteJsonFile(info_path, info);
   std::set<std::int64_t> done;
-  for (const json& l : ReadCampaignResults(results_path.string(), /*repair=*/true)) done.insert(l["run"].get<std::int64_t>());
+  for (const json& l : ReadCampaignResults(results_path.string(), /*repair=*/true))
+    done.insert(l["run"].get<std::int64_t>());
   std::vector<std::int64_t> todo;
   std::int64_t in_shard = 0;
   for (std::int64_t i = 0; i < total; ++i) {
@@ -306,9 +325,9 @@ bool RunCampaign(const CampaignOptions& options) {
   }
   const double wall_s = std::chrono::duration<double>(Clock::now() - started).count();
   if (!todo.empty()) {
-    std::cerr << "campaign: " << todo.size() << " runs in " << emulator::FormatNumber(std::round(wall_s * 1000) / 1000) << " s ("
-              << emulator::FormatNumber(std::round(static_cast<double>(todo.size()) / wall_s * 10) / 10) << " runs/s on "
-              << options.jobs << " workers)\n";
+    std::cerr << "campaign: " << todo.size() << " runs in " << emulator::FormatNumber(std::round(wall_s * 1000) / 1000)
+              << " s (" << emulator::FormatNumber(std::round(static_cast<double>(todo.size()) / wall_s * 10) / 10)
+              << " runs/s on " << options.jobs << " workers)\n";
   }
   return WriteReport(options.out_dir, &spec, ReadCampaignResults(results_path.string(), false), in_shard, wall_s,
                      options.worst, options.plotter);
@@ -323,8 +342,8 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
     if (first_info.is_null()) {
       first_info = info;
     } else if (info.value("digest", "") != first_info.value("digest", "")) {
-      throw emulator::ConfigError("merge: '" + shard_dir + "' holds results of another spec (" + info.value("spec", "?") + ") than '" +
-                        shard_dirs.front() + "'");
+      throw emulator::ConfigError("merge: '" + shard_dir + "' holds results of another spec (" +
+                                  info.value("spec", "?") + ") than '" + shard_dirs.front() + "'");
     }
     for (json& line : ReadCampaignResults((fs::path(shard_dir) / "results.jsonl").string(), false)) {
       const std::int64_t run = line["run"].get<std::int64_t>();
@@ -333,7 +352,8 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
         json a = it->second, b = line;
         a.erase("wall_ms");
         b.erase("wall_ms");
-        if (a != b) throw emulator::ConfigError("merge: run " + std::to_string(run) + " has different results in two shards");
+        if (a != b)
+          throw emulator::ConfigError("merge: run " + std::to_string(run) + " has different results in two shards");
       }
     }
   }
@@ -357,7 +377,9 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
     if (spec->digest != info.value("digest", "")) spec.reset();
   } catch (const emulator::ConfigError&) {
   }
-  if (!spec) std::cerr << "hehpa-emu: merge: the spec " << info.value("spec", "?") << " is gone or changed: no worst-run traces\n";
+  if (!spec)
+    std::cerr << "hehpa-emu: merge: the spec " << info.value("spec", "?")
+              << " is gone or changed: no worst-run traces\n";
   return WriteReport(out_dir, spec ? &*spec : nullptr, lines, info.value("runs", std::int64_t{0}), 0, 3, plotter);
 }
 

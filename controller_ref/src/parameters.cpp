@@ -9,7 +9,6 @@ namespace embedded {
 std::string_view ReferenceParametersJson();  // generated from params/hehpa_reference.json
 }  // namespace embedded
 
-
 void VisitFields(ControllerParameters& p, emulator::FieldVisitor& v) {
   v.Real("T_s", p.T_s);
   v.Boolean("ismc_zero_init", p.ismc_zero_init);
@@ -66,7 +65,9 @@ const emulator::SectionSchema& ControllerSection() {
   return schema;
 }
 
-ControllerParameters ReferenceControllerParameters() { return emulator::ReferenceValues<ControllerParameters>(ControllerSection()); }
+ControllerParameters ReferenceControllerParameters() {
+  return emulator::ReferenceValues<ControllerParameters>(ControllerSection());
+}
 
 void ValidateControllerParameters(const ControllerParameters& c, const emulator::PlantParameters& p) {
   const auto require = [](bool ok, const std::string& message) {

@@ -30,8 +30,8 @@ ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const C
   ReferenceControllerDesign d(kind, c, model);
   d.piston = sliding_mode::MakeFtsmcGains(c.beta1_P, c.eref_P, c.alpha_P, c.gamma_P, c.mu1_P, c.zref_P, c.eps_P,
                                           c.mu3_P, c.bl_P, c.emin_P);
-  d.spool = sliding_mode::MakeFtsmcGains(c.beta1_SV, c.eref_SV, c.alpha_SV, c.gamma_SV, c.mu1_SV, c.zref_SV,
-                                         c.eps_SV, c.mu3_SV, c.bl_SV, c.emin_SV);
+  d.spool = sliding_mode::MakeFtsmcGains(c.beta1_SV, c.eref_SV, c.alpha_SV, c.gamma_SV, c.mu1_SV, c.zref_SV, c.eps_SV,
+                                         c.mu3_SV, c.bl_SV, c.emin_SV);
   d.pc_spool = sliding_mode::MakeFtsmcGains(c.beta1_PC, c.eref_PC, c.alpha_PC, c.gamma_PC, c.mu1_PC, c.zref_PC,
                                             c.eps_PC, c.mu3_PC, c.bl_PC, c.emin_PC);
   d.brake = {c.beta_iB, c.mu1_B, c.mu2_B, c.bl_B};
@@ -46,8 +46,8 @@ ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const C
   return d;
 }
 
-ControllerStepResult StepReferenceController(const ReferenceControllerDesign& d,
-                                             const ReferenceControllerState& state, const emulator::PlantMeasurement& y,
+ControllerStepResult StepReferenceController(const ReferenceControllerDesign& d, const ReferenceControllerState& state,
+                                             const emulator::PlantMeasurement& y,
                                              const emulator::ReferenceSample& ref) {
   const ControllerParameters& c = d.parameters;
   const emulator::PlantModel& model = d.model;
@@ -92,8 +92,8 @@ ControllerStepResult StepReferenceController(const ReferenceControllerDesign& d,
   const CommandFilter spool_target = next.spool;
   targets.chi_SVT = spool_target.r;
   const double w2 = m.omega_SV * m.omega_SV;
-  const double spool_phi = -w2 * (y.x_SV + model.SpoolFlowForceDisplacement(y.x_SV, y.p_B, y.p_S)) -
-                           2 * m.xi_SV * m.omega_SV * y.dx_SV;
+  const double spool_phi =
+      -w2 * (y.x_SV + model.SpoolFlowForceDisplacement(y.x_SV, y.p_B, y.p_S)) - 2 * m.xi_SV * m.omega_SV * y.dx_SV;
   const double spool_theta = w2 * m.K_U;
   const double spool_delta = Ftsmc(d.spool, y.x_SV - spool_target.r, y.dx_SV - spool_target.dr,
                                    spool_target.Acceleration(targets.chi_SVT_cmd, c.wf_SV), spool_phi)
@@ -118,8 +118,9 @@ ControllerStepResult StepReferenceController(const ReferenceControllerDesign& d,
   if (first) next.pc_spool = CommandFilter{targets.chi_PCT_cmd, 0.0};
   const CommandFilter pc_target = next.pc_spool;
   targets.chi_PCT = pc_target.r;
-  const double pc_phi = (-m.b_PC * y.dx_PC - m.c_PC * y.x_PC + 0.25 * std::numbers::pi * m.C_f * m.D_PC * m.D_PC * (y.p_S - m.p_h3)) /
-                        m.m_PC;
+  const double pc_phi =
+      (-m.b_PC * y.dx_PC - m.c_PC * y.x_PC + 0.25 * std::numbers::pi * m.C_f * m.D_PC * m.D_PC * (y.p_S - m.p_h3)) /
+      m.m_PC;
   const double pc_theta = -m.K_PC;
   const double pc_delta = Ftsmc(d.pc_spool, y.x_PC - pc_target.r, y.dx_PC - pc_target.dr,
                                 pc_target.Acceleration(targets.chi_PCT_cmd, c.wf_PC), pc_phi)

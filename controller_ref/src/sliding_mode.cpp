@@ -21,7 +21,7 @@ FtsmcGains MakeFtsmcGains(double beta1, double eref, int alpha, int gamma, doubl
   g.beta1 = beta1;
   g.beta2 = beta1 * std::pow(eref, 1 - g.r);  // terminal term equals the linear one at |e| = eref
   g.mu1 = mu1;
-  g.mu2 = mu1 * std::pow(zref, 1 - eps);      // power-rate term equals the linear one at |zeta| = zref
+  g.mu2 = mu1 * std::pow(zref, 1 - eps);  // power-rate term equals the linear one at |zeta| = zref
   g.eps = eps;
   g.mu3 = mu3;
   g.bl = bl;

@@ -125,7 +125,8 @@ SectionSchema::SectionSchema(std::string name, std::string_view reference_file, 
   }
   if (entries_.size() != section->size()) {
     for (const auto& [key, value] : section->items()) {
-      if (Find(key) == nullptr) throw std::logic_error("parameter schema entry " + name_ + "." + key + " is bound to no field");
+      if (Find(key) == nullptr)
+        throw std::logic_error("parameter schema entry " + name_ + "." + key + " is bound to no field");
     }
   }
   for (const Entry& e : entries_) infos_.push_back(e.info);
@@ -233,9 +234,7 @@ void SectionSchema::AssignText(const FieldsOf& fields, const ParameterInfo& info
         throw ConfigError(origin + ": " + name + " expects true or false, got '" + text + "'");
       }
       break;
-    case Kind::kChoice:
-      value = text;
-      break;
+    case Kind::kChoice: value = text; break;
   }
   Assign(fields, info, value, origin);
 }
@@ -286,8 +285,9 @@ nlohmann::ordered_json SectionSchema::ToJson(const FieldsOf& fields) const {
     void Boolean(const char* key, bool& field) override { out[key] = field; }
     void Choice(const char* key, const ChoiceField& field) override {
       const int i = field.get();
-      out[key] = i >= 0 && static_cast<std::size_t>(i) < field.names.size() ? std::string(field.names[static_cast<std::size_t>(i)])
-                                                                             : std::string("?");
+      out[key] = i >= 0 && static_cast<std::size_t>(i) < field.names.size()
+                     ? std::string(field.names[static_cast<std::size_t>(i)])
+                     : std::string("?");
     }
   } exporter;
   fields(exporter);

@@ -205,8 +205,8 @@ void ValidatePlantParameters(const PlantParameters& p) {
   };
   const auto n = [](double x) { return FormatNumber(x); };
   require(p.a_R < p.a_P, "'plant.a_R' = " + n(p.a_R) + " must be below 'plant.a_P' = " + n(p.a_P));
-  require(p.H_S <= p.D_S, "'plant.H_S' = " + n(p.H_S) + " must not exceed 'plant.D_S' = " + n(p.D_S) +
-                              " (asin(H_S / D_S) in eq. 7)");
+  require(p.H_S <= p.D_S,
+          "'plant.H_S' = " + n(p.H_S) + " must not exceed 'plant.D_S' = " + n(p.D_S) + " (asin(H_S / D_S) in eq. 7)");
   require(p.u_s_min < p.u_s_max,
           "'plant.u_s_min' = " + n(p.u_s_min) + " must be below 'plant.u_s_max' = " + n(p.u_s_max));
   require(p.u_PC_min < p.u_PC_max,
@@ -222,8 +222,8 @@ void ValidateSensorParameters(const SensorParameters& sensors) {
   for (std::size_t i = 0; i < kSensorChannelCount; ++i) {
     const auto& channel = sensors.channels[i];
     const std::string name = kSensorChannels[i].name;
-    require(channel.min < channel.max, "'sensors." + name + "_min' = " + n(channel.min) +
-                                           " must be below 'sensors." + name + "_max' = " + n(channel.max));
+    require(channel.min < channel.max, "'sensors." + name + "_min' = " + n(channel.min) + " must be below 'sensors." +
+                                           name + "_max' = " + n(channel.max));
   }
 }
 

@@ -78,8 +78,8 @@ int PlantRhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
   return dxdt.allFinite() ? 0 : 1;
 }
 
-int PlantJacobianFn(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix jacobian, void* user_data,
-                    N_Vector /*tmp1*/, N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
+int PlantJacobianFn(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix jacobian, void* user_data, N_Vector /*tmp1*/,
+                    N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
   const auto& impl = *static_cast<const PlantIntegrator::Impl*>(user_data);
   const Eigen::Map<const PlantState> x(N_VGetArrayPointer(y));
   PlantInputs inputs{impl.held_valves, impl.DisturbanceAt(t)};
@@ -90,9 +90,8 @@ int PlantJacobianFn(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix jacobi
 
 // A = I - gamma J for the Eigen linear solver; J is the analytic Jacobian, re-evaluated when CVODE
 // says the saved one is stale (jok false: first step after a (re)init, convergence trouble, age).
-int PlantLinearSystem(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix A, sunbooleantype jok,
-                      sunbooleantype* jcur, sunrealtype gamma, void* user_data, N_Vector /*tmp1*/,
-                      N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
+int PlantLinearSystem(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix A, sunbooleantype jok, sunbooleantype* jcur,
+                      sunrealtype gamma, void* user_data, N_Vector /*tmp1*/, N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
   auto& impl = *static_cast<PlantIntegrator::Impl*>(user_data);
   if (!jok) {
     const Eigen::Map<const PlantState> x(N_VGetArrayPointer(y));
@@ -105,8 +104,7 @@ int PlantLinearSystem(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix A, s
 }
 
 // CVODE reports failures through this instead of printing to stderr; AdvanceTo returns the text.
-void CaptureCvodeError(int /*error_code*/, const char* module, const char* function, char* message,
-                       void* user_data) {
+void CaptureCvodeError(int /*error_code*/, const char* module, const char* function, char* message, void* user_data) {
   auto& impl = *static_cast<PlantIntegrator::Impl*>(user_data);
   impl.last_message = std::string(module) + "::" + function + ": " + message;
 }

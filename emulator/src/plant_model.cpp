@@ -8,7 +8,6 @@
 namespace hehpa::emulator {
 namespace {
 
-
 // A function value and its derivative with respect to its one argument.
 struct Slope {
   double value;
@@ -53,13 +52,13 @@ struct PlantModel::Terms {
   Slope brake_gain;   // G(v_P)
   double brake_sign;  // sgn(v_P), or 1 without brake_sign
   double brake_sign_slope;
-  Slope friction;     // F_fc0 + F_fs0 exp(-|v| / c_s)
-  Slope inflow;       // q_in(p_S)
-  Slope p_P;          // p_P(p_S)
+  Slope friction;  // F_fc0 + F_fs0 exp(-|v| / c_s)
+  Slope inflow;    // q_in(p_S)
+  Slope p_P;       // p_P(p_S)
   Slope opening_A, opening_B, opening_PC;
-  Slope root_A;       // ssqrt(p_P - p_B)
-  Slope root_B;       // ssqrt(p_B - p_T)
-  Slope root_PC;      // ssqrt(p_S - p_h3)
+  Slope root_A;               // ssqrt(p_P - p_B)
+  Slope root_B;               // ssqrt(p_B - p_T)
+  Slope root_PC;              // ssqrt(p_S - p_h3)
   double flow_force_dp;       // dp of eq. 7
   double flow_force_dp_sign;  // derivative of |.| at its argument
 };
@@ -136,15 +135,14 @@ PlantState PlantModel::DerivativesFromTerms(const Terms& t, const PlantState& x,
                            p.K_L * x[kPistonPosition] - t.sgn_v.value * t.friction.value - u.Phi_D) /
                           moving_mass_;
   dxdt[kServoSpoolPosition] = x[kServoSpoolVelocity];
-  dxdt[kServoSpoolVelocity] =
-      p.omega_SV * p.omega_SV * (p.K_U * u.valves.u_s - x_SV - flow_force_compliance_ * F_f) -
-      2.0 * p.xi_SV * p.omega_SV * x[kServoSpoolVelocity];
+  dxdt[kServoSpoolVelocity] = p.omega_SV * p.omega_SV * (p.K_U * u.valves.u_s - x_SV - flow_force_compliance_ * F_f) -
+                              2.0 * p.xi_SV * p.omega_SV * x[kServoSpoolVelocity];
   dxdt[kBrakeChamberPressure] = p.beta_E / p.V_B * (q_A - q_B);
   dxdt[kSupplyPressure] = p.beta_E / p.V_S * (t.inflow.value - q_A - q_PC);
   dxdt[kPressureControlSpoolPosition] = x[kPressureControlSpoolVelocity];
-  dxdt[kPressureControlSpoolVelocity] = (-p.b_PC * x[kPressureControlSpoolVelocity] -
-                                         p.c_PC * x[kPressureControlSpoolPosition]) / p.m_PC +
-                                        pc_pressure_gain_ * (x[kSupplyPressure] - p.p_h3) - p.K_PC * u.valves.u_PC;
+  dxdt[kPressureControlSpoolVelocity] =
+      (-p.b_PC * x[kPressureControlSpoolVelocity] - p.c_PC * x[kPressureControlSpoolPosition]) / p.m_PC +
+      pc_pressure_gain_ * (x[kSupplyPressure] - p.p_h3) - p.K_PC * u.valves.u_PC;
   return dxdt;
 }
 
@@ -248,9 +246,7 @@ double PlantModel::FlowControllerInflow(double p_S) const {
   return EvaluateTerms(HydraulicState(0, 0, p_S)).inflow.value;
 }
 
-double PlantModel::ValveInletPressure(double p_S) const {
-  return EvaluateTerms(HydraulicState(0, 0, p_S)).p_P.value;
-}
+double PlantModel::ValveInletPressure(double p_S) const { return EvaluateTerms(HydraulicState(0, 0, p_S)).p_P.value; }
 
 double PlantModel::SpoolFlowForce(double x_SV, double p_B, double p_S) const {
   return flow_force_gain_ * x_SV * EvaluateTerms(HydraulicState(x_SV, p_B, p_S)).flow_force_dp;

@@ -23,7 +23,8 @@ std::int64_t WholeSteps(double value_s, std::int64_t step_ns) {
 std::int64_t StepCount(double duration_s, std::int64_t step_ns) {
   const std::int64_t n = WholeSteps(duration_s, step_ns);
   if (n < 1) {
-    throw ConfigError("duration " + FormatNumber(duration_s) + " s (--duration, scenario.t_end) is not a whole number of " +
+    throw ConfigError("duration " + FormatNumber(duration_s) +
+                      " s (--duration, scenario.t_end) is not a whole number of " +
                       FormatNumber(static_cast<double>(step_ns) / 1e3) + " us I/O steps (--step-us)");
   }
   return n;

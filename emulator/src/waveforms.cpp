@@ -22,13 +22,11 @@ RaisedCosineStepValue RaisedCosineStepIntegrals(double tau, double T) {
 
 double TrapezoidPulse::At(double t) const {
   switch (edges) {
-    case Edges::kRaisedCosine:
-      return amplitude * (RaisedCosineStep(t - t0, rise) - RaisedCosineStep(t - t1, rise));
+    case Edges::kRaisedCosine: return amplitude * (RaisedCosineStep(t - t0, rise) - RaisedCosineStep(t - t1, rise));
     case Edges::kHalfSine:
       t = std::clamp(t, t0, t1);
       return amplitude * std::sin(std::numbers::pi * (t - t0) / (t1 - t0));
-    case Edges::kLinear:
-      break;
+    case Edges::kLinear: break;
   }
   t = std::clamp(t, t0, t1);
   if (rise <= 0) return amplitude;

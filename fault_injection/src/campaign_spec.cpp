@@ -94,7 +94,8 @@ CampaignAxis ReadAxis(const YAML::Node& node, const std::string& where, bool ran
   const bool known = p == "seed" || p == "controller" || p == "profile" || p == "disturbance" ||
                      p.rfind("set.", 0) == 0 || (p.rfind("faults[", 0) == 0 && p.find("].") != std::string::npos);
   if (!known) {
-    r.Fail("'path' = '" + p + "' is not one of: faults[I].KEY, seed, controller, profile, disturbance, set.SECTION.KEY");
+    r.Fail("'path' = '" + p +
+           "' is not one of: faults[I].KEY, seed, controller, profile, disturbance, set.SECTION.KEY");
   }
   return axis;
 }
@@ -193,7 +194,8 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   // value): a bad value fails the spec, not run 731 at 3 a.m. Combinations that only fail together
   // are recorded as that run's "invalid" verdict.
   const std::int64_t runs = RunCount(spec);
-  if (runs > kMaxRuns) throw emulator::ConfigError(origin + ": " + std::to_string(runs) + " runs; at most " + std::to_string(kMaxRuns));
+  if (runs > kMaxRuns)
+    throw emulator::ConfigError(origin + ": " + std::to_string(runs) + " runs; at most " + std::to_string(kMaxRuns));
   if (spec.check_overrides) spec.check_overrides(spec.overrides);
   if (spec.random) {
     for (std::int64_t i = 0; i < std::min<std::int64_t>(runs, 1000); ++i) MaterializeRun(spec, i);
@@ -260,8 +262,9 @@ static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t
     for (std::size_t a = 0; a < spec.axes.size(); ++a) {
       const CampaignAxis& axis = spec.axes[a];
       const double u = emulator::UniformDouble(rng);
-      chosen[a] = axis.is_range ? RangeValue(axis, u)
-                                : axis.values[std::min(axis.values.size() - 1, static_cast<std::size_t>(u * axis.values.size()))];
+      chosen[a] = axis.is_range
+                      ? RangeValue(axis, u)
+                      : axis.values[std::min(axis.values.size() - 1, static_cast<std::size_t>(u * axis.values.size()))];
     }
   }
   YAML::Node scenario = YAML::Load(spec.scenario_yaml);
@@ -272,7 +275,8 @@ static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t
     const std::string& value = chosen[a];
     run.values.emplace_back(path, value);
     if (path == "controller") {
-      if (value != "ftsmc" && value != "smc") throw emulator::ConfigError(where + ": controller = '" + value + "' is not one of: ftsmc, smc");
+      if (value != "ftsmc" && value != "smc")
+        throw emulator::ConfigError(where + ": controller = '" + value + "' is not one of: ftsmc, smc");
       run.controller = value;
     } else if (path == "profile") {
       run.profile = value;
@@ -301,15 +305,16 @@ static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t
   YAML::Emitter out;
   out << scenario;
   run.scenario_yaml = out.c_str();
-  run.scenario = ParseFaultScenario(run.scenario_yaml, where + " (" + [&] {
-    std::string v;
-    for (const auto& [p, x] : run.values) v += (v.empty() ? "" : ", ") + p + "=" + x;
-    return v;
-  }() + ")");
+  run.scenario = ParseFaultScenario(
+      run.scenario_yaml, where + " (" + [&] {
+        std::string v;
+        for (const auto& [p, x] : run.values) v += (v.empty() ? "" : ", ") + p + "=" + x;
+        return v;
+      }() + ")");
   run.seed = run.scenario.seed;
   if (spec.check_overrides) {
-    spec.check_overrides(std::vector<std::string>(run.overrides.begin() + static_cast<std::ptrdiff_t>(spec.overrides.size()),
-                                                  run.overrides.end()));
+    spec.check_overrides(std::vector<std::string>(
+        run.overrides.begin() + static_cast<std::ptrdiff_t>(spec.overrides.size()), run.overrides.end()));
   }
   return run;
 }

@@ -15,7 +15,6 @@
 namespace hehpa::fault_injection {
 namespace {
 
-
 // One pulse of force, acting over the steps [start, end).
 struct Pulse {
   std::size_t fault = 0;
@@ -97,15 +96,18 @@ class FaultInjector::Force final : public emulator::ExternalForce {
   }
 };
 
-FaultInjector::FaultInjector(const FaultScenario& scenario, const emulator::PlantParameters& nominal, std::int64_t step_ns)
+FaultInjector::FaultInjector(const FaultScenario& scenario, const emulator::PlantParameters& nominal,
+                             std::int64_t step_ns)
     : scenario_(scenario), nominal_(nominal), current_(nominal), step_ns_(step_ns), force_(std::make_shared<Force>()) {
   if (scenario_.faults.size() > kMaxFaults) {
-    throw emulator::ConfigError(scenario_.origin + ": " + std::to_string(scenario_.faults.size()) + " faults; at most " +
-                      std::to_string(kMaxFaults) + " per scenario");
+    throw emulator::ConfigError(scenario_.origin + ": " + std::to_string(scenario_.faults.size()) +
+                                " faults; at most " + std::to_string(kMaxFaults) + " per scenario");
   }
   const double step_s = emulator::StepSeconds(step_ns);
   const auto steps_of = [&](double seconds) { return emulator::StepAt(seconds, step_ns); };
-  const auto time_of = [&](std::int64_t k) { return k == emulator::kNeverStep ? kForever : emulator::TimeOfStep(k, step_ns); };
+  const auto time_of = [&](std::int64_t k) {
+    return k == emulator::kNeverStep ? kForever : emulator::TimeOfStep(k, step_ns);
+  };
   const emulator::PlantParameters p0 = nominal;
   for (std::size_t i = 0; i < scenario_.faults.size(); ++i) {
     const Fault& f = scenario_.faults[i];
@@ -116,9 +118,11 @@ FaultInjector::FaultInjector(const FaultScenario& scenario, const emulator::Plan
       const auto add = [&](StepWindow pw, double amplitude, double rise, bool half_sine) {
         if (pw.end <= pw.start) pw.end = pw.start + 1;
         using Edges = emulator::TrapezoidPulse::Edges;
-        force_->pulses.push_back({i, pw, pw,
-                                  {time_of(pw.start), time_of(pw.end), amplitude, rise,
-                                   half_sine ? Edges::kHalfSine : Edges::kLinear}});
+        force_->pulses.push_back(
+            {i,
+             pw,
+             pw,
+             {time_of(pw.start), time_of(pw.end), amplitude, rise, half_sine ? Edges::kHalfSine : Edges::kLinear}});
       };
       switch (d->shape) {
         case Shape::kStep: add({w.start, w.end}, d->amplitude_N, 0, false); break;
@@ -135,7 +139,8 @@ FaultInjector::FaultInjector(const FaultScenario& scenario, const emulator::Plan
           std::mt19937_64 rng(emulator::StreamSeed(scenario_.seed, i));
           for (int n = 0; n < d->count; ++n) {
             const double t = f.start_s + emulator::UniformDouble(rng) * (f.end_s - f.start_s - d->width_s);
-            const double amplitude = d->amplitude_min_N + emulator::UniformDouble(rng) * (d->amplitude_N - d->amplitude_min_N);
+            const double amplitude =
+                d->amplitude_min_N + emulator::UniformDouble(rng) * (d->amplitude_N - d->amplitude_min_N);
             add({steps_of(t), std::min(steps_of(t + d->width_s), w.end)}, amplitude, d->rise_s, false);
           }
           break;
@@ -150,15 +155,17 @@ FaultInjector::FaultInjector(const FaultScenario& scenario, const emulator::Plan
       emulator::PlantParameters probe = nominal_;
       emulator::SetRealPlantParameter(probe, "plant." + pf->key, target, where);
       double* field_ptr = &field;
-      tracks_.push_back({i, w, steps_of(pf->ramp_s), [field_ptr, start_value, target](emulator::PlantParameters&, double level) {
-                           *field_ptr = start_value + (target - start_value) * level;
-                         }});
+      tracks_.push_back(
+          {i, w, steps_of(pf->ramp_s), [field_ptr, start_value, target](emulator::PlantParameters&, double level) {
+             *field_ptr = start_value + (target - start_value) * level;
+           }});
     } else if (const auto* v = std::get_if<ViscosityFault>(&f.what)) {
       const ViscosityFault spec = *v;
       const auto viscosity_at = [spec, p0](double level) {
         if (!spec.by_temperature) return p0.mu_visc + (spec.mu_visc - p0.mu_visc) * level;
         const double celsius = spec.temperature_from_C + (spec.temperature_to_C - spec.temperature_from_C) * level;
-        return p0.mu_visc * std::exp(spec.andrade_B_K * (1.0 / (celsius + 273.15) - 1.0 / (spec.reference_temperature_C + 273.15)));
+        return p0.mu_visc *
+               std::exp(spec.andrade_B_K * (1.0 / (celsius + 273.15) - 1.0 / (spec.reference_temperature_C + 273.15)));
       };
       for (double level : {0.0, 1.0}) {
         emulator::PlantParameters probe = nominal_;
@@ -202,7 +209,8 @@ void FaultInjector::SetWindow(std::size_t fault, StepWindow w) {
   const std::int64_t shift = w.start == emulator::kNeverStep ? 0 : w.start - nominal_windows_[fault].start;
   const auto moved = [&](StepWindow scheduled) {
     if (w.start == emulator::kNeverStep) return StepWindow{emulator::kNeverStep, emulator::kNeverStep};
-    StepWindow m{scheduled.start + shift, scheduled.end == emulator::kNeverStep ? emulator::kNeverStep : scheduled.end + shift};
+    StepWindow m{scheduled.start + shift,
+                 scheduled.end == emulator::kNeverStep ? emulator::kNeverStep : scheduled.end + shift};
     m.end = std::min(m.end, w.end);
     return m;
   };
@@ -218,7 +226,8 @@ void FaultInjector::SetWindow(std::size_t fault, StepWindow w) {
     if (p.steps.start != emulator::kNeverStep) {
       p.shape.t0 = emulator::TimeOfStep(p.steps.start, step_ns_);
       // A pulse cut short by a stop keeps its shape's length (it is truncated, not squeezed).
-      const std::int64_t scheduled_end = p.scheduled.end == emulator::kNeverStep ? emulator::kNeverStep : p.scheduled.end + shift;
+      const std::int64_t scheduled_end =
+          p.scheduled.end == emulator::kNeverStep ? emulator::kNeverStep : p.scheduled.end + shift;
       p.shape.t1 = scheduled_end == emulator::kNeverStep ? kForever : emulator::TimeOfStep(scheduled_end, step_ns_);
     }
   }
@@ -228,7 +237,8 @@ bool FaultInjector::Trigger(int fault, bool start, std::int64_t k) {
   const double t = emulator::TimeOfStep(k, step_ns_);
   if (fault < 0 || static_cast<std::size_t>(fault) >= scenario_.faults.size() ||
       !scenario_.faults[static_cast<std::size_t>(fault)].bus_trigger) {
-    events_.push_back({k, t, "fault command ignored: the scenario has no bus-triggered fault " + std::to_string(fault)});
+    events_.push_back(
+        {k, t, "fault command ignored: the scenario has no bus-triggered fault " + std::to_string(fault)});
     return false;
   }
   const auto i = static_cast<std::size_t>(fault);
@@ -258,7 +268,8 @@ void FaultInjector::BeginStep(std::int64_t k, emulator::PlantRuntime& runtime) {
   for (std::size_t i = 0; i < windows_.size(); ++i) {
     const std::uint64_t bit = std::uint64_t{1} << i;
     if ((mask & bit) != (active_mask_ & bit) || (k == 0 && (mask & bit))) {
-      events_.push_back({k, t, std::string(mask & bit ? "fault start: " : "fault end: ") + Describe(scenario_.faults[i])});
+      events_.push_back(
+          {k, t, std::string(mask & bit ? "fault start: " : "fault end: ") + Describe(scenario_.faults[i])});
     }
   }
   active_mask_ = mask;

@@ -32,29 +32,31 @@ struct Names;
 template <>
 struct Names<Shape> {
   static constexpr std::pair<Shape, std::string_view> kNames[] = {
-      {Shape::kStep, "step"},          {Shape::kRamp, "ramp"},   {Shape::kTrapezoid, "trapezoid"},
-      {Shape::kPulse, "pulse"},        {Shape::kHalfSine, "half_sine"}, {Shape::kTrain, "train"},
+      {Shape::kStep, "step"},    {Shape::kRamp, "ramp"},          {Shape::kTrapezoid, "trapezoid"},
+      {Shape::kPulse, "pulse"},  {Shape::kHalfSine, "half_sine"}, {Shape::kTrain, "train"},
       {Shape::kRandom, "random"}};
 };
 template <>
 struct Names<SensorFaultMode> {
   static constexpr std::pair<SensorFaultMode, std::string_view> kNames[] = {
-      {SensorFaultMode::kBias, "bias"},   {SensorFaultMode::kDrift, "drift"},   {SensorFaultMode::kScale, "scale"},
-      {SensorFaultMode::kStuck, "stuck"}, {SensorFaultMode::kNoise, "noise"},   {SensorFaultMode::kSpikes, "spikes"},
+      {SensorFaultMode::kBias, "bias"},      {SensorFaultMode::kDrift, "drift"}, {SensorFaultMode::kScale, "scale"},
+      {SensorFaultMode::kStuck, "stuck"},    {SensorFaultMode::kNoise, "noise"}, {SensorFaultMode::kSpikes, "spikes"},
       {SensorFaultMode::kDropout, "dropout"}};
 };
 template <>
 struct Names<BusMessage> {
-  static constexpr std::pair<BusMessage, std::string_view> kNames[] = {
-      {BusMessage::kSensors, "sensors"}, {BusMessage::kStatus, "status"}, {BusMessage::kCommand, "command"},
-      {BusMessage::kAll, "all"}};
+  static constexpr std::pair<BusMessage, std::string_view> kNames[] = {{BusMessage::kSensors, "sensors"},
+                                                                       {BusMessage::kStatus, "status"},
+                                                                       {BusMessage::kCommand, "command"},
+                                                                       {BusMessage::kAll, "all"}};
 };
 template <>
 struct Names<BusFaultMode> {
   static constexpr std::pair<BusFaultMode, std::string_view> kNames[] = {
-      {BusFaultMode::kDrop, "drop"},         {BusFaultMode::kDelay, "delay"},   {BusFaultMode::kDuplicate, "duplicate"},
-      {BusFaultMode::kReorder, "reorder"},   {BusFaultMode::kCorrupt, "corrupt"},
-      {BusFaultMode::kErrorFrames, "error_frames"}, {BusFaultMode::kBusOff, "bus_off"}};
+      {BusFaultMode::kDrop, "drop"},           {BusFaultMode::kDelay, "delay"},
+      {BusFaultMode::kDuplicate, "duplicate"}, {BusFaultMode::kReorder, "reorder"},
+      {BusFaultMode::kCorrupt, "corrupt"},     {BusFaultMode::kErrorFrames, "error_frames"},
+      {BusFaultMode::kBusOff, "bus_off"}};
 };
 
 template <class E>
@@ -68,16 +70,13 @@ std::string_view NameOf(E value) {
 // Units a scenario may write, by the SI unit they measure, with their factor to it.
 const std::map<std::string, std::pair<std::string, double>>& UnitTable() {
   static const std::map<std::string, std::pair<std::string, double>> table = {
-      {"s", {"s", 1}},          {"ms", {"s", 1e-3}},       {"us", {"s", 1e-6}},
-      {"N", {"N", 1}},          {"kN", {"N", 1e3}},
-      {"Pa", {"Pa", 1}},        {"kPa", {"Pa", 1e3}},      {"MPa", {"Pa", 1e6}},   {"bar", {"Pa", 1e5}},
-      {"m", {"m", 1}},          {"mm", {"m", 1e-3}},       {"um", {"m", 1e-6}},
-      {"m/s", {"m/s", 1}},      {"mm/s", {"m/s", 1e-3}},
-      {"m/s^2", {"m/s^2", 1}},  {"g", {"m/s^2", 9.80665}},  {"m/s^3", {"m/s^3", 1}},
-      {"Pa s", {"Pa s", 1}},    {"mPa s", {"Pa s", 1e-3}}, {"cP", {"Pa s", 1e-3}},
-      {"m^3", {"m^3", 1}},      {"cm^3", {"m^3", 1e-6}},
-      {"Hz", {"Hz", 1}},        {"kHz", {"Hz", 1e3}},
-      {"degC", {"degC", 1}},    {"-", {"-", 1}},
+      {"s", {"s", 1}},         {"ms", {"s", 1e-3}},     {"us", {"s", 1e-6}},       {"N", {"N", 1}},
+      {"kN", {"N", 1e3}},      {"Pa", {"Pa", 1}},       {"kPa", {"Pa", 1e3}},      {"MPa", {"Pa", 1e6}},
+      {"bar", {"Pa", 1e5}},    {"m", {"m", 1}},         {"mm", {"m", 1e-3}},       {"um", {"m", 1e-6}},
+      {"m/s", {"m/s", 1}},     {"mm/s", {"m/s", 1e-3}}, {"m/s^2", {"m/s^2", 1}},   {"g", {"m/s^2", 9.80665}},
+      {"m/s^3", {"m/s^3", 1}}, {"Pa s", {"Pa s", 1}},   {"mPa s", {"Pa s", 1e-3}}, {"cP", {"Pa s", 1e-3}},
+      {"m^3", {"m^3", 1}},     {"cm^3", {"m^3", 1e-6}}, {"Hz", {"Hz", 1}},         {"kHz", {"Hz", 1e3}},
+      {"degC", {"degC", 1}},   {"-", {"-", 1}},
   };
   return table;
 }
@@ -116,11 +115,13 @@ double ReadRamp(MapReader& r, Shape shape, const Fault& f) {
 
 DisturbanceFault ReadDisturbance(MapReader& r, const Fault& f) {
   DisturbanceFault d;
-  d.shape = ReadShape(r, Shape::kTrapezoid,
-                      {Shape::kTrapezoid, Shape::kPulse, Shape::kHalfSine, Shape::kTrain, Shape::kRandom, Shape::kStep});
+  d.shape =
+      ReadShape(r, Shape::kTrapezoid,
+                {Shape::kTrapezoid, Shape::kPulse, Shape::kHalfSine, Shape::kTrain, Shape::kRandom, Shape::kStep});
   d.amplitude_N = r.Quantity("amplitude", "N", kNoValueForRequired(), -1e6, 1e6);
   const bool windowed = d.shape != Shape::kStep;
-  if (windowed && !std::isfinite(f.end_s)) r.Fail("shape " + std::string(NameOf(d.shape)) + " needs 'duration' or 'end'");
+  if (windowed && !std::isfinite(f.end_s))
+    r.Fail("shape " + std::string(NameOf(d.shape)) + " needs 'duration' or 'end'");
   const double window = f.end_s - f.start_s;
   if (d.shape == Shape::kTrapezoid || d.shape == Shape::kTrain || d.shape == Shape::kRandom) {
     d.rise_s = r.Quantity("rise", "s", 0, 0, 1e6);
@@ -138,7 +139,8 @@ DisturbanceFault ReadDisturbance(MapReader& r, const Fault& f) {
     d.amplitude_min_N = r.Quantity("amplitude_min", "N", 0, -1e6, 1e6);
   }
   const double edge_room = d.shape == Shape::kTrapezoid ? window : d.width_s;
-  if (2 * d.rise_s > edge_room + 1e-15) r.Fail("'rise' = " + emulator::FormatNumber(d.rise_s) + " s: two edges do not fit the pulse");
+  if (2 * d.rise_s > edge_room + 1e-15)
+    r.Fail("'rise' = " + emulator::FormatNumber(d.rise_s) + " s: two edges do not fit the pulse");
   return d;
 }
 
@@ -204,9 +206,9 @@ PadWearFault ReadPadWear(MapReader& r, const Fault& f) {
 }
 
 const std::map<std::string, std::string>& ChannelUnits() {
-  static const std::map<std::string, std::string> units = {
-      {"a_P", "m/s^2"}, {"v_P", "m/s"}, {"x_P", "m"}, {"p_B", "Pa"}, {"p_S", "Pa"},
-      {"x_SV", "m"},    {"dx_SV", "m/s"}, {"x_PC", "m"}, {"dx_PC", "m/s"}};
+  static const std::map<std::string, std::string> units = {{"a_P", "m/s^2"}, {"v_P", "m/s"}, {"x_P", "m"},
+                                                           {"p_B", "Pa"},    {"p_S", "Pa"},  {"x_SV", "m"},
+                                                           {"dx_SV", "m/s"}, {"x_PC", "m"},  {"dx_PC", "m/s"}};
   return units;
 }
 
@@ -229,16 +231,19 @@ SensorFault ReadSensor(MapReader& r) {
   }
   if (s.channel < 0) r.Fail("'signal' = '" + signal + "' is not one of: " + list);
   const std::string unit = ChannelUnits().at(signal);
-  s.mode = Choice<SensorFaultMode>(r, "mode", std::nullopt,
-                                     {SensorFaultMode::kBias, SensorFaultMode::kDrift, SensorFaultMode::kScale,
-                                      SensorFaultMode::kStuck, SensorFaultMode::kNoise, SensorFaultMode::kSpikes,
-                                      SensorFaultMode::kDropout});
+  s.mode = Choice<SensorFaultMode>(
+      r, "mode", std::nullopt,
+      {SensorFaultMode::kBias, SensorFaultMode::kDrift, SensorFaultMode::kScale, SensorFaultMode::kStuck,
+       SensorFaultMode::kNoise, SensorFaultMode::kSpikes, SensorFaultMode::kDropout});
   constexpr double kBig = 1e12;
   switch (s.mode) {
     case SensorFaultMode::kBias: s.value = r.Quantity("value", unit, kNoValueForRequired(), -kBig, kBig); break;
-    case SensorFaultMode::kDrift: s.rate = r.Quantity("rate", DriftUnit(unit), kNoValueForRequired(), -kBig, kBig); break;
+    case SensorFaultMode::kDrift:
+      s.rate = r.Quantity("rate", DriftUnit(unit), kNoValueForRequired(), -kBig, kBig);
+      break;
     case SensorFaultMode::kScale: s.factor = r.Quantity("factor", "-", kNoValueForRequired(), -1e3, 1e3); break;
-    case SensorFaultMode::kStuck: s.value = r.Quantity("value", unit, std::numeric_limits<double>::infinity(), -kBig, kBig);
+    case SensorFaultMode::kStuck:
+      s.value = r.Quantity("value", unit, std::numeric_limits<double>::infinity(), -kBig, kBig);
       if (std::isinf(s.value)) s.value = std::numeric_limits<double>::quiet_NaN();
       break;
     case SensorFaultMode::kNoise: s.sigma = r.Quantity("sigma", unit, kNoValueForRequired(), 0, kBig, true); break;
@@ -254,11 +259,11 @@ SensorFault ReadSensor(MapReader& r) {
 BusFault ReadBus(MapReader& r) {
   BusFault b;
   b.message = Choice<BusMessage>(r, "message", BusMessage::kAll,
-                                   {BusMessage::kSensors, BusMessage::kStatus, BusMessage::kCommand, BusMessage::kAll});
-  b.mode = Choice<BusFaultMode>(r, "mode", std::nullopt,
-                                  {BusFaultMode::kDrop, BusFaultMode::kDelay, BusFaultMode::kDuplicate,
-                                   BusFaultMode::kReorder, BusFaultMode::kCorrupt, BusFaultMode::kErrorFrames,
-                                   BusFaultMode::kBusOff});
+                                 {BusMessage::kSensors, BusMessage::kStatus, BusMessage::kCommand, BusMessage::kAll});
+  b.mode =
+      Choice<BusFaultMode>(r, "mode", std::nullopt,
+                           {BusFaultMode::kDrop, BusFaultMode::kDelay, BusFaultMode::kDuplicate, BusFaultMode::kReorder,
+                            BusFaultMode::kCorrupt, BusFaultMode::kErrorFrames, BusFaultMode::kBusOff});
   switch (b.mode) {
     case BusFaultMode::kDrop:
       b.probability = r.Quantity("probability", "-", 1, 0, 1, true);
@@ -313,7 +318,7 @@ double ParseQuantity(const std::string& raw, const std::string& si_unit, const s
     it = rate ? table.find(unit.substr(0, unit.size() - 2)) : table.end();
     if (it == table.end() || it->second.first + "/s" != si_unit) {
       throw emulator::ConfigError(where + " = '" + text + "': unit '" + unit + "' does not measure " +
-                        (si_unit == "-" ? std::string("a plain number") : si_unit));
+                                  (si_unit == "-" ? std::string("a plain number") : si_unit));
     }
   }
   const double value = *number * it->second.second;
@@ -350,8 +355,9 @@ static FaultScenario ParseScenarioDocument(const std::string& yaml_text, const s
       reader.Has("kind");
       f.bus_trigger = reader.Choice("trigger", "time", {"time", "bus"}) == "bus";
       if (f.bus_trigger && (reader.Has("start") || reader.Has("end"))) {
-        reader.Fail("a fault with trigger: bus starts when its FaultCommand arrives: give 'duration' (or nothing), "
-                    "not 'start' or 'end'");
+        reader.Fail(
+            "a fault with trigger: bus starts when its FaultCommand arrives: give 'duration' (or nothing), "
+            "not 'start' or 'end'");
       }
       f.start_s = reader.Quantity("start", "s", 0, 0, 1e6);
       const bool has_end = reader.Has("end"), has_duration = reader.Has("duration");

@@ -57,7 +57,8 @@ class MapReader {
   }
   [[noreturn]] void Fail(const std::string& message) const {
     const auto mark = node_.Mark();
-    throw emulator::ConfigError(where_ + (mark.line >= 0 ? " (line " + std::to_string(mark.line + 1) + ")" : "") + ": " + message);
+    throw emulator::ConfigError(where_ + (mark.line >= 0 ? " (line " + std::to_string(mark.line + 1) + ")" : "") +
+                                ": " + message);
   }
   bool Has(const std::string& key) {
     known_.insert(key);
@@ -134,6 +135,5 @@ class MapReader {
   std::string where_;
   std::set<std::string> known_;
 };
-
 
 }  // namespace hehpa::fault_injection::detail

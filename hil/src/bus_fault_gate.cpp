@@ -111,7 +111,8 @@ void BusFaultGate::Submit(MessageClass message, const Action& send, const Action
         break;
       case BusFaultMode::kDelay:
         delay_ns += std::llround(rule.fault.delay_s * 1e9) +
-                    static_cast<std::int64_t>(emulator::UniformDouble(rng_) * static_cast<double>(std::llround(rule.fault.jitter_s * 1e9)));
+                    static_cast<std::int64_t>(emulator::UniformDouble(rng_) *
+                                              static_cast<double>(std::llround(rule.fault.jitter_s * 1e9)));
         break;
       case BusFaultMode::kDuplicate: duplicate |= emulator::UniformDouble(rng_) < rule.fault.probability; break;
       case BusFaultMode::kReorder: reorder |= emulator::UniformDouble(rng_) < rule.fault.probability; break;
@@ -181,9 +182,12 @@ int BusFaultGate::TakeErrorFramesDue() {
 }
 
 io_bridge::LinkCounters BusFaultGate::counters() const {
-  return {{"fault_dropped", counts_.dropped},       {"fault_delayed", counts_.delayed},
-          {"fault_duplicated", counts_.duplicated}, {"fault_reordered", counts_.reordered},
-          {"fault_corrupted", counts_.corrupted},   {"fault_error_frames", counts_.error_frames},
+  return {{"fault_dropped", counts_.dropped},
+          {"fault_delayed", counts_.delayed},
+          {"fault_duplicated", counts_.duplicated},
+          {"fault_reordered", counts_.reordered},
+          {"fault_corrupted", counts_.corrupted},
+          {"fault_error_frames", counts_.error_frames},
           {"fault_bus_off_dropped", counts_.bus_off_dropped}};
 }
 

@@ -16,7 +16,8 @@ using Clock = std::chrono::steady_clock;
 }  // namespace
 
 ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const ParameterSet& parameters,
-                                       const profiles::AccelerationProfile& profile, const ControllerNodeOptions& options) {
+                                       const profiles::AccelerationProfile& profile,
+                                       const ControllerNodeOptions& options) {
   const std::int64_t steps_per_sample =
       emulator::StepsPerPeriod(parameters.controller.T_s, options.step_ns, "controller.T_s");
   controller_ref::ReferenceController controller(options.kind, parameters.controller, parameters.plant);
@@ -31,16 +32,13 @@ ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const Pa
     }
     for (const io_bridge::ControllerSample& sample : samples) {
       switch (sample.status.state) {
-        case io_bridge::PlantRunState::kWaiting:
-          link.SendControl(io_bridge::ControlCommand::kStart);
-          continue;
+        case io_bridge::PlantRunState::kWaiting: link.SendControl(io_bridge::ControlCommand::kStart); continue;
         case io_bridge::PlantRunState::kStopped:
           result.plant_stopped = true;
           result.rejections = link.rejections();
           return result;
         case io_bridge::PlantRunState::kRunning:
-        case io_bridge::PlantRunState::kSafe:
-          break;
+        case io_bridge::PlantRunState::kSafe: break;
       }
       const std::int64_t k = sample.status.step;
       if (!sample.complete) ++result.incomplete_samples;
@@ -61,7 +59,8 @@ ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const Pa
       return result;
     }
     if (std::chrono::duration<double>(Clock::now() - last_sample).count() > options.idle_timeout_s) {
-      result.error = "no sample from the plant on " + link.name() + " for " + emulator::FormatNumber(options.idle_timeout_s) + " s";
+      result.error = "no sample from the plant on " + link.name() + " for " +
+                     emulator::FormatNumber(options.idle_timeout_s) + " s";
       result.rejections = link.rejections();
       return result;
     }

@@ -15,12 +15,13 @@ BusFaultGate* ScenarioBinding::EnableBusFaults(bool controller_on_can) {
   for (const fault_injection::Fault& f : scenario_.faults) {
     const auto* b = std::get_if<fault_injection::BusFault>(&f.what);
     if (b && b->mode == fault_injection::BusFaultMode::kErrorFrames && !controller_on_can) {
-      throw emulator::ConfigError(scenario_.origin + ": " + f.name + ": error frames exist on CAN only (--controller-on can)");
+      throw emulator::ConfigError(scenario_.origin + ": " + f.name +
+                                  ": error frames exist on CAN only (--controller-on can)");
     }
   }
   // Its own random stream, apart from the injector's: adding a sensor fault leaves the bus's draws alone.
-  gate_ = std::make_unique<BusFaultGate>(BusFaultRules(scenario_, step_ns_), emulator::StreamSeed(scenario_.seed, 0xB05),
-                                         step_ns_);
+  gate_ = std::make_unique<BusFaultGate>(BusFaultRules(scenario_, step_ns_),
+                                         emulator::StreamSeed(scenario_.seed, 0xB05), step_ns_);
   return gate_.get();
 }
 

@@ -111,8 +111,12 @@ std::vector<std::string> FailedCriteria(const fault_injection::AcceptanceCriteri
   if (a.no_solver_failure && result.solver_failed) {
     failed.push_back("solver failure: " + result.failure.FlagName() + " at t = " + Short(result.failure.t) + " s");
   }
-  if (a.a_error_max) check(f.a_error_max <= *a.a_error_max, "a_error_max " + Short(f.a_error_max) + " > " + Short(*a.a_error_max) + " m/s^2");
-  if (a.a_error_rms_max) check(f.a_error_rms <= *a.a_error_rms_max, "a_error_rms " + Short(f.a_error_rms) + " > " + Short(*a.a_error_rms_max) + " m/s^2");
+  if (a.a_error_max)
+    check(f.a_error_max <= *a.a_error_max,
+          "a_error_max " + Short(f.a_error_max) + " > " + Short(*a.a_error_max) + " m/s^2");
+  if (a.a_error_rms_max)
+    check(f.a_error_rms <= *a.a_error_rms_max,
+          "a_error_rms " + Short(f.a_error_rms) + " > " + Short(*a.a_error_rms_max) + " m/s^2");
   if (a.p_B_max) check(f.p_B_max <= *a.p_B_max, "p_B_max " + Short(f.p_B_max) + " > " + Short(*a.p_B_max) + " Pa");
   if (a.p_S_min) check(f.p_S_min >= *a.p_S_min, "p_S_min " + Short(f.p_S_min) + " < " + Short(*a.p_S_min) + " Pa");
   if (a.p_S_max) check(f.p_S_max <= *a.p_S_max, "p_S_max " + Short(f.p_S_max) + " > " + Short(*a.p_S_max) + " Pa");

@@ -94,7 +94,8 @@ void ApplyParameterFile(ParameterSet& set, const std::string& path) {
       if (s.schema.name() == name) section = &s;
     }
     if (section == nullptr) {
-      throw ConfigError(origin + ": unknown section '" + name + "' (sections: plant, controller, scenario, solver, sensors)");
+      throw ConfigError(origin + ": unknown section '" + name +
+                        "' (sections: plant, controller, scenario, solver, sensors)");
     }
     section->schema.ApplyFileSection(section->fields, keys, origin, SectionOfKey);
   }

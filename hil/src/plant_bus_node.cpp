@@ -17,7 +17,8 @@ constexpr int kStoppedAnnouncements = 5;
 
 }  // namespace
 
-PlantBusNode::PlantBusNode(io_bridge::PlantLink& link, const PlantBusNodeOptions& options) : link_(link), options_(options) {}
+PlantBusNode::PlantBusNode(io_bridge::PlantLink& link, const PlantBusNodeOptions& options)
+    : link_(link), options_(options) {}
 
 void PlantBusNode::BeforeRun(RunContext& context) {
   const auto deadline = Clock::now() + duration<double>(options_.start_timeout_s);
@@ -29,7 +30,8 @@ void PlantBusNode::BeforeRun(RunContext& context) {
     if (!started) link_.SendStatus(waiting);
     const auto next_announce = Clock::now() + std::chrono::milliseconds(100);
     while (Clock::now() < next_announce) {
-      for (const io_bridge::ControlCommand c : link_.Poll(microseconds(10'000)).controls) started |= c == io_bridge::ControlCommand::kStart;
+      for (const io_bridge::ControlCommand c : link_.Poll(microseconds(10'000)).controls)
+        started |= c == io_bridge::ControlCommand::kStart;
       // The controller's start can come before this side's matching is complete (DDS): wait for it.
       if (started && link_.ReadyToStart()) {
         context.Log(0, 0.0, "controller started the run");
@@ -41,7 +43,8 @@ void PlantBusNode::BeforeRun(RunContext& context) {
   const std::string problems = link_.Problems();
   throw BusPeerError((started ? "Control(start) came, but the transport " + link_.name() + " did not connect within "
                               : "no Control(start) on " + link_.name() + " within ") +
-                     emulator::FormatNumber(options_.start_timeout_s) + " s" + (problems.empty() ? "" : ": " + problems) +
+                     emulator::FormatNumber(options_.start_timeout_s) + " s" +
+                     (problems.empty() ? "" : ": " + problems) +
                      ": is the controller (hehpa-ctrl) running on the same bus?");
 }
 
@@ -72,8 +75,10 @@ void PlantBusNode::Handle(const io_bridge::PlantInbox& received, std::int64_t k,
     }
   }
   if (received.deadline_missed > 0 && options_.mode == io_bridge::RunMode::kRealtime) {
-    TripWatchdog(k, t, "the ValveCommand deadline (" + emulator::FormatNumber(options_.watchdog_s * 1e6) + " us) was missed on " +
-                           link_.name(), context);
+    TripWatchdog(k, t,
+                 "the ValveCommand deadline (" + emulator::FormatNumber(options_.watchdog_s * 1e6) +
+                     " us) was missed on " + link_.name(),
+                 context);
   }
   if (received.controller_lost) {
     TripWatchdog(k, t, "the controller's liveliness lapsed on " + link_.name() + " (controller lost)", context);
@@ -108,7 +113,8 @@ StepOutput PlantBusNode::Step(const StepInput& step, RunContext& context) {
     if (k == 0) last_command_wall_ = Clock::now();
     Handle(link_.Poll(microseconds(0)), k, t, context);
     if (duration<double>(Clock::now() - last_command_wall_).count() > options_.watchdog_s) {
-      TripWatchdog(k, t, "no valid valve command for " + emulator::FormatNumber(options_.watchdog_s * 1e6) + " us", context);
+      TripWatchdog(k, t, "no valid valve command for " + emulator::FormatNumber(options_.watchdog_s * 1e6) + " us",
+                   context);
     }
     Publish(step);
   } else {
@@ -118,8 +124,9 @@ StepOutput PlantBusNode::Step(const StepInput& step, RunContext& context) {
     while (!ticked && context.stop_reason().empty()) {
       if (Clock::now() > deadline) {
         lost_controller_ = true;
-        context.Stop(k, t, "no Tick(" + std::to_string(k) + ") within " + emulator::FormatNumber(options_.lockstep_timeout_s) +
-                               " s: the controller stopped answering");
+        context.Stop(k, t,
+                     "no Tick(" + std::to_string(k) + ") within " +
+                         emulator::FormatNumber(options_.lockstep_timeout_s) + " s: the controller stopped answering");
         break;
       }
       const io_bridge::PlantInbox received = link_.Poll(microseconds(100'000));
@@ -129,7 +136,8 @@ StepOutput PlantBusNode::Step(const StepInput& step, RunContext& context) {
     // Virtual time: the steps since the last valid command.
     const double since_command = emulator::TimeOfStep(k - last_command_step_, options_.step_ns);
     if (since_command > options_.watchdog_s + 1e-12) {
-      TripWatchdog(k, t, "no valid valve command for " + emulator::FormatNumber(options_.watchdog_s * 1e6) + " us", context);
+      TripWatchdog(k, t, "no valid valve command for " + emulator::FormatNumber(options_.watchdog_s * 1e6) + " us",
+                   context);
     }
   }
   return {safe_ ? emulator::ValveInputs{} : command_, NoTargets()};

@@ -27,13 +27,14 @@ const LoopFigures* RunFigures::Loop(std::string_view name) const {
 }
 
 std::string RunStatus(const SessionResult& result) {
-  return result.solver_failed            ? "solver_failure"
-         : result.overrun_halted         ? "overrun"
-         : !result.stop_reason.empty()   ? "stopped"
-                                         : "ok";
+  return result.solver_failed          ? "solver_failure"
+         : result.overrun_halted       ? "overrun"
+         : !result.stop_reason.empty() ? "stopped"
+                                       : "ok";
 }
 
-RunFigures ComputeRunFigures(const RunDescription& run, const ParameterSet& parameters, const MetricsRecorder& metrics) {
+RunFigures ComputeRunFigures(const RunDescription& run, const ParameterSet& parameters,
+                             const MetricsRecorder& metrics) {
   const auto& s = metrics.series();
   const auto& scenario = parameters.scenario;
   const double M = emulator::PlantModel(parameters.plant).MovingMass();

@@ -57,8 +57,9 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
                                const profiles::AccelerationProfile& profile, ValveSource& source,
                                const std::vector<TraceSink*>& sinks) {
   const std::int64_t steps = emulator::StepCount(config.duration_s, config.step_ns);
-  emulator::PlantRuntime runtime(parameters.plant, parameters.solver, config.step_ns,
-                                 emulator::InitialState(parameters.plant, profiles::InitialConditionsOf(parameters.scenario)));
+  emulator::PlantRuntime runtime(
+      parameters.plant, parameters.solver, config.step_ns,
+      emulator::InitialState(parameters.plant, profiles::InitialConditionsOf(parameters.scenario)));
   if (config.disturbance) runtime.AddForce(std::make_shared<profiles::TrapezoidDisturbance>(parameters.scenario));
   emulator::SensorBank sensors(parameters.sensors);
   ScenarioBinding* faults = config.faults;
@@ -120,8 +121,9 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
         faults->Trigger(command.fault, command.start, k + 1);
         take_fault_events();
       } else {
-        result.events.push_back({row.t, k, "fault command for fault " + std::to_string(command.fault) +
-                                               " ignored: the run has no --scenario"});
+        result.events.push_back(
+            {row.t, k,
+             "fault command for fault " + std::to_string(command.fault) + " ignored: the run has no --scenario"});
       }
     }
     context.fault_commands_.clear();
@@ -137,7 +139,8 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
     if (pacer && pacer->EndStep(k)) {
       ++overruns;
       if (++overrun_events <= kMaxOverrunEvents) {
-        result.events.push_back({row.t, k, "real-time overrun: step " + std::to_string(k) + " finished after its deadline"});
+        result.events.push_back(
+            {row.t, k, "real-time overrun: step " + std::to_string(k) + " finished after its deadline"});
       }
       if (config.on_overrun == OverrunPolicy::kHalt) {
         result.overrun_halted = true;

@@ -79,7 +79,6 @@ const std::vector<TraceColumn>& Columns() {
 
 constexpr std::size_t kFlushBytes = 1 << 16;
 
-
 }  // namespace
 
 std::span<const TraceColumn> TraceColumns() { return Columns(); }
@@ -131,7 +130,8 @@ void CsvTraceWriter::Close() {
   Flush();
   const bool close_failed = std::fclose(file_) != 0;
   file_ = nullptr;
-  if (write_failed_ || close_failed) throw emulator::SetupError("writing '" + path_ + "' failed: " + std::strerror(errno));
+  if (write_failed_ || close_failed)
+    throw emulator::SetupError("writing '" + path_ + "' failed: " + std::strerror(errno));
 }
 
 }  // namespace hehpa::hil

@@ -49,7 +49,8 @@ SignalSpec ParseSignal(const json& j, const std::string& where_message) {
   s.unit = j.at("unit").get<std::string>();
   s.comment = j.value("comment", "");
   if (j.contains("values")) {
-    for (const auto& [raw, label] : j.at("values").items()) s.values.emplace_back(std::stoll(raw), label.get<std::string>());
+    for (const auto& [raw, label] : j.at("values").items())
+      s.values.emplace_back(std::stoll(raw), label.get<std::string>());
   }
   Require(s.length >= 1 && s.length <= 64, where, "length " + std::to_string(s.length) + " outside 1..64");
   Require(s.factor > 0 && std::isfinite(s.factor), where, "factor must be positive and finite");
@@ -120,7 +121,8 @@ BusSchema BusSchema::Parse(std::string_view json_text) {
         Require(s.start_bit >= 0 && s.start_bit + s.length <= message.length * 8, where,
                 "signal " + s.name + " does not fit in " + std::to_string(message.length) + " bytes");
         for (int b = s.start_bit; b < s.start_bit + s.length; ++b) {
-          Require(!used[static_cast<std::size_t>(b)], where, "signal " + s.name + " overlaps another at bit " + std::to_string(b));
+          Require(!used[static_cast<std::size_t>(b)], where,
+                  "signal " + s.name + " overlaps another at bit " + std::to_string(b));
           used[static_cast<std::size_t>(b)] = true;
         }
       }

@@ -10,7 +10,8 @@ std::uint8_t Crc8SaeJ1850(const std::uint8_t* data, std::size_t length) {
   std::uint8_t crc = 0xFF;
   for (std::size_t i = 0; i < length; ++i) {
     crc ^= data[i];
-    for (int bit = 0; bit < 8; ++bit) crc = (crc & 0x80) ? static_cast<std::uint8_t>((crc << 1) ^ 0x1D) : static_cast<std::uint8_t>(crc << 1);
+    for (int bit = 0; bit < 8; ++bit)
+      crc = (crc & 0x80) ? static_cast<std::uint8_t>((crc << 1) ^ 0x1D) : static_cast<std::uint8_t>(crc << 1);
   }
   return crc ^ 0xFF;
 }

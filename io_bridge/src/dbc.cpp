@@ -37,13 +37,15 @@ std::string GenerateDbc(const BusSchema& schema) {
     out << "\nBO_ " << m.id << ' ' << m.name << ": " << m.length << ' ' << m.sender << '\n';
     for (const SignalSpec& s : m.signals) {
       out << " SG_ " << s.name << " : " << s.start_bit << '|' << s.length << '@' << (s.little_endian ? '1' : '0')
-          << (s.is_signed ? '-' : '+') << " (" << emulator::FormatNumber(s.factor) << ',' << emulator::FormatNumber(s.offset) << ") ["
-          << emulator::FormatNumber(s.min) << '|' << emulator::FormatNumber(s.max) << "] " << Quoted(s.unit) << ' '
-          << Receivers(schema, m) << '\n';
+          << (s.is_signed ? '-' : '+') << " (" << emulator::FormatNumber(s.factor) << ','
+          << emulator::FormatNumber(s.offset) << ") [" << emulator::FormatNumber(s.min) << '|'
+          << emulator::FormatNumber(s.max) << "] " << Quoted(s.unit) << ' ' << Receivers(schema, m) << '\n';
     }
   }
-  out << "\n\nCM_ " << Quoted("HEHPA-HIL bus contract, generated from io_bridge/bus_schema.json (hehpa-emu dbc). "
-                              "Every message starts with E2E_CRC (byte 0) and E2E_Counter (bits 8..11).")
+  out << "\n\nCM_ "
+      << Quoted(
+             "HEHPA-HIL bus contract, generated from io_bridge/bus_schema.json (hehpa-emu dbc). "
+             "Every message starts with E2E_CRC (byte 0) and E2E_Counter (bits 8..11).")
       << ";\n";
   for (const MessageSpec& m : schema.messages()) {
     out << "CM_ BO_ " << m.id << ' ' << Quoted(m.comment) << ";\n";

@@ -205,7 +205,8 @@ class DdsEntities {
     if (writer_or_reader <= 0) return false;
     if (is_writer) {
       dds_publication_matched_status_t status;
-      return dds_get_publication_matched_status(writer_or_reader, &status) == DDS_RETCODE_OK && status.current_count > 0;
+      return dds_get_publication_matched_status(writer_or_reader, &status) == DDS_RETCODE_OK &&
+             status.current_count > 0;
     }
     dds_subscription_matched_status_t status;
     return dds_get_subscription_matched_status(writer_or_reader, &status) == DDS_RETCODE_OK && status.current_count > 0;
@@ -260,7 +261,7 @@ const std::vector<SensorField>& SensorFields() {
   static const std::vector<SensorField> fields = [] {
     using S = hehpa_msg_dds__Sensors_;
     const std::pair<const char*, double S::*> members[] = {
-        {"a_P", &S::a_P}, {"v_P", &S::v_P},     {"x_P", &S::x_P},   {"p_B", &S::p_B},    {"p_S", &S::p_S},
+        {"a_P", &S::a_P},   {"v_P", &S::v_P},     {"x_P", &S::x_P},   {"p_B", &S::p_B},    {"p_S", &S::p_S},
         {"x_SV", &S::x_SV}, {"dx_SV", &S::dx_SV}, {"x_PC", &S::x_PC}, {"dx_PC", &S::dx_PC}};
     static_assert(std::size(members) == emulator::kSensorChannelCount);
     std::vector<SensorField> out;
@@ -273,7 +274,8 @@ const std::vector<SensorField>& SensorFields() {
       for (const MessageSpec& m : BusSchema::Builtin().messages()) {
         if (m.name.rfind("Sensors", 0) == 0 && m.SignalIndex(channel.name) >= 0) signal = &m.Signal(channel.name);
       }
-      if (sample == nullptr || signal == nullptr) throw emulator::ConfigError(std::string("bus schema: no sensor signal ") + channel.name);
+      if (sample == nullptr || signal == nullptr)
+        throw emulator::ConfigError(std::string("bus schema: no sensor signal ") + channel.name);
       out.push_back({sample, channel.field, signal});
     }
     return out;
@@ -287,7 +289,8 @@ const std::vector<SensorField>& SensorFields() {
 
 DdsPlantLink::DdsPlantLink(const DdsOptions& options, RunMode mode, double command_deadline_s)
     : options_(options), mode_(mode), dds_(std::make_unique<DdsEntities>(options)) {
-  if (!(options.lease_s > 0)) throw emulator::ConfigError("DDS lease " + emulator::FormatNumber(options.lease_s) + " s must be positive");
+  if (!(options.lease_s > 0))
+    throw emulator::ConfigError("DDS lease " + emulator::FormatNumber(options.lease_s) + " s must be positive");
   DdsEntities& d = *dds_;
   CreateTopics(d);
   const bool lockstep = mode == RunMode::kLockstep;
@@ -327,15 +330,17 @@ void DdsPlantLink::Emit(MessageClass kind, std::int32_t writer, const T& sample)
     dds_->Write(writer, sample);
     return;
   }
-  gate_->Submit(kind, [this, writer, sample] { dds_->Write(writer, sample); },
-                [this, writer, sample] {
-                  T damaged = sample;
-                  Corrupt(damaged);
-                  dds_->Write(writer, damaged);
-                });
+  gate_->Submit(
+      kind, [this, writer, sample] { dds_->Write(writer, sample); },
+      [this, writer, sample] {
+        T damaged = sample;
+        Corrupt(damaged);
+        dds_->Write(writer, damaged);
+      });
 }
 
-void DdsPlantLink::SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) {
+void DdsPlantLink::SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y,
+                                   emulator::ChannelMask dropped) {
   if (dropped != 0) {
     ++counts_.unsent_not_finite;  // a sensor dropout: one sample carries every channel, so none goes out
     return;
@@ -399,12 +404,13 @@ void DdsPlantLink::Take(PlantInbox& inbox) {
   d.TakeAll<hehpa_msg_dds__ValveCommand_>(d.command, [&](const hehpa_msg_dds__ValveCommand_& s) {
     ++counts_.received;
     if (gate_ == nullptr) return accept_command(s);
-    gate_->Submit(MessageClass::kCommand, [accept_command, s] { accept_command(s); },
-                  [accept_command, s] {
-                    hehpa_msg_dds__ValveCommand_ damaged = s;
-                    Corrupt(damaged);
-                    accept_command(damaged);
-                  });
+    gate_->Submit(
+        MessageClass::kCommand, [accept_command, s] { accept_command(s); },
+        [accept_command, s] {
+          hehpa_msg_dds__ValveCommand_ damaged = s;
+          Corrupt(damaged);
+          accept_command(damaged);
+        });
   });
   if (gated_command_) {
     inbox.command = gated_command_;
@@ -452,7 +458,8 @@ void DdsPlantLink::Take(PlantInbox& inbox) {
 
   if (mode_ == RunMode::kRealtime) {
     dds_requested_deadline_missed_status_t missed;
-    if (dds_get_requested_deadline_missed_status(d.command, &missed) == DDS_RETCODE_OK && missed.total_count_change > 0) {
+    if (dds_get_requested_deadline_missed_status(d.command, &missed) == DDS_RETCODE_OK &&
+        missed.total_count_change > 0) {
       inbox.deadline_missed = missed.total_count_change;
       counts_.deadline_missed += missed.total_count_change;
     }
@@ -481,15 +488,15 @@ PlantInbox DdsPlantLink::Poll(std::chrono::microseconds timeout) {
   while (true) {
     Take(inbox);
     const bool anything = inbox.command || !inbox.ticks.empty() || !inbox.controls.empty() || !inbox.faults.empty() ||
-                          inbox.controller_lost ||
-                          inbox.deadline_missed > 0;
+                          inbox.controller_lost || inbox.deadline_missed > 0;
     const auto now = Clock::now();
     if (anything || now >= end) return inbox;
     auto wait = std::chrono::duration_cast<std::chrono::microseconds>(end - now);
     if (!held_ticks_.empty()) wait = std::min(wait, std::chrono::microseconds(1000));
     if (gate_ != nullptr) {
       if (const auto due = gate_->NextDue()) {
-        wait = std::clamp(std::chrono::duration_cast<std::chrono::microseconds>(*due - now), std::chrono::microseconds(0), wait);
+        wait = std::clamp(std::chrono::duration_cast<std::chrono::microseconds>(*due - now),
+                          std::chrono::microseconds(0), wait);
       }
     }
     dds_->Wait(wait);
@@ -506,7 +513,8 @@ bool DdsPlantLink::ReadyToStart() {
 std::string DdsPlantLink::Problems() const {
   if (counts_.incompatible_qos == 0) return {};
   return "a ValveCommand_ writer offers QoS incompatible with the plant's reader (" + incompatible_policy_ +
-         (incompatible_policy_ == "deadline" ? ": the controller's sample period is longer than the watchdog" : "") + ")";
+         (incompatible_policy_ == "deadline" ? ": the controller's sample period is longer than the watchdog" : "") +
+         ")";
 }
 
 LinkCounters DdsPlantLink::counters() const {
@@ -525,7 +533,8 @@ LinkCounters DdsPlantLink::counters() const {
 
 DdsControllerLink::DdsControllerLink(const DdsOptions& options, std::int64_t step_ns)
     : options_(options), step_ns_(step_ns), dds_(std::make_unique<DdsEntities>(options)) {
-  if (!(options.lease_s > 0)) throw emulator::ConfigError("DDS lease " + emulator::FormatNumber(options.lease_s) + " s must be positive");
+  if (!(options.lease_s > 0))
+    throw emulator::ConfigError("DDS lease " + emulator::FormatNumber(options.lease_s) + " s must be positive");
   DdsEntities& d = *dds_;
   CreateTopics(d);
   // Deep enough for lockstep (see dds_links.h); in realtime only the newest running sample is kept.
@@ -605,8 +614,7 @@ void DdsControllerLink::Take() {
     if (!CounterAccepted(last_status_counter_, s.counter, skipped_counters_)) {
       return Reject(rejections_, RejectReason::kBadCounter);
     }
-    if (!InRange(mode_spec, s.mode) || !InRange(state_spec, s.state) ||
-        (mode_ && static_cast<int>(*mode_) != s.mode)) {
+    if (!InRange(mode_spec, s.mode) || !InRange(state_spec, s.state) || (mode_ && static_cast<int>(*mode_) != s.mode)) {
       return Reject(rejections_, RejectReason::kOutOfRange);  // a mode change needs a new controller link
     }
     PlantStatus status;
@@ -672,8 +680,8 @@ void DdsControllerLink::Emit(std::vector<ControllerSample>& out) {
       continue;
     }
     const bool paired = reading != readings_.end();
-    const bool given_up = (!readings_.empty() && readings_.rbegin()->first > p.status.step) || done + 1 < pending_.size() ||
-                          now - p.since >= std::chrono::milliseconds(kStatusHoldMs);
+    const bool given_up = (!readings_.empty() && readings_.rbegin()->first > p.status.step) ||
+                          done + 1 < pending_.size() || now - p.since >= std::chrono::milliseconds(kStatusHoldMs);
     if (!paired && !given_up) break;  // its Sensors_ sample may still be on the way
     sample.complete = paired;
     out.push_back(sample);
@@ -697,7 +705,8 @@ std::vector<ControllerSample> DdsControllerLink::Poll(std::chrono::microseconds 
 
 // ----- raw writer -----
 
-DdsRawControllerWriter::DdsRawControllerWriter(const DdsOptions& options) : dds_(std::make_unique<DdsEntities>(options)) {
+DdsRawControllerWriter::DdsRawControllerWriter(const DdsOptions& options)
+    : dds_(std::make_unique<DdsEntities>(options)) {
   DdsEntities& d = *dds_;
   CreateTopics(d);
   d.command = d.Writer(d.command_topic, Qos(true, 1).Lease(options.lease_s / 2), "ValveCommand_");
@@ -736,10 +745,12 @@ void DdsRawControllerWriter::WriteControl(std::uint32_t counter, std::uint8_t co
 
 void RegisterDdsTransport() {
   DdsTransport& transport = RegisteredDdsTransport();
-  transport.make_plant_link = [](const DdsOptions& options, RunMode mode, double deadline_s) -> std::unique_ptr<PlantLink> {
+  transport.make_plant_link = [](const DdsOptions& options, RunMode mode,
+                                 double deadline_s) -> std::unique_ptr<PlantLink> {
     return std::make_unique<DdsPlantLink>(options, mode, deadline_s);
   };
-  transport.make_controller_link = [](const DdsOptions& options, std::int64_t step_ns) -> std::unique_ptr<ControllerLink> {
+  transport.make_controller_link = [](const DdsOptions& options,
+                                      std::int64_t step_ns) -> std::unique_ptr<ControllerLink> {
     return std::make_unique<DdsControllerLink>(options, step_ns);
   };
 }

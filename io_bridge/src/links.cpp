@@ -45,7 +45,8 @@ LinkCounters CanControllerLink::counters() const {
 std::vector<ControllerSample> CanControllerLink::Poll(std::chrono::microseconds timeout) {
   can_.Poll(timeout);
   std::vector<ControllerSample> out;
-  for (const ControllerBusEndpoint::Sample& s : endpoint_.TakeSamples()) out.push_back({s.status, s.measurement, s.complete});
+  for (const ControllerBusEndpoint::Sample& s : endpoint_.TakeSamples())
+    out.push_back({s.status, s.measurement, s.complete});
   return out;
 }
 

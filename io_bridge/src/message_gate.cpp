@@ -35,15 +35,15 @@ CanFrame Corrupted(CanFrame frame) {
 
 class FaultyCanController final : public CanController {
  public:
-  FaultyCanController(std::unique_ptr<CanController> inner, MessageGate& gate)
-      : inner_(std::move(inner)), gate_(gate) {
+  FaultyCanController(std::unique_ptr<CanController> inner, MessageGate& gate) : inner_(std::move(inner)), gate_(gate) {
     inner_->AddFrameHandler([this](const CanFrame& frame) {
       const auto deliver = [this](const CanFrame& f) {
         for (const FrameHandler& h : handlers_) h(f);
       };
       if (frame.error) return deliver(frame);
-      gate_.Submit(ClassOfFrame(frame.id), [deliver, frame] { deliver(frame); },
-                   [deliver, frame] { deliver(Corrupted(frame)); });
+      gate_.Submit(
+          ClassOfFrame(frame.id), [deliver, frame] { deliver(frame); },
+          [deliver, frame] { deliver(Corrupted(frame)); });
     });
   }
   void Start() override { inner_->Start(); }
@@ -51,8 +51,9 @@ class FaultyCanController final : public CanController {
   SendStatus Send(const CanFrame& frame) override {
     SendErrorFrames();
     // The frame may go later or not at all: the inner controller counts what it really sends.
-    gate_.Submit(ClassOfFrame(frame.id), [this, frame] { inner_->Send(frame); },
-                 [this, frame] { inner_->Send(Corrupted(frame)); });
+    gate_.Submit(
+        ClassOfFrame(frame.id), [this, frame] { inner_->Send(frame); },
+        [this, frame] { inner_->Send(Corrupted(frame)); });
     return SendStatus::kSent;
   }
   void AddFrameHandler(FrameHandler handler) override { handlers_.push_back(std::move(handler)); }

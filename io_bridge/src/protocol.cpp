@@ -16,8 +16,8 @@ bool IsE2e(const SignalSpec& s) { return s.name == "E2E_CRC" || s.name == "E2E_C
 
 // The plant's sensor messages and, for each, which signal index carries which field. Throws
 // ConfigError unless every field is carried exactly once and every sensor signal is a field.
-std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double emulator::PlantMeasurement::*>>>> SensorLayout(
-    const BusSchema& schema) {
+std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double emulator::PlantMeasurement::*>>>>
+SensorLayout(const BusSchema& schema) {
   std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double emulator::PlantMeasurement::*>>>> layout;
   std::vector<int> carried(emulator::kSensorChannels.size(), 0);
   for (const MessageSpec& m : schema.messages()) {
@@ -33,14 +33,15 @@ std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double emul
           found = true;
         }
       }
-      if (!found) throw emulator::ConfigError("bus schema: " + m.name + "." + m.signals[i].name + " is no sensor signal");
+      if (!found)
+        throw emulator::ConfigError("bus schema: " + m.name + "." + m.signals[i].name + " is no sensor signal");
     }
     layout.emplace_back(&m, std::move(fields));
   }
   for (std::size_t f = 0; f < carried.size(); ++f) {
     if (carried[f] != 1) {
-      throw emulator::ConfigError(std::string("bus schema: sensor ") + emulator::kSensorChannels[f].name + " is carried " +
-                        std::to_string(carried[f]) + " times (must be once)");
+      throw emulator::ConfigError(std::string("bus schema: sensor ") + emulator::kSensorChannels[f].name +
+                                  " is carried " + std::to_string(carried[f]) + " times (must be once)");
     }
   }
   return layout;
@@ -59,7 +60,8 @@ double Value(const MessageSpec& m, const CanFrame& frame, const char* name) {
 
 BusQuantizer::BusQuantizer(const BusSchema& schema) {
   for (const auto& [message, fields] : SensorLayout(schema)) {
-    for (const auto& [index, field] : fields) sensors_.emplace_back(&message->signals[static_cast<std::size_t>(index)], field);
+    for (const auto& [index, field] : fields)
+      sensors_.emplace_back(&message->signals[static_cast<std::size_t>(index)], field);
   }
   const MessageSpec& command = schema.Message("ValveCommand");
   for (const auto& [name, field] : kCommandSignals) commands_.emplace_back(&command.Signal(name), field);
@@ -90,7 +92,8 @@ PlantBusEndpoint::PlantBusEndpoint(CanController& can, const BusSchema& schema)
   for (auto& [message, fields] : SensorLayout(schema)) {
     emulator::ChannelMask channels = 0;
     for (const auto& [index, field] : fields) {
-      for (std::size_t c = 0; c < emulator::kSensorChannels.size(); ++c) channels |= emulator::kSensorChannels[c].field == field ? emulator::ChannelBit(c) : 0;
+      for (std::size_t c = 0; c < emulator::kSensorChannels.size(); ++c)
+        channels |= emulator::kSensorChannels[c].field == field ? emulator::ChannelBit(c) : 0;
     }
     sensors_.push_back({MessageSender(*message), std::move(fields), channels});
   }
@@ -110,7 +113,8 @@ void PlantBusEndpoint::SendMeasurement(const emulator::PlantMeasurement& y, emul
     }
     CanFrame frame = m.sender.Begin();
     bool encodable = true;
-    for (const auto& [index, field] : m.fields) encodable &= m.sender.Set(frame, index, y.*field) != EncodeStatus::kNotFinite;
+    for (const auto& [index, field] : m.fields)
+      encodable &= m.sender.Set(frame, index, y.*field) != EncodeStatus::kNotFinite;
     if (!encodable) {
       ++unsent_;  // a NaN sensor value: the receiver sees the frame missing, never a made-up value
       continue;

@@ -36,7 +36,8 @@ void SocketCanController::Start() {
     throw TransportError(where + "not a valid interface name");
   }
   const int s = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
-  if (s < 0) throw TransportError(where + Errno("socket(PF_CAN, SOCK_RAW, CAN_RAW)") + " (is the can-raw module loaded?)");
+  if (s < 0)
+    throw TransportError(where + Errno("socket(PF_CAN, SOCK_RAW, CAN_RAW)") + " (is the can-raw module loaded?)");
   const auto fail = [&](const std::string& what) {
     close(s);
     throw TransportError(where + what);

@@ -57,7 +57,7 @@ CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string
           std::string expected;
           for (const auto& h : header_cells) expected += (expected.empty() ? "" : ",") + h;
           throw emulator::ConfigError(where + ": header has no column '" + wanted + "' (expected columns " + expected +
-                            "; got '" + std::string(text) + "')");
+                                      "; got '" + std::string(text) + "')");
         }
         selected.push_back(index);
       }
@@ -66,7 +66,7 @@ CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string
     }
     if (cells.size() != cell_count) {
       throw emulator::ConfigError(where + ": has " + std::to_string(cells.size()) + " cells, the header has " +
-                        std::to_string(cell_count));
+                                  std::to_string(cell_count));
     }
     for (std::size_t c = 0; c < selected.size(); ++c) {
       const std::string_view cell = cells[selected[c]];
@@ -74,10 +74,11 @@ CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string
       const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
       if (cell.empty() || ec != std::errc() || end != cell.data() + cell.size()) {
         throw emulator::ConfigError(where + ", column '" + header_cells[c] + "': '" + std::string(cell) +
-                          "' is not a number");
+                                    "' is not a number");
       }
       if (!std::isfinite(value)) {
-        throw emulator::ConfigError(where + ", column '" + header_cells[c] + "': " + std::string(cell) + " is not finite");
+        throw emulator::ConfigError(where + ", column '" + header_cells[c] + "': " + std::string(cell) +
+                                    " is not finite");
       }
       result.columns[c].push_back(value);
     }

@@ -11,7 +11,6 @@ namespace embedded {
 std::string_view ReferenceParametersJson();  // generated from params/hehpa_reference.json
 }  // namespace embedded
 
-
 void VisitFields(ScenarioParameters& p, emulator::FieldVisitor& v) {
   v.Real("t_end", p.t_end);
   v.Real("x0", p.x0);
@@ -38,7 +37,9 @@ const emulator::SectionSchema& ScenarioSection() {
   return schema;
 }
 
-ScenarioParameters ReferenceScenarioParameters() { return emulator::ReferenceValues<ScenarioParameters>(ScenarioSection()); }
+ScenarioParameters ReferenceScenarioParameters() {
+  return emulator::ReferenceValues<ScenarioParameters>(ScenarioSection());
+}
 
 void ValidateScenarioParameters(const ScenarioParameters& s) {
   if (!(s.pulse_t_on <= s.pulse_t_off)) {

@@ -12,7 +12,6 @@
 namespace hehpa::profiles {
 using emulator::RaisedCosineStepIntegrals;
 
-
 emulator::ReferenceSample SinusoidProfile::At(double t) const {
   const double w = 2 * std::numbers::pi * s_.sin_f;
   emulator::ReferenceSample r;
@@ -38,8 +37,8 @@ emulator::ReferenceSample PulseProfile::At(double t) const {
   return r;
 }
 
-TabulatedAccelerationProfile::TabulatedAccelerationProfile(std::vector<double> t, std::vector<double> a_T,
-                                                           double v0, double x0)
+TabulatedAccelerationProfile::TabulatedAccelerationProfile(std::vector<double> t, std::vector<double> a_T, double v0,
+                                                           double x0)
     : t_(std::move(t)), a_(std::move(a_T)) {
   v_.assign(t_.size(), v0);
   x_.assign(t_.size(), x0);
@@ -59,12 +58,12 @@ TabulatedAccelerationProfile TabulatedAccelerationProfile::FromCsv(const std::st
   };
   if (t.front() != 0.0) {
     throw emulator::ConfigError(where(0) + ", column 't[s]': the first row must be at t = 0, got " +
-                      emulator::FormatNumber(t.front()));
+                                emulator::FormatNumber(t.front()));
   }
   for (std::size_t k = 1; k < t.size(); ++k) {
     if (!(t[k] > t[k - 1])) {
       throw emulator::ConfigError(where(k) + ", column 't[s]': " + emulator::FormatNumber(t[k]) +
-                        " is not after the previous row's " + emulator::FormatNumber(t[k - 1]));
+                                  " is not after the previous row's " + emulator::FormatNumber(t[k - 1]));
     }
   }
   return TabulatedAccelerationProfile(std::move(csv.columns[0]), std::move(csv.columns[1]), v0, x0);
@@ -83,8 +82,7 @@ emulator::ReferenceSample TabulatedAccelerationProfile::At(double t) const {
   return r;
 }
 
-std::unique_ptr<AccelerationProfile> MakeAccelerationProfile(const std::string& name,
-                                                             const ScenarioParameters& s) {
+std::unique_ptr<AccelerationProfile> MakeAccelerationProfile(const std::string& name, const ScenarioParameters& s) {
   if (name == "sine") return std::make_unique<SinusoidProfile>(s);
   if (name == "pulse") return std::make_unique<PulseProfile>(s);
   if (name.size() > 4 && name.compare(name.size() - 4, 4, ".csv") == 0) {
@@ -102,17 +100,19 @@ ValveInputSchedule ValveInputSchedule::FromCsv(const std::string& path, const em
   for (std::size_t k = 0; k < t.size(); ++k) {
     const std::string where = "valve input '" + path + "' line " + std::to_string(csv.line_numbers[k]);
     if (k == 0 && t[0] != 0.0) {
-      throw emulator::ConfigError(where + ", column 't[s]': the first row must be at t = 0, got " + emulator::FormatNumber(t[0]));
+      throw emulator::ConfigError(where + ", column 't[s]': the first row must be at t = 0, got " +
+                                  emulator::FormatNumber(t[0]));
     }
     if (k > 0 && !(t[k] > t[k - 1])) {
-      throw emulator::ConfigError(where + ", column 't[s]': " + emulator::FormatNumber(t[k]) + " is not after the previous row's " +
-                        emulator::FormatNumber(t[k - 1]));
+      throw emulator::ConfigError(where + ", column 't[s]': " + emulator::FormatNumber(t[k]) +
+                                  " is not after the previous row's " + emulator::FormatNumber(t[k - 1]));
     }
     const emulator::ValveInputs u{csv.columns[1][k], csv.columns[2][k]};
     const auto check = [&](const char* column, double value, double lo, double hi) {
       if (value < lo || value > hi) {
-        throw emulator::ConfigError(where + ", column '" + column + "': " + emulator::FormatNumber(value) + " V is outside [" +
-                          emulator::FormatNumber(lo) + ", " + emulator::FormatNumber(hi) + "] V");
+        throw emulator::ConfigError(where + ", column '" + column + "': " + emulator::FormatNumber(value) +
+                                    " V is outside [" + emulator::FormatNumber(lo) + ", " + emulator::FormatNumber(hi) +
+                                    "] V");
       }
     };
     check("u_s[V]", u.u_s, plant.u_s_min, plant.u_s_max);

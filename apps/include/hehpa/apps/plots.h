@@ -30,7 +30,9 @@ void RenderCampaignPlots(const std::string& out_dir, const std::string& results_
 /// The campaign report's plotter, over the two functions above.
 class PythonPlotter final : public campaign::Plotter {
  public:
-  void DrawTraces(const std::string& out_dir, const campaign::TraceList& traces) override { RenderPlots(out_dir, traces); }
+  void DrawTraces(const std::string& out_dir, const campaign::TraceList& traces) override {
+    RenderPlots(out_dir, traces);
+  }
   void DrawCampaign(const std::string& out_dir, const std::string& results_path,
                     const std::vector<std::string>& plane_axes, const campaign::TraceList& worst_traces) override {
     RenderCampaignPlots(out_dir, results_path, plane_axes, worst_traces);

@@ -38,10 +38,10 @@ struct CampaignOptions {
   int jobs = 2;
   bool resume = false;
   std::string shard = "0/1";
-  std::int64_t replay = -1;     ///< >= 0: run only this one, with its trace, into out_dir
-  double run_timeout_s = 120;   ///< a run still going after this is killed and recorded as "timeout"
-  int worst = 3;                ///< worst runs replayed with traces for the report
-  Plotter* plotter = nullptr;   ///< null: no plots
+  std::int64_t replay = -1;    ///< >= 0: run only this one, with its trace, into out_dir
+  double run_timeout_s = 120;  ///< a run still going after this is killed and recorded as "timeout"
+  int worst = 3;               ///< worst runs replayed with traces for the report
+  Plotter* plotter = nullptr;  ///< null: no plots
 };
 
 /// hil's check of a run's parameter overrides (fault_injection::OverrideCheck): each applies to the

@@ -12,9 +12,9 @@
 namespace hehpa::controller_ref {
 
 struct ControllerParameters {
-  double T_s = 0;               ///< control period [s]
-  bool ismc_zero_init = true;   ///< start each ISMC integral so that zeta(0) = 0
-  bool raw_ref_B = true;        ///< brake ISMC tracks the raw p_BT; only dp_BT/dt is filtered
+  double T_s = 0;              ///< control period [s]
+  bool ismc_zero_init = true;  ///< start each ISMC integral so that zeta(0) = 0
+  bool raw_ref_B = true;       ///< brake ISMC tracks the raw p_BT; only dp_BT/dt is filtered
   // Phase 3: piston FTSMC -> p_BT.
   int alpha_P = 0, gamma_P = 0;  ///< terminal exponent alpha/gamma [-]
   double beta1_P = 0;            ///< surface slope [1/s]
@@ -37,14 +37,12 @@ struct ControllerParameters {
   double wf_SV = 0;     ///< command filter on chi_SVT [rad/s]
   double chiT_max = 0;  ///< clamp of chi_SVT [m]
   int alpha_SV = 0, gamma_SV = 0;
-  double beta1_SV = 0, eref_SV = 0, mu1_SV = 0, eps_SV = 0, zref_SV = 0, mu3_SV = 0, bl_SV = 0,
-         emin_SV = 0;
+  double beta1_SV = 0, eref_SV = 0, mu1_SV = 0, eps_SV = 0, zref_SV = 0, mu3_SV = 0, bl_SV = 0, emin_SV = 0;
   // Supply loop: ISMC on p_S -> chi_PCT, FTSMC on the PC spool -> u_PC.
   double beta_iS = 0, mu1_S = 0, mu2_S = 0, bl_S = 0;
   double wf_PC = 0;
   int alpha_PC = 0, gamma_PC = 0;
-  double beta1_PC = 0, eref_PC = 0, mu1_PC = 0, eps_PC = 0, zref_PC = 0, mu3_PC = 0, bl_PC = 0,
-         emin_PC = 0;
+  double beta1_PC = 0, eref_PC = 0, mu1_PC = 0, eps_PC = 0, zref_PC = 0, mu3_PC = 0, bl_PC = 0, emin_PC = 0;
 };
 
 /// The fields with their keys, in file order.

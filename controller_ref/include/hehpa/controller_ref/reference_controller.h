@@ -31,12 +31,12 @@ std::string_view ToString(ControllerKind kind);
 
 /// Everything the controller carries from one sample to the next.
 struct ReferenceControllerState {
-  bool started = false;                 ///< false until the first sample
-  sliding_mode::CommandFilter brake;    ///< on p_BT (wf_B)
-  sliding_mode::CommandFilter spool;    ///< on chi_SVT (wf_SV)
-  sliding_mode::CommandFilter pc_spool; ///< on chi_PCT (wf_PC)
-  double brake_integral = 0;            ///< ISMC integral of p_B - p_BT [Pa s]
-  double supply_integral = 0;           ///< ISMC integral of p_S - p_ST [Pa s]
+  bool started = false;                  ///< false until the first sample
+  sliding_mode::CommandFilter brake;     ///< on p_BT (wf_B)
+  sliding_mode::CommandFilter spool;     ///< on chi_SVT (wf_SV)
+  sliding_mode::CommandFilter pc_spool;  ///< on chi_PCT (wf_PC)
+  double brake_integral = 0;             ///< ISMC integral of p_B - p_BT [Pa s]
+  double supply_integral = 0;            ///< ISMC integral of p_S - p_ST [Pa s]
 };
 
 /// The internal targets of one sample, for traces and plots.
@@ -76,12 +76,14 @@ ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const C
 /// One controller sample.
 ControllerStepResult StepReferenceController(const ReferenceControllerDesign& design,
                                              const ReferenceControllerState& state,
-                                             const emulator::PlantMeasurement& measurement, const emulator::ReferenceSample& reference);
+                                             const emulator::PlantMeasurement& measurement,
+                                             const emulator::ReferenceSample& reference);
 
 /// Holds the state between samples, for callers that want an object.
 class ReferenceController {
  public:
-  ReferenceController(ControllerKind kind, const ControllerParameters& parameters, const emulator::PlantParameters& model)
+  ReferenceController(ControllerKind kind, const ControllerParameters& parameters,
+                      const emulator::PlantParameters& model)
       : design_(DesignReferenceController(kind, parameters, model)) {}
   ControllerOutput Step(const emulator::PlantMeasurement& measurement, const emulator::ReferenceSample& reference) {
     ControllerStepResult result = StepReferenceController(design_, state_, measurement, reference);

@@ -14,15 +14,15 @@ double Saturate(double x);
 /// Gains of the FTSMC law (Lemma 1, eq. 12-17). The conventional SMC is the same law with the
 /// terminal term (beta2) and the power-rate term (mu2) removed: set both to 0.
 struct FtsmcGains {
-  double beta1 = 0;   ///< surface slope
-  double beta2 = 0;   ///< terminal term, beta1 eref^(1 - r)
-  double r = 1;       ///< alpha / gamma
-  double mu1 = 0;     ///< linear reaching gain
-  double mu2 = 0;     ///< power-rate gain, mu1 zref^(1 - eps)
-  double eps = 0.5;   ///< power-rate exponent
-  double mu3 = 0;     ///< switching gain (the only sgn, as sat(zeta / bl))
-  double bl = 1;      ///< switching boundary layer
-  double emin = 0;    ///< floor on |e| in |e|^(r - 1)
+  double beta1 = 0;  ///< surface slope
+  double beta2 = 0;  ///< terminal term, beta1 eref^(1 - r)
+  double r = 1;      ///< alpha / gamma
+  double mu1 = 0;    ///< linear reaching gain
+  double mu2 = 0;    ///< power-rate gain, mu1 zref^(1 - eps)
+  double eps = 0.5;  ///< power-rate exponent
+  double mu3 = 0;    ///< switching gain (the only sgn, as sat(zeta / bl))
+  double bl = 1;     ///< switching boundary layer
+  double emin = 0;   ///< floor on |e| in |e|^(r - 1)
 };
 
 /// Builds FTSMC gains from the parameter-file form (beta1, eref, alpha/gamma, mu1, zref, eps, ...).

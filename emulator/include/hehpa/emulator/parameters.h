@@ -122,12 +122,12 @@ struct SolverParameters {
 
 /// One sensor channel: what stands between the true value and the reading. Ideal by default.
 struct SensorChannelParameters {
-  int period_steps = 1;    ///< I/O steps between samples (held in between)
-  double noise = 0;        ///< standard deviation of Gaussian noise [unit of the signal]
-  double quantum = 0;      ///< quantization step, 0: none
-  double min = -1e15;      ///< measuring range, saturates
+  int period_steps = 1;  ///< I/O steps between samples (held in between)
+  double noise = 0;      ///< standard deviation of Gaussian noise [unit of the signal]
+  double quantum = 0;    ///< quantization step, 0: none
+  double min = -1e15;    ///< measuring range, saturates
   double max = 1e15;
-  int latency_steps = 0;   ///< steps between sampling and reporting
+  int latency_steps = 0;  ///< steps between sampling and reporting
 };
 
 /// The sensor channels' settings, in the order of kSensorChannels.

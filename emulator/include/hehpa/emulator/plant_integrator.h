@@ -49,8 +49,8 @@ class PlantIntegrator {
  public:
   /// Throws SolverSetupError if SUNDIALS cannot be set up. `disturbance` may be null (Phi_D = 0); it
   /// must outlive the integrator.
-  PlantIntegrator(const PlantParameters& plant, const SolverParameters& solver, double t0,
-                  const PlantState& x0, const ExternalForce* disturbance);
+  PlantIntegrator(const PlantParameters& plant, const SolverParameters& solver, double t0, const PlantState& x0,
+                  const ExternalForce* disturbance);
   ~PlantIntegrator();
   PlantIntegrator(const PlantIntegrator&) = delete;
   PlantIntegrator& operator=(const PlantIntegrator&) = delete;

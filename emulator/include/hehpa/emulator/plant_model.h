@@ -51,21 +51,21 @@ using PlantJacobian = Eigen::Matrix<double, kStateSize, kStateSize>;  // column-
 
 /// Indices into PlantState.
 enum StateIndex : int {
-  kPistonPosition = 0,               ///< x_P [m]
-  kPistonVelocity = 1,               ///< v_P [m/s]
-  kServoSpoolPosition = 2,           ///< x_SV [m]
-  kServoSpoolVelocity = 3,           ///< dx_SV [m/s]
-  kBrakeChamberPressure = 4,         ///< p_B [Pa]
-  kSupplyPressure = 5,               ///< p_S [Pa]
-  kPressureControlSpoolPosition = 6, ///< x_PC [m]
-  kPressureControlSpoolVelocity = 7, ///< dx_PC [m/s]
+  kPistonPosition = 0,                ///< x_P [m]
+  kPistonVelocity = 1,                ///< v_P [m/s]
+  kServoSpoolPosition = 2,            ///< x_SV [m]
+  kServoSpoolVelocity = 3,            ///< dx_SV [m/s]
+  kBrakeChamberPressure = 4,          ///< p_B [Pa]
+  kSupplyPressure = 5,                ///< p_S [Pa]
+  kPressureControlSpoolPosition = 6,  ///< x_PC [m]
+  kPressureControlSpoolVelocity = 7,  ///< dx_PC [m/s]
 };
 
 /// The spec's name and unit of each state, as trace columns use them.
-inline constexpr std::array<std::string_view, kStateSize> kStateNames = {
-    "x_P", "v_P", "x_SV", "dx_SV", "p_B", "p_S", "x_PC", "dx_PC"};
-inline constexpr std::array<std::string_view, kStateSize> kStateUnits = {
-    "m", "m/s", "m", "m/s", "Pa", "Pa", "m", "m/s"};
+inline constexpr std::array<std::string_view, kStateSize> kStateNames = {"x_P", "v_P", "x_SV", "dx_SV",
+                                                                         "p_B", "p_S", "x_PC", "dx_PC"};
+inline constexpr std::array<std::string_view, kStateSize> kStateUnits = {"m",  "m/s", "m", "m/s",
+                                                                         "Pa", "Pa",  "m", "m/s"};
 
 /// Everything the right-hand side needs besides state and parameters.
 struct PlantInputs {
@@ -75,16 +75,16 @@ struct PlantInputs {
 
 /// Derived quantities at one (state, inputs): what sensors and traces report besides the state.
 struct PlantOutputs {
-  double a_P = 0;                 ///< piston acceleration dv_P/dt [m/s^2]
-  double p_P = 0;                 ///< pressure at the servo valve P port [Pa]
-  double q_A = 0;                 ///< servo valve flow P -> B [m^3/s]
-  double q_B = 0;                 ///< servo valve flow B -> T [m^3/s]
-  double q_in = 0;                ///< flow controller inflow [m^3/s]
-  double q_PC = 0;                ///< pressure-control valve flow S -> tank [m^3/s]
-  double F_f = 0;                 ///< steady flow force on the servo spool [N]
-  double brake_force = 0;         ///< G(v_P) p_B sgn(v_P) [N]
-  double pneumatic_force = 0;     ///< F_pn [N]
-  double friction_force = 0;      ///< sgn(v_P) (F_fc0 + F_fs0 exp(-|v_P|/c_s)) [N]
+  double a_P = 0;              ///< piston acceleration dv_P/dt [m/s^2]
+  double p_P = 0;              ///< pressure at the servo valve P port [Pa]
+  double q_A = 0;              ///< servo valve flow P -> B [m^3/s]
+  double q_B = 0;              ///< servo valve flow B -> T [m^3/s]
+  double q_in = 0;             ///< flow controller inflow [m^3/s]
+  double q_PC = 0;             ///< pressure-control valve flow S -> tank [m^3/s]
+  double F_f = 0;              ///< steady flow force on the servo spool [N]
+  double brake_force = 0;      ///< G(v_P) p_B sgn(v_P) [N]
+  double pneumatic_force = 0;  ///< F_pn [N]
+  double friction_force = 0;   ///< sgn(v_P) (F_fc0 + F_fs0 exp(-|v_P|/c_s)) [N]
 };
 
 /// The plant model of one parameter set: the parameters and the constants derived from them,
@@ -139,8 +139,8 @@ class PlantModel {
   double inflow_orifice_;   ///< C_d1 A_F sqrt(2/rho_H)
   double flow_force_gain_;  ///< F_f = this * x_SV * dp
   double flow_force_compliance_;
-  double blasius_loss_;     ///< pipe loss = this * q^1.75
-  double pc_pressure_gain_; ///< (pi/4) C_f D_PC^2 / m_PC
+  double blasius_loss_;      ///< pipe loss = this * q^1.75
+  double pc_pressure_gain_;  ///< (pi/4) C_f D_PC^2 / m_PC
 };
 
 /// The ideal (noise-free, instantaneous) measurement of the state: what every sensor reads before a

@@ -37,17 +37,17 @@ struct CampaignAxis {
   std::vector<std::string> values;  ///< grid values, or the choices random sampling picks from
   bool is_range = false;            ///< values come from [lo, hi]
   double lo = 0, hi = 0;
-  std::string unit;  ///< the unit the range was written in ("ms"), appended to generated values
-  int steps = 0;     ///< grid points of a range
+  std::string unit;      ///< the unit the range was written in ("ms"), appended to generated values
+  int steps = 0;         ///< grid points of a range
   bool integer = false;  ///< both ends written as integers: the values are whole numbers
 };
 
 struct AcceptanceCriteria {
-  double settle_after_s = 0.02;  ///< the error criteria look at t >= this
-  std::optional<double> a_error_max;      ///< max |a_P - a_T| [m/s^2]
-  std::optional<double> a_error_rms_max;  ///< RMS of a_P - a_T [m/s^2]
-  std::optional<double> p_B_max;          ///< brake pressure limit [Pa]
-  std::optional<double> p_S_min, p_S_max; ///< supply pressure band [Pa]
+  double settle_after_s = 0.02;            ///< the error criteria look at t >= this
+  std::optional<double> a_error_max;       ///< max |a_P - a_T| [m/s^2]
+  std::optional<double> a_error_rms_max;   ///< RMS of a_P - a_T [m/s^2]
+  std::optional<double> p_B_max;           ///< brake pressure limit [Pa]
+  std::optional<double> p_S_min, p_S_max;  ///< supply pressure band [Pa]
   bool no_solver_failure = true;
 };
 
@@ -73,7 +73,7 @@ struct CampaignSpec {
   std::uint64_t sample_seed = 1;
   std::vector<CampaignAxis> axes;
   AcceptanceCriteria acceptance;
-  std::string digest;  ///< of the file's text: results of another spec are not mixed in
+  std::string digest;             ///< of the file's text: results of another spec are not mixed in
   OverrideCheck check_overrides;  ///< every run's overrides are checked with it (none: not checked)
 };
 

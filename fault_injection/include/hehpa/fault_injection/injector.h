@@ -42,7 +42,6 @@ struct StepWindow {
 };
 StepWindow ToSteps(const Fault& fault, std::int64_t step_ns);
 
-
 class FaultInjector {
  public:
   /// Binds the scenario to a run of the plant `nominal`: times to steps, random pulses drawn from the

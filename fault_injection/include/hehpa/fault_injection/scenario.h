@@ -45,7 +45,7 @@ struct DisturbanceFault {
 
 /// Any real plant parameter, stepped or ramped to `value` (or to nominal x `factor`).
 struct ParameterFault {
-  std::string key;  ///< a key of the plant section ("beta_E", "plant.V_B")
+  std::string key;             ///< a key of the plant section ("beta_E", "plant.V_B")
   Shape shape = Shape::kStep;  ///< step or ramp
   double value = 0;            ///< target, in the parameter's unit
   bool relative = false;       ///< `value` is a factor on the nominal
@@ -57,7 +57,7 @@ struct ParameterFault {
 struct ViscosityFault {
   Shape shape = Shape::kRamp;
   double ramp_s = 0;
-  double mu_visc = 0;            ///< target [Pa s] (0: from the temperature)
+  double mu_visc = 0;  ///< target [Pa s] (0: from the temperature)
   bool by_temperature = false;
   double temperature_from_C = 40, temperature_to_C = 40;
   double reference_temperature_C = 40;  ///< where mu_visc has its nominal value
@@ -68,8 +68,8 @@ struct ViscosityFault {
 struct PadWearFault {
   Shape shape = Shape::kRamp;
   double ramp_s = 0;
-  double mu_d = 0;            ///< the worn friction coefficient [-]
-  double volume_factor = 1;   ///< V_B grows by this factor [-]
+  double mu_d = 0;           ///< the worn friction coefficient [-]
+  double volume_factor = 1;  ///< V_B grows by this factor [-]
 };
 
 enum class SensorFaultMode { kBias, kDrift, kScale, kStuck, kNoise, kSpikes, kDropout };

@@ -23,7 +23,7 @@ struct BusFaultRule {
   fault_injection::BusFault fault;
   std::int64_t start_step = 0, end_step = 0;  ///< acts at steps start <= k < end
   int scenario_fault = -1;                    ///< index of the scenario's fault (for FaultCommand)
-  std::int64_t duration_steps = 0;            ///< a bus-triggered rule's length once started (kNeverStep: until stopped)
+  std::int64_t duration_steps = 0;  ///< a bus-triggered rule's length once started (kNeverStep: until stopped)
 };
 
 /// The bus faults of `scenario` as rules (bus-triggered ones wait, inactive, for their command).

@@ -20,9 +20,9 @@ namespace hehpa::hil {
 
 struct ControllerNodeOptions {
   controller_ref::ControllerKind kind = controller_ref::ControllerKind::kFtsmc;
-  std::int64_t step_ns = 100'000;  ///< the plant's I/O step (the step counter's unit)
-  double idle_timeout_s = 30;      ///< give up after this long without a sample from the plant
-  bool measure_round_trip = false; ///< time each command to the plant's next sensor frame
+  std::int64_t step_ns = 100'000;   ///< the plant's I/O step (the step counter's unit)
+  double idle_timeout_s = 30;       ///< give up after this long without a sample from the plant
+  bool measure_round_trip = false;  ///< time each command to the plant's next sensor frame
   /// FaultCommands to send, each on answering the sample of its step (a test bench's fault button).
   std::vector<std::pair<std::int64_t, io_bridge::FaultCommand>> fault_commands = {};
 };
@@ -38,6 +38,7 @@ struct ControllerNodeResult {
 
 /// Throws ConfigError if T_s is not a whole number of steps.
 ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const ParameterSet& parameters,
-                                       const profiles::AccelerationProfile& profile, const ControllerNodeOptions& options);
+                                       const profiles::AccelerationProfile& profile,
+                                       const ControllerNodeOptions& options);
 
 }  // namespace hehpa::hil

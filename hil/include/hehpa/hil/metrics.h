@@ -22,8 +22,8 @@ class MetricsRecorder final : public TraceSink {
   void Append(const TraceRow& row) override;
 
   struct Series {
-    std::vector<double> t, a_error, a_T, v_error, x_error, p_B, p_B_error, p_BT, x_SV_error, chi_SVT, p_S,
-        x_PC_error, chi_PCT;
+    std::vector<double> t, a_error, a_T, v_error, x_error, p_B, p_B_error, p_BT, x_SV_error, chi_SVT, p_S, x_PC_error,
+        chi_PCT;
   };
   const Series& series() const { return series_; }
 
@@ -45,9 +45,9 @@ std::optional<double> TimeToStayWithin(const std::vector<double>& t, const std::
 
 /// The figures the acceptance criteria judge (SI units).
 struct AcceptanceFigures {
-  double a_error_max = 0;       ///< max |a_P - a_T| from settle_after on [m/s^2]
-  double a_error_rms = 0;       ///< RMS of a_P - a_T from settle_after on [m/s^2]
-  double p_B_max = -1e300;      ///< over the whole run [Pa]
+  double a_error_max = 0;   ///< max |a_P - a_T| from settle_after on [m/s^2]
+  double a_error_rms = 0;   ///< RMS of a_P - a_T from settle_after on [m/s^2]
+  double p_B_max = -1e300;  ///< over the whole run [Pa]
   double p_S_min = 1e300, p_S_max = -1e300;
   bool solver_failed = false;
   std::size_t safe_state_entries = 0;  ///< the plant entered its safe state (a bus node's watchdog)

@@ -30,9 +30,9 @@ namespace hehpa::hil {
 struct PlantBusNodeOptions {
   io_bridge::RunMode mode = io_bridge::RunMode::kLockstep;
   std::int64_t step_ns = 100'000;
-  double watchdog_s = 250e-6;       ///< 2.5 periods of ValveCommand by default
-  double start_timeout_s = 30;      ///< how long to wait for Control(start)
-  double lockstep_timeout_s = 10;   ///< how long to wait for a Tick before declaring the controller lost
+  double watchdog_s = 250e-6;      ///< 2.5 periods of ValveCommand by default
+  double start_timeout_s = 30;     ///< how long to wait for Control(start)
+  double lockstep_timeout_s = 10;  ///< how long to wait for a Tick before declaring the controller lost
 };
 
 class PlantBusNode final : public ValveSource {
@@ -56,14 +56,14 @@ class PlantBusNode final : public ValveSource {
 
   io_bridge::PlantLink& link_;
   PlantBusNodeOptions options_;
-  emulator::ValveInputs command_;                  ///< last valid command; zero until the first arrives
+  emulator::ValveInputs command_;  ///< last valid command; zero until the first arrives
   std::chrono::steady_clock::time_point last_command_wall_;
   std::int64_t last_command_step_ = -1;  ///< lockstep: the step whose wait brought the last command
   bool safe_ = false;
   bool watchdog_tripped_ = false;
   std::uint64_t watchdog_trips_ = 0;
   bool lost_controller_ = false;
-  std::uint64_t overruns_seen_ = 0;      ///< deadlines missed as of the last Status
+  std::uint64_t overruns_seen_ = 0;  ///< deadlines missed as of the last Status
 };
 
 /// The controller on the other side never started the run, or stopped answering in lockstep.

@@ -42,8 +42,9 @@ struct DisturbanceFigures {
 
 /// What summary.json reports of a run's tracking, computed once from the recorded series.
 struct RunFigures {
-  std::vector<LoopFigures> tracking;  ///< acceleration, velocity, position, brake_pressure, servo_spool, supply_pressure, pc_spool
-  double settle_until_s = 0;          ///< settling is looked at in [0, this)
+  std::vector<LoopFigures>
+      tracking;  ///< acceleration, velocity, position, brake_pressure, servo_spool, supply_pressure, pc_spool
+  double settle_until_s = 0;  ///< settling is looked at in [0, this)
   std::optional<DisturbanceFigures> disturbance;
   const LoopFigures* Loop(std::string_view name) const;
 };

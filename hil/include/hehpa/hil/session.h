@@ -70,10 +70,11 @@ class TraceSink {
 struct StepInput {
   std::int64_t k = 0;
   double t = 0;
-  const emulator::PlantMeasurement* measurement = nullptr;  ///< the delivered readings (dropped channels hold their last)
-  emulator::ChannelMask dropped = 0;              ///< channels that delivered nothing this step
-  std::uint64_t active_faults = 0;                ///< bit i: the scenario's fault i acts
-  bool bus_faults_active = false;                 ///< some bus-fault rule acts
+  const emulator::PlantMeasurement* measurement =
+      nullptr;                        ///< the delivered readings (dropped channels hold their last)
+  emulator::ChannelMask dropped = 0;  ///< channels that delivered nothing this step
+  std::uint64_t active_faults = 0;    ///< bit i: the scenario's fault i acts
+  bool bus_faults_active = false;     ///< some bus-fault rule acts
   const emulator::ReferenceSample* reference = nullptr;
   std::uint64_t overruns = 0;  ///< real-time deadlines missed so far
 };

@@ -13,13 +13,13 @@ namespace hehpa::io_bridge {
 
 struct SignalSpec {
   std::string name;
-  int start_bit = 0;   ///< least significant bit, DBC numbering (little-endian: bit i of byte i/8)
-  int length = 0;      ///< bits, 1..64
+  int start_bit = 0;  ///< least significant bit, DBC numbering (little-endian: bit i of byte i/8)
+  int length = 0;     ///< bits, 1..64
   bool little_endian = true;
   bool is_signed = false;
-  double factor = 1;   ///< physical = raw * factor + offset
+  double factor = 1;  ///< physical = raw * factor + offset
   double offset = 0;
-  double min = 0;      ///< physical range the receiver accepts
+  double min = 0;  ///< physical range the receiver accepts
   double max = 0;
   std::string unit;
   std::string comment;
@@ -31,9 +31,9 @@ struct SignalSpec {
 
 struct MessageSpec {
   std::string name;
-  std::uint32_t id = 0;  ///< 11-bit CAN identifier
-  int length = 8;        ///< bytes
-  int cycle_time_us = 0; ///< 0: sent on events
+  std::uint32_t id = 0;   ///< 11-bit CAN identifier
+  int length = 8;         ///< bytes
+  int cycle_time_us = 0;  ///< 0: sent on events
   std::string sender;
   std::uint16_t data_id = 0;  ///< E2E data id: enters the CRC, so a frame under another id fails it
   std::string comment;

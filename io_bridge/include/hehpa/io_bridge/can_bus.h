@@ -29,11 +29,11 @@ struct CanFrame {
 struct TransportStatistics {
   std::uint64_t sent = 0;
   std::uint64_t received = 0;
-  std::uint64_t dropped_no_buffer = 0;  ///< sends refused with ENOBUFS (frame dropped, not fatal)
-  std::uint64_t rx_queue_overflows = 0; ///< frames the kernel dropped before we read them (SO_RXQ_OVFL)
+  std::uint64_t dropped_no_buffer = 0;   ///< sends refused with ENOBUFS (frame dropped, not fatal)
+  std::uint64_t rx_queue_overflows = 0;  ///< frames the kernel dropped before we read them (SO_RXQ_OVFL)
   std::uint64_t error_frames = 0;
-  std::uint64_t malformed_reads = 0;    ///< reads of neither CAN_MTU nor CANFD_MTU bytes
-  std::uint64_t send_failures = 0;      ///< other send errors
+  std::uint64_t malformed_reads = 0;  ///< reads of neither CAN_MTU nor CANFD_MTU bytes
+  std::uint64_t send_failures = 0;    ///< other send errors
 };
 
 enum class SendStatus {

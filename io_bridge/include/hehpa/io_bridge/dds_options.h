@@ -23,8 +23,8 @@ struct DdsOptions {
   /// network: only for benches).
   std::string config = LoopbackDdsConfig();
   std::string config_source = "built-in loopback configuration";  ///< for messages and summaries
-  bool ros2_names = false;  ///< topics under rt/, types hehpa::msg::dds_::<Name>_
-  double lease_s = 1.0;     ///< the liveliness lease the plant requests of the controller (and back)
+  bool ros2_names = false;                                        ///< topics under rt/, types hehpa::msg::dds_::<Name>_
+  double lease_s = 1.0;  ///< the liveliness lease the plant requests of the controller (and back)
 };
 
 /// The DDS topic and type name of an IDL struct ("Sensors_").

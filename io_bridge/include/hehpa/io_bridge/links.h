@@ -24,9 +24,9 @@ struct PlantInbox {
   std::optional<emulator::ValveInputs> command;  ///< the latest valid command
   std::vector<std::uint32_t> ticks;
   std::vector<ControlCommand> controls;
-  std::vector<FaultCommand> faults;    ///< fault commands (scenario faults with trigger: bus)
-  bool controller_lost = false;        ///< the transport saw the controller go (DDS liveliness)
-  std::uint64_t deadline_missed = 0;   ///< command deadlines the transport saw missed (DDS)
+  std::vector<FaultCommand> faults;   ///< fault commands (scenario faults with trigger: bus)
+  bool controller_lost = false;       ///< the transport saw the controller go (DDS liveliness)
+  std::uint64_t deadline_missed = 0;  ///< command deadlines the transport saw missed (DDS)
 };
 
 /// Named counters for summary.json ("sent", "rx_queue_overflows", ...).
@@ -38,7 +38,8 @@ class PlantLink {
   virtual std::string name() const = 0;
   /// The sensor readings of sample `step` (a transport without cross-message order carries the step),
   /// but for the `dropped` channels (a sensor dropout): no frame or sample carrying one goes out.
-  virtual void SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) = 0;
+  virtual void SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y,
+                               emulator::ChannelMask dropped) = 0;
   virtual void SendStatus(const PlantStatus& status) = 0;
   virtual void SendDiagnostics(std::uint64_t overruns) = 0;
   /// Waits up to `timeout` for anything from the controller; returns what arrived.
@@ -86,7 +87,8 @@ class CanPlantLink final : public PlantLink {
  public:
   explicit CanPlantLink(CanController& can) : can_(can), endpoint_(can) {}
   std::string name() const override { return "can:" + can_.name(); }
-  void SendMeasurement(std::uint32_t /*step*/, const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) override {
+  void SendMeasurement(std::uint32_t /*step*/, const emulator::PlantMeasurement& y,
+                       emulator::ChannelMask dropped) override {
     endpoint_.SendMeasurement(y, dropped);
   }
   void SendStatus(const PlantStatus& status) override { endpoint_.SendStatus(status); }
@@ -126,7 +128,8 @@ class PlantLinkGroup final : public PlantLink {
  public:
   explicit PlantLinkGroup(std::vector<PlantLink*> links) : links_(std::move(links)) {}
   std::string name() const override;
-  void SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) override {
+  void SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y,
+                       emulator::ChannelMask dropped) override {
     for (PlantLink* l : links_) l->SendMeasurement(step, y, dropped);
   }
   void SendStatus(const PlantStatus& status) override {

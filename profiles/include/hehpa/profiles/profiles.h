@@ -56,8 +56,7 @@ class TabulatedAccelerationProfile final : public AccelerationProfile {
 };
 
 /// "sine", "pulse", or the path of a CSV profile.
-std::unique_ptr<AccelerationProfile> MakeAccelerationProfile(const std::string& name,
-                                                             const ScenarioParameters& s);
+std::unique_ptr<AccelerationProfile> MakeAccelerationProfile(const std::string& name, const ScenarioParameters& s);
 
 /// The composite disturbance Phi_D: a trapezoid of height dist_amp with raised-cosine edges of
 /// dist_t_rise, starting at dist_t0 and holding dist_hold.
