@@ -9,6 +9,9 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/setup.sh"
 
+echo "== formatting (.clang-format)"
+"$root/scripts/check-format.sh"
+
 echo "== release build and tests"
 "$root/scripts/build.sh" release
 (cd "$root" && ctest --preset unit)
