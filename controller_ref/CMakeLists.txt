@@ -1,11 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # hehpa_controller_ref: the paper's multiphase FTSMC/ISMC controller, the conventional SMC baseline,
-# and the parameter file's section "controller" (read from the compiled-in reference file).
-hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
-                 "${PROJECT_SOURCE_DIR}/params/hehpa_reference.json" ReferenceParametersJson
-                 NAMESPACE hehpa::controller_ref::embedded)
-add_library(hehpa_controller_ref src/sliding_mode.cpp src/reference_controller.cpp src/parameters.cpp
-                                 "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")
+# and the parameter file's section "controller".
+add_library(hehpa_controller_ref src/sliding_mode.cpp src/reference_controller.cpp src/parameters.cpp)
 add_library(hehpa::controller_ref ALIAS hehpa_controller_ref)
 hehpa_cold_sources(src/parameters.cpp)
 target_include_directories(hehpa_controller_ref PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")

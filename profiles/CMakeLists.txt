@@ -2,11 +2,7 @@
 # hehpa_profiles: reference profiles, the composite disturbance, recorded valve inputs, and the
 # parameter file's section "scenario" (the run's set-up). Example fault scenarios and campaigns live
 # beside it (scenarios/, campaigns/).
-hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
-                 "${PROJECT_SOURCE_DIR}/params/hehpa_reference.json" ReferenceParametersJson
-                 NAMESPACE hehpa::profiles::embedded)
-add_library(hehpa_profiles src/profiles.cpp src/csv_table.cpp src/parameters.cpp
-                           "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")
+add_library(hehpa_profiles src/profiles.cpp src/csv_table.cpp src/parameters.cpp)
 add_library(hehpa::profiles ALIAS hehpa_profiles)
 hehpa_cold_sources(src/parameters.cpp src/csv_table.cpp)
 target_include_directories(hehpa_profiles PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"

@@ -5,10 +5,6 @@
 #include "hehpa/emulator/number_format.h"
 
 namespace hehpa::controller_ref {
-namespace embedded {
-std::string_view ReferenceParametersJson();  // generated from params/hehpa_reference.json
-}  // namespace embedded
-
 void VisitFields(ControllerParameters& p, emulator::FieldVisitor& v) {
   v.Real("T_s", p.T_s);
   v.Boolean("ismc_zero_init", p.ismc_zero_init);
@@ -60,8 +56,7 @@ void VisitFields(ControllerParameters& p, emulator::FieldVisitor& v) {
 }
 
 const emulator::SectionSchema& ControllerSection() {
-  static const emulator::SectionSchema schema =
-      emulator::BuildSectionSchema<ControllerParameters>("controller", embedded::ReferenceParametersJson());
+  static const emulator::SectionSchema schema = emulator::BuildSectionSchema<ControllerParameters>("controller");
   return schema;
 }
 

@@ -87,14 +87,24 @@ struct SectionSchema::Entry {
   nlohmann::json default_value;
 };
 
-SectionSchema::SectionSchema(std::string name, std::string_view reference_file, const FieldsOf& fields)
-    : name_(std::move(name)) {
-  nlohmann::json document;
-  try {
-    document = nlohmann::json::parse(reference_file);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::logic_error(std::string("reference parameter file is not valid JSON: ") + e.what());
-  }
+namespace {
+
+// The reference file, parsed once for every section that reads it.
+const nlohmann::json& ReferenceDocument() {
+  static const nlohmann::json document = [] {
+    try {
+      return nlohmann::json::parse(ReferenceParameterFile());
+    } catch (const nlohmann::json::exception& e) {
+      throw std::logic_error(std::string("reference parameter file is not valid JSON: ") + e.what());
+    }
+  }();
+  return document;
+}
+
+}  // namespace
+
+SectionSchema::SectionSchema(std::string name, const FieldsOf& fields) : name_(std::move(name)) {
+  const nlohmann::json& document = ReferenceDocument();
   const auto section = document.find(name_);
   if (section == document.end() || !section->is_object()) {
     throw std::logic_error("reference parameter file has no section '" + name_ + "'");

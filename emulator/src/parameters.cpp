@@ -154,17 +154,17 @@ void VisitFields(SensorParameters& p, FieldVisitor& v) {
 }
 
 const SectionSchema& PlantSection() {
-  static const SectionSchema schema = BuildSectionSchema<PlantParameters>("plant", ReferenceParameterFile());
+  static const SectionSchema schema = BuildSectionSchema<PlantParameters>("plant");
   return schema;
 }
 
 const SectionSchema& SolverSection() {
-  static const SectionSchema schema = BuildSectionSchema<SolverParameters>("solver", ReferenceParameterFile());
+  static const SectionSchema schema = BuildSectionSchema<SolverParameters>("solver");
   return schema;
 }
 
 const SectionSchema& SensorSection() {
-  static const SectionSchema schema = BuildSectionSchema<SensorParameters>("sensors", ReferenceParameterFile());
+  static const SectionSchema schema = BuildSectionSchema<SensorParameters>("sensors");
   return schema;
 }
 

@@ -7,10 +7,6 @@
 #include "hehpa/emulator/number_format.h"
 
 namespace hehpa::profiles {
-namespace embedded {
-std::string_view ReferenceParametersJson();  // generated from params/hehpa_reference.json
-}  // namespace embedded
-
 void VisitFields(ScenarioParameters& p, emulator::FieldVisitor& v) {
   v.Real("t_end", p.t_end);
   v.Real("x0", p.x0);
@@ -32,8 +28,7 @@ void VisitFields(ScenarioParameters& p, emulator::FieldVisitor& v) {
 }
 
 const emulator::SectionSchema& ScenarioSection() {
-  static const emulator::SectionSchema schema =
-      emulator::BuildSectionSchema<ScenarioParameters>("scenario", embedded::ReferenceParametersJson());
+  static const emulator::SectionSchema schema = emulator::BuildSectionSchema<ScenarioParameters>("scenario");
   return schema;
 }
 

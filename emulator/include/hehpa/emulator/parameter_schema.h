@@ -7,7 +7,7 @@
 //   void VisitFields(ControllerParameters& c, FieldVisitor& v) { v.Real("T_s", c.T_s); ... }
 //
 // and builds its SectionSchema from its section of the reference parameter file
-// (params/hehpa_reference.json, which each module compiles in): units, ranges, choices, sources,
+// (params/hehpa_reference.json, compiled into the emulator once and parsed once): units, ranges, choices, sources,
 // notes and defaults are data there, checked against the fields once at start-up. Everything a
 // file or a --set override does to a section goes through the schema, with one set of checks and
 // one set of error messages (file, key, value and range named; ConfigError).
@@ -58,14 +58,17 @@ class FieldVisitor {
   virtual void Choice(const char* key, const ChoiceField& field) = 0;
 };
 
+/// The text of the reference parameter file (params/hehpa_reference.json, compiled in).
+std::string_view ReferenceParameterFile();
+
 /// A section's fields on one instance: `[&](FieldVisitor& v) { VisitFields(instance, v); }`.
 using FieldsOf = std::function<void(FieldVisitor&)>;
 
 class SectionSchema {
  public:
-  /// `fields` on a default instance; `reference_file` the text of the reference parameter file.
-  /// Throws std::logic_error when the file's section and the fields disagree (a build defect).
-  SectionSchema(std::string name, std::string_view reference_file, const FieldsOf& fields);
+  /// `fields` on a default instance, checked against the section `name` of the reference parameter
+  /// file. Throws std::logic_error when the two disagree (a build defect).
+  SectionSchema(std::string name, const FieldsOf& fields);
   ~SectionSchema();
   SectionSchema(const SectionSchema&) = delete;
   SectionSchema& operator=(const SectionSchema&) = delete;
@@ -111,9 +114,9 @@ FieldsOf Fields(Section& instance) {
 
 /// The schema of a section struct, read from the reference file's section `name`.
 template <class Section>
-SectionSchema BuildSectionSchema(std::string name, std::string_view reference_file) {
+SectionSchema BuildSectionSchema(std::string name) {
   Section probe;
-  return SectionSchema(std::move(name), reference_file, Fields(probe));
+  return SectionSchema(std::move(name), Fields(probe));
 }
 
 /// A section struct with every field at its reference value.

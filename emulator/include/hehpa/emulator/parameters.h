@@ -176,8 +176,4 @@ std::string_view ToString(EtaMode mode);
 std::string_view ToString(FlowForceMode mode);
 std::string_view ToString(LinearSolverKind kind);
 
-/// The text of the reference parameter file compiled into the emulator (its sections plant, solver,
-/// sensors are read from it).
-std::string_view ReferenceParameterFile();
-
 }  // namespace hehpa::emulator
