@@ -74,7 +74,8 @@ void BM_IntegratorStep(benchmark::State& state) {
                                  emulator::InitialState(set.plant, profiles::InitialConditionsOf(set.scenario)));
   std::int64_t k = 0;
   for (auto _ : state) {
-    runtime.SetValveInputs({0.5 * ((k++ % 40) < 20 ? 1 : -1) + 1e-3 * static_cast<double>(k % 7), 5.0});
+    ++k;
+    runtime.SetValveInputs({0.5 * (((k - 1) % 40) < 20 ? 1 : -1) + 1e-3 * static_cast<double>(k % 7), 5.0});
     if (!runtime.Step().ok()) state.SkipWithError("solver failure");
   }
   state.counters["cvode_steps_per_io_step"] =

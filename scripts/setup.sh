@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   cmake ninja-build g++ pkg-config          # build
-  clang-format                              # the formatting check (scripts/check-format.sh)
+  clang-format clang-tidy                   # the formatting and static-analysis checks (scripts/check-*.sh)
   libeigen3-dev libsundials-dev             # plant model and CVODE
   nlohmann-json3-dev libcli11-dev           # parameter files, command line
   libyaml-cpp-dev                           # fault scenarios and campaign specs

@@ -16,6 +16,9 @@ echo "== release build and tests"
 "$root/scripts/build.sh" release
 (cd "$root" && ctest --preset unit)
 
+echo "== static analysis (.clang-tidy, on the release build's compile_commands.json)"
+"$root/scripts/check-tidy.sh" "$root/build/release"
+
 echo "== SocketCAN tests on vcan0"
 "$root/scripts/vcan-tests.sh" "$root/build/release"
 
@@ -33,13 +36,10 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktra
 unset ASAN_OPTIONS UBSAN_OPTIONS
 
 echo "== ThreadSanitizer: the tests that use threads"
-threaded=(protocol_test async_sink_test dds_test)
-"$root/scripts/build.sh" tsan --target "${threaded[@]}"
+"$root/scripts/build.sh" tsan --target hil_test hil_dds_test
 export TSAN_OPTIONS="halt_on_error=1 suppressions=$root/tests/tsan-suppressions.txt"
-for t in protocol_test async_sink_test; do
-  "$root/build/tsan/tests/$t" --gtest_brief=1
-done
-"$root/scripts/dds-tests.sh" "$root/build/tsan" -R "^Dds(Test|/)"  # dds_test only: its processes are not TSan's
+"$root/build/tsan/tests/hil_test" --gtest_brief=1
+"$root/scripts/dds-tests.sh" "$root/build/tsan" -R "^Dds(Test|/)"  # hil_dds_test only: its processes are not TSan's
 
 echo "== fuzzers (libFuzzer, ASan + UBSan)"
 "$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-30}"

@@ -1,8 +1,13 @@
 # SPDX-License-Identifier: Apache-2.0
-# GoogleTest suites, one executable per area; ctest runs each test case as its own process.
+# The tests mirror the modules: tests/<module>/ holds the tests of <module>, built into one GoogleTest
+# binary <module>_test; tests that need a kernel CAN stack or DDS participants are in <module>_vcan_test
+# and <module>_dds_test, labelled so that the test presets can run them where they can run. ctest runs
+# each test case as its own process. A module's tests may use hil (the reference parameter set, a
+# closed-loop run) as a fixture to produce realistic inputs; what they check is their module's fact.
 include(GoogleTest)
 
-add_library(hehpa_test_support STATIC test_support.cpp)
+add_library(hehpa_test_support STATIC support/test_support.cpp)
+target_include_directories(hehpa_test_support PUBLIC support)
 target_link_libraries(hehpa_test_support PUBLIC GTest::gtest GTest::gmock hehpa::build_options)
 hehpa_cold_code(hehpa_test_support)
 target_compile_definitions(hehpa_test_support PUBLIC
@@ -10,39 +15,35 @@ target_compile_definitions(hehpa_test_support PUBLIC
   HEHPA_CTRL_PATH="$<TARGET_FILE:hehpa-ctrl>"
   HEHPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# hehpa_add_test(name libraries... [SOURCES more.cpp...] [LABELS label...])
+# hehpa_add_test(name SOURCES file.cpp... [LIBRARIES lib...] [LABELS label...])
 function(hehpa_add_test name)
-  cmake_parse_arguments(TEST "" "" "LABELS;SOURCES" ${ARGN})
-  add_executable(${name} ${name}.cpp ${TEST_SOURCES})
-  target_link_libraries(${name} PRIVATE hehpa_test_support GTest::gmock_main ${TEST_UNPARSED_ARGUMENTS})
+  cmake_parse_arguments(TEST "" "" "SOURCES;LIBRARIES;LABELS" ${ARGN})
+  add_executable(${name} ${TEST_SOURCES})
+  target_link_libraries(${name} PRIVATE hehpa_test_support GTest::gmock_main ${TEST_LIBRARIES})
   hehpa_cold_code(${name})
   add_dependencies(${name} hehpa-emu hehpa-emu-dds hehpa-ctrl)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${TEST_LABELS}")
 endfunction()
 
-hehpa_add_test(parameters_test hehpa::hil)
-hehpa_add_test(plant_model_test hehpa::hil)
-hehpa_add_test(integrator_test hehpa::hil SUNDIALS::arkode_static SUNDIALS::nvecserial_static)
-hehpa_add_test(controller_test hehpa::hil)
-hehpa_add_test(profiles_test hehpa::hil)
-hehpa_add_test(cli_test nlohmann_json::nlohmann_json)
-hehpa_add_test(golden_test nlohmann_json::nlohmann_json)
-hehpa_add_test(codec_test hehpa::io_bridge)
-hehpa_add_test(dbc_test hehpa::io_bridge)
-hehpa_add_test(protocol_test hehpa::hil SOURCES link_cases.cpp)
-hehpa_add_test(idl_test hehpa::io_bridge)
-hehpa_add_test(bus_fault_gate_test hehpa::hil)
-hehpa_add_test(sensors_test hehpa::hil)
-hehpa_add_test(async_sink_test hehpa::hil)
-hehpa_add_test(fault_injection_test hehpa::hil)
-hehpa_add_test(campaign_test hehpa::campaign)
+hehpa_add_test(emulator_test LIBRARIES hehpa::hil SUNDIALS::arkode_static SUNDIALS::nvecserial_static SOURCES
+  emulator/plant_model_test.cpp emulator/integrator_test.cpp emulator/sensors_test.cpp)
+hehpa_add_test(io_bridge_test LIBRARIES hehpa::io_bridge SOURCES
+  io_bridge/codec_test.cpp io_bridge/dbc_test.cpp io_bridge/idl_test.cpp)
+hehpa_add_test(fault_injection_test LIBRARIES hehpa::hil SOURCES fault_injection/fault_injection_test.cpp)
+hehpa_add_test(controller_ref_test LIBRARIES hehpa::hil SOURCES controller_ref/controller_test.cpp)
+hehpa_add_test(profiles_test LIBRARIES hehpa::hil SOURCES profiles/profiles_test.cpp)
+hehpa_add_test(hil_test LIBRARIES hehpa::hil SOURCES
+  hil/parameter_set_test.cpp hil/bus_fault_gate_test.cpp hil/async_sink_test.cpp hil/protocol_test.cpp hil/link_cases.cpp)
+hehpa_add_test(campaign_test LIBRARIES hehpa::campaign SOURCES campaign/campaign_test.cpp)
+hehpa_add_test(apps_test LIBRARIES nlohmann_json::nlohmann_json SOURCES apps/cli_test.cpp apps/golden_test.cpp)
+
 # On a real kernel CAN stack: vcan0 must exist (scripts/vcan-tests.sh provides it, in UML if need be).
-hehpa_add_test(socketcan_test hehpa::io_bridge LABELS vcan)
-hehpa_add_test(vcan_cli_test nlohmann_json::nlohmann_json LABELS vcan)
+hehpa_add_test(io_bridge_vcan_test LIBRARIES hehpa::io_bridge LABELS vcan SOURCES io_bridge/socketcan_test.cpp)
+hehpa_add_test(apps_vcan_test LIBRARIES nlohmann_json::nlohmann_json LABELS vcan SOURCES apps/vcan_cli_test.cpp)
 # DDS participants: only in a private network namespace or under the loopback-only configuration
 # (scripts/dds-tests.sh runs them so, one at a time).
-hehpa_add_test(dds_test hehpa::hil hehpa::io_bridge_dds SOURCES link_cases.cpp LABELS dds)
-hehpa_add_test(dds_cli_test nlohmann_json::nlohmann_json LABELS dds)
+hehpa_add_test(hil_dds_test LIBRARIES hehpa::hil hehpa::io_bridge_dds LABELS dds SOURCES hil/dds_test.cpp hil/link_cases.cpp)
+hehpa_add_test(apps_dds_test LIBRARIES nlohmann_json::nlohmann_json LABELS dds SOURCES apps/dds_cli_test.cpp)
 
 # The module graph (docs/architecture.md): every include points inward, and the check can fail.
 add_test(NAME LayeringTest.EveryIncludePointsInward COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-layering.sh")

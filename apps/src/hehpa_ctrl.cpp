@@ -83,8 +83,8 @@ int RunHehpaCtrl(int argc, char** argv) {
         throw emulator::ConfigError("--fault-command '" + text +
                                     "' expects STEP:FAULT or STEP:FAULT:stop (FAULT 0..51)");
       }
-      options.fault_commands.push_back(
-          {std::stoll(step), io_bridge::FaultCommand{std::stoi(fault), action == "start"}});
+      options.fault_commands.emplace_back(std::stoll(step),
+                                          io_bridge::FaultCommand{std::stoi(fault), action == "start"});
     }
     options.step_ns = parameters.step_ns();
     options.idle_timeout_s = timeout_s;

@@ -11,8 +11,6 @@
 #include <cstring>
 #include <string_view>
 
-extern char** environ;
-
 namespace hehpa::apps {
 namespace embedded {
 std::string_view PlotTraceScript();     // generated from apps/plot/plot_trace.py
@@ -35,6 +33,7 @@ void RunPlotScript(std::string_view script, const std::vector<std::string>& scri
   std::vector<std::string> args = {python, "-"};
   args.insert(args.end(), script_args.begin(), script_args.end());
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
 
@@ -82,7 +81,7 @@ void RenderPlots(const std::string& out_dir, const std::vector<std::pair<std::st
 void RenderCampaignPlots(const std::string& out_dir, const std::string& results_path,
                          const std::vector<std::string>& plane_axes,
                          const std::vector<std::pair<std::string, std::string>>& worst_traces) {
-  std::vector<std::string> args = {out_dir, results_path, plane_axes.size() > 0 ? plane_axes[0] : "",
+  std::vector<std::string> args = {out_dir, results_path, !plane_axes.empty() ? plane_axes[0] : "",
                                    plane_axes.size() > 1 ? plane_axes[1] : ""};
   for (const auto& [label, path] : worst_traces) args.push_back(label + "=" + path);
   RunPlotScript(embedded::PlotCampaignScript(), args);

@@ -23,6 +23,7 @@ using cli::json;
 
 /// What a sim or run writes, and how it ended: summary.json's content, and the figures it was made
 /// from (the terminal report prints those, never the JSON back).
+// NOLINTNEXTLINE(bugprone-exception-escape): clang-tidy 14 misreads nlohmann::json's noexcept move
 struct RunOutputs {
   json summary;
   int exit_code = 0;  ///< kExitSuccess, kExitSolverFailure or kExitRealtimeOverrun

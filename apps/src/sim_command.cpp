@@ -107,6 +107,7 @@ int SimCommand::Run(char** /*argv*/) {
     hil::WriteJsonFile(out_dir / "compare.json", combined);
   }
   std::vector<std::pair<std::string, const RunOutputs*>> columns;
+  columns.reserve(runs.size());
   for (const auto& [label, outputs] : runs) columns.emplace_back(label, &outputs);
   PrintSummary(std::cout, columns);
   for (const auto& [label, trace] : traces) std::cout << "  trace " << trace << "\n";

@@ -14,10 +14,12 @@
 #include "hehpa/hil/output_files.h"
 
 namespace hehpa::campaign {
+
+using json = nlohmann::ordered_json;  // as results_file.cpp and runner.cpp (one unity translation unit)
+
 namespace {
 
 using emulator::FormatNumber;
-using json = nlohmann::ordered_json;
 namespace fs = std::filesystem;
 
 std::string Short(double x) {
@@ -36,6 +38,7 @@ double Figure(const json& line, const char* key) {
 // Worst first: runs that did not pass, then by the acceleration error.
 std::vector<const json*> Ranked(const std::vector<json>& lines) {
   std::vector<const json*> ranked;
+  ranked.reserve(lines.size());
   for (const json& l : lines) ranked.push_back(&l);
   std::stable_sort(ranked.begin(), ranked.end(), [](const json* a, const json* b) {
     if (Failed(*a) != Failed(*b)) return Failed(*a);

@@ -14,7 +14,7 @@ namespace hehpa::campaign {
 
 using emulator::ConfigError;
 using emulator::SetupError;
-using json = nlohmann::ordered_json;
+using json = nlohmann::ordered_json;  // as report.cpp and runner.cpp (one unity translation unit)
 
 void WriteAll(int fd, const std::string& text, const std::string& what) {
   std::size_t done = 0;

@@ -3,11 +3,11 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -30,12 +30,14 @@
 #include "results_file.h"
 
 namespace hehpa::campaign {
+
+using json = nlohmann::ordered_json;  // as results_file.cpp and report.cpp (one unity translation unit)
+
 namespace {
 
 using emulator::ConfigError;
 using emulator::FormatNumber;
 using emulator::SetupError;
-using json = nlohmann::ordered_json;
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
@@ -162,6 +164,7 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const std::vector<std
       ++next;
     }
     std::vector<pollfd> polls;
+    polls.reserve(workers.size());
     for (const Worker& w : workers) polls.push_back({w.fd, POLLIN, 0});
     const int ready = poll(polls.data(), polls.size(), 100);
     if (ready < 0 && errno != EINTR) throw emulator::SetupError(std::string("campaign: poll: ") + std::strerror(errno));
@@ -312,7 +315,7 @@ bool RunCampaign(const CampaignOptions& options) {
   for (std::int64_t i = 0; i < total; ++i) {
     if (!shard.Contains(i)) continue;
     ++in_shard;
-    if (!done.count(i)) todo.push_back(i);
+    if (!done.contains(i)) todo.push_back(i);
   }
   if (options.resume && !done.empty()) {
     std::cerr << "campaign: resuming: " << done.size() << " runs already done, " << todo.size() << " to go\n";

@@ -25,8 +25,9 @@ double ClampTo(double x, double lo, double hi) { return std::min(std::max(x, lo)
 
 std::string_view ToString(ControllerKind kind) { return kind == ControllerKind::kFtsmc ? "ftsmc" : "smc"; }
 
-ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const ControllerParameters& c,
+ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const ControllerParameters& parameters,
                                                     const emulator::PlantParameters& model) {
+  const ControllerParameters& c = parameters;  // short, as the gains are below
   ReferenceControllerDesign d(kind, c, model);
   d.piston = sliding_mode::MakeFtsmcGains(c.beta1_P, c.eref_P, c.alpha_P, c.gamma_P, c.mu1_P, c.zref_P, c.eps_P,
                                           c.mu3_P, c.bl_P, c.emin_P);
@@ -46,9 +47,14 @@ ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const C
   return d;
 }
 
-ControllerStepResult StepReferenceController(const ReferenceControllerDesign& d, const ReferenceControllerState& state,
-                                             const emulator::PlantMeasurement& y,
-                                             const emulator::ReferenceSample& ref) {
+ControllerStepResult StepReferenceController(const ReferenceControllerDesign& design,
+                                             const ReferenceControllerState& state,
+                                             const emulator::PlantMeasurement& measurement,
+                                             const emulator::ReferenceSample& reference) {
+  // The paper's symbols from here on.
+  const ReferenceControllerDesign& d = design;
+  const emulator::PlantMeasurement& y = measurement;
+  const emulator::ReferenceSample& ref = reference;
   const ControllerParameters& c = d.parameters;
   const emulator::PlantModel& model = d.model;
   const emulator::PlantParameters& m = model.parameters();

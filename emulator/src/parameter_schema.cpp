@@ -81,6 +81,7 @@ class ListingVisitor final : public FieldVisitor {
 
 }  // namespace
 
+// NOLINTNEXTLINE(bugprone-exception-escape): clang-tidy 14 misreads nlohmann::json's noexcept move
 struct SectionSchema::Entry {
   ParameterInfo info;
   Interval interval;

@@ -45,7 +45,7 @@ AdvanceStatus PlantRuntime::Step() {
       return status;
     }
   }
-  const AdvanceStatus status = integrator_.AdvanceTo(TimeOfStep(step_index_ + 1), valves_);
+  AdvanceStatus status = integrator_.AdvanceTo(TimeOfStep(step_index_ + 1), valves_);  // not const: moved out
   if (status.ok()) ++step_index_;
   return status;
 }

@@ -192,7 +192,7 @@ FaultInjector::FaultInjector(const FaultScenario& scenario, const emulator::Plan
       state.spec = *s;
       state.steps = w;
       state.rng.seed(emulator::StreamSeed(scenario_.seed, i));
-      sensors_.push_back(std::move(state));
+      sensors_.push_back(state);
     }
   }
   track_levels_.assign(tracks_.size(), -1);

@@ -168,7 +168,7 @@ ParameterFault ReadParameter(MapReader& r, const Fault& f) {
     const emulator::ParameterInfo* info = emulator::PlantSection().Find(p.key);
     const std::string unit = info != nullptr ? info->unit : "-";
     const std::string text = r.Scalar("value");
-    p.value = ParseQuantity(text, UnitTable().count(unit) ? unit : "-", "'value'");
+    p.value = ParseQuantity(text, UnitTable().contains(unit) ? unit : "-", "'value'");
     try {
       emulator::SetRealPlantParameter(probe, "plant." + p.key, p.value, "'value'");  // within the parameter's own range
     } catch (const emulator::ConfigError& e) {

@@ -108,7 +108,7 @@ class MapReader {
   }
   std::string Choice(const std::string& key, const std::string& fallback, std::initializer_list<const char*> allowed) {
     if (!Has(key)) return fallback;
-    const std::string text = Scalar(key);
+    std::string text = Scalar(key);  // not const: returned by move
     std::string list;
     for (const char* a : allowed) {
       if (text == a) return text;
@@ -126,7 +126,7 @@ class MapReader {
   void RejectUnknownKeys() const {
     for (const auto& entry : node_) {
       const std::string key = entry.first.Scalar();
-      if (!known_.count(key)) Fail("unknown key '" + key + "'");
+      if (!known_.contains(key)) Fail("unknown key '" + key + "'");
     }
   }
 

@@ -127,7 +127,7 @@ FaultScenario LoadFaultScenario(const std::string& path);
 /// A value with a unit, as scenario files write it: a bare number is SI; "30 ms", "2 bar",
 /// "0.5 bar/s" carry theirs, which must measure `si_unit` ("s", "N", "Pa", "m", "Pa s", "Pa/s",
 /// "-"). Returns the SI value or throws ConfigError naming `where`.
-double ParseQuantity(const std::string& text, const std::string& si_unit, const std::string& where);
+double ParseQuantity(const std::string& raw, const std::string& si_unit, const std::string& where);
 
 std::string_view ToString(Shape shape);
 std::string_view ToString(SensorFaultMode mode);

@@ -49,9 +49,9 @@ void Connect(io_bridge::PlantLink& plant, io_bridge::ControllerLink& controller,
 }
 
 void ScriptedController(io_bridge::ControllerLink& link,
-                        std::function<std::optional<ValveInputs>(std::uint32_t)> command,
-                        std::function<std::optional<io_bridge::ControlCommand>(std::uint32_t)> extra, bool tick,
-                        std::function<bool(std::uint32_t)> until) {
+                        const std::function<std::optional<ValveInputs>(std::uint32_t)>& command,
+                        const std::function<std::optional<io_bridge::ControlCommand>(std::uint32_t)>& extra, bool tick,
+                        const std::function<bool(std::uint32_t)>& until) {
   const auto give_up = Clock::now() + std::chrono::seconds(20);
   while (Clock::now() < give_up) {
     for (const auto& sample : link.Poll(microseconds(50'000))) {

@@ -15,7 +15,7 @@
 namespace hehpa {
 namespace {
 
-PlantParameters Plant() { return ReferenceParameters().plant; }
+PlantParameters Plant() { return ReferencePlantParameters(); }
 
 // A typical operating point of the sine run: moving at 0.3 m/s, brake at 45 bar, supply at 100 bar.
 PlantState OperatingPoint() {

@@ -441,7 +441,7 @@ TEST(FaultCliTest, BadScenarioExitsTwoBeforeRunning) {
   EXPECT_FALSE(std::filesystem::exists(dir / "out/trace.csv"));
 }
 
-TEST(FaultCliTest, ShippedScenariosLoad) {
+TEST(FaultCliTest, EveryShippedScenarioLoadsAndValidates) {
   for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/scenarios"))) {
     if (entry.path().extension() != ".yaml") continue;
     EXPECT_NO_THROW(fault_injection::LoadFaultScenario(entry.path().string())) << entry.path();

@@ -225,7 +225,7 @@ TEST(CliTest, RunWithoutACanInterfaceIsAConfigurationError) {
   EXPECT_TRUE(Contains(r.err, "nosuchcan0")) << r.err;
 }
 
-TEST(CliTest, HelpExitsWith0) {
+TEST(CliTest, HelpPrintsTheFlagsAndExitsWith0) {
   const ProcessResult r = RunHehpaEmu({"sim", "--help"});
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_TRUE(Contains(r.out, "--valve-input"));

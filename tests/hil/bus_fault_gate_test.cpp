@@ -83,7 +83,7 @@ TEST(BusFaultGateTest, RulesHitOnlyTheirMessage) {
   EXPECT_EQ(s.arrived, (Arrived{"0", "2"}));
 }
 
-TEST(BusFaultGateTest, DuplicateReorderAndCorrupt) {
+TEST(BusFaultGateTest, DuplicateRepeatsReorderSwapsAndCorruptMarksOnlyInsideTheWindow) {
   Stream dup({Rule(BusMessage::kAll, BusFaultMode::kDuplicate, 1, 2)});
   for (int k = 0; k < 3; ++k) dup.Step(k);
   EXPECT_EQ(dup.arrived, (Arrived{"0", "1", "1", "2"}));

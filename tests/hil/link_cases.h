@@ -58,9 +58,9 @@ void Connect(io_bridge::PlantLink& plant, io_bridge::ControllerLink& controller,
 /// A controller that answers every sample with `command(k)` (nullopt: none) and a tick, sends
 /// `extra(k)` control messages, and ends when the plant stops, or when `until(k)` says so.
 void ScriptedController(io_bridge::ControllerLink& link,
-                        std::function<std::optional<ValveInputs>(std::uint32_t)> command,
-                        std::function<std::optional<io_bridge::ControlCommand>(std::uint32_t)> extra = nullptr,
-                        bool tick = true, std::function<bool(std::uint32_t)> until = nullptr);
+                        const std::function<std::optional<ValveInputs>(std::uint32_t)>& command,
+                        const std::function<std::optional<io_bridge::ControlCommand>(std::uint32_t)>& extra = nullptr,
+                        bool tick = true, const std::function<bool(std::uint32_t)>& until = nullptr);
 
 /// A realtime controller that commands {1 V, 5 V} up to sample `last`, then falls silent (no ticks).
 std::function<void(io_bridge::ControllerLink&)> ControllerFallingSilentAfter(std::uint32_t last);

@@ -96,7 +96,7 @@ std::string Sha256(const std::string& text) {
 
 // What is hashed of a file: a trace as written; JSON normalized; JSON lines normalized and by run.
 std::string Canonical(const fs::path& file, const std::string& src, const std::string& out) {
-  const std::string text = testing::ReadFile(file.string());
+  std::string text = testing::ReadFile(file.string());  // not const: returned by move
   if (file.extension() == ".json") {
     json j = json::parse(text);
     Normalize(j, src, out);

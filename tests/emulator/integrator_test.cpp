@@ -78,7 +78,7 @@ std::vector<PlantState> ReplayWithErk(const ParameterSet& set, const Recorder& r
     EXPECT_EQ(ERKStepSetStopTime(erk, recorded.t[k + 1]), 0);
     double t = 0;
     EXPECT_GE(ERKStepEvolve(erk, recorded.t[k + 1], y, &t, ARK_NORMAL), 0);
-    states.push_back(Eigen::Map<const PlantState>(N_VGetArrayPointer(y)));
+    states.emplace_back(Eigen::Map<const PlantState>(N_VGetArrayPointer(y)));
   }
   ERKStepFree(&erk);
   N_VDestroy(abstol);
@@ -104,7 +104,7 @@ std::vector<PlantState> ReplayWithRuntime(const ParameterSet& set, const Recorde
 // max over rows of |a - b|, per state, divided by the state's largest magnitude over the run.
 PlantState WorstRelativeError(const std::vector<PlantState>& a, const std::vector<PlantState>& b) {
   PlantState worst = PlantState::Zero(), scale = PlantState::Zero();
-  for (std::size_t k = 0; k < b.size(); ++k) scale = scale.cwiseMax(b[k].cwiseAbs());
+  for (const PlantState& x : b) scale = scale.cwiseMax(x.cwiseAbs());
   for (std::size_t k = 0; k < a.size(); ++k) worst = worst.cwiseMax((a[k] - b[k]).cwiseAbs().cwiseQuotient(scale));
   return worst;
 }

@@ -4,9 +4,9 @@
 
 #include <cmath>
 
+#include "hehpa/emulator/parameters.h"
 #include "hehpa/emulator/realtime.h"
 #include "hehpa/emulator/sensors.h"
-#include "hehpa/hil/parameter_set.h"
 #include "test_support.h"
 
 namespace hehpa {
@@ -21,8 +21,8 @@ PlantMeasurement Truth(std::int64_t k) {
 constexpr std::size_t kPosition = 2;  // x_P
 static_assert(std::string_view(kSensorChannels[kPosition].name) == "x_P");
 
-TEST(SensorsTest, IdealByDefault) {
-  SensorBank bank(ReferenceParameters().sensors);
+TEST(SensorsTest, ReferenceSensorsReadEveryChannelExactly) {
+  SensorBank bank(ReferenceSensorParameters());
   for (std::int64_t k = 0; k < 50; ++k) {
     const PlantMeasurement truth = Truth(k), reading = bank.Read(k, truth);
     for (std::size_t i = 0; i < kSensorChannelCount; ++i) {
@@ -32,7 +32,7 @@ TEST(SensorsTest, IdealByDefault) {
 }
 
 TEST(SensorsTest, QuantizesAndSaturates) {
-  SensorParameters p = ReferenceParameters().sensors;
+  SensorParameters p = ReferenceSensorParameters();
   p.channels[kPosition].quantum = 1e-4;
   p.channels[kPosition].max = 0.01;
   SensorBank bank(p);
@@ -45,7 +45,7 @@ TEST(SensorsTest, QuantizesAndSaturates) {
 }
 
 TEST(SensorsTest, NoiseHasItsStandardDeviationAndIsTheSameForTheSameSeed) {
-  SensorParameters p = ReferenceParameters().sensors;
+  SensorParameters p = ReferenceSensorParameters();
   p.channels[kPosition].noise = 2e-6;
   SensorBank a(p), b(p);
   p.seed = 2;
@@ -68,7 +68,7 @@ TEST(SensorsTest, NoiseHasItsStandardDeviationAndIsTheSameForTheSameSeed) {
 }
 
 TEST(SensorsTest, SamplePeriodHoldsAndLatencyDelays) {
-  SensorParameters p = ReferenceParameters().sensors;
+  SensorParameters p = ReferenceSensorParameters();
   p.channels[kPosition].period_steps = 4;
   p.channels[0].latency_steps = 3;  // a_P
   SensorBank bank(p);

@@ -5,10 +5,10 @@
 #include <gtest/gtest.h>
 #include <gmock/gmock.h>
 
-#include <signal.h>
 #include <sys/wait.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <map>
 #include <set>
@@ -237,7 +237,7 @@ TEST_F(CampaignCliTest, BadSpecExitsTwoBeforeRunning) {
   EXPECT_FALSE(std::filesystem::exists(dir_ / "x/results.jsonl"));
 }
 
-TEST(CampaignShippedTest, ShippedCampaignsLoad) {
+TEST(CampaignShippedTest, EveryShippedCampaignSpecLoadsAndValidates) {
   for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/campaigns"))) {
     if (entry.path().extension() != ".yaml") continue;
     EXPECT_NO_THROW(LoadCampaign(entry.path().string())) << entry.path();

@@ -27,7 +27,8 @@ struct BusPair {
   ProcessResult plant, controller;
 };
 
-BusPair RunPlantAndController(std::vector<std::string> plant_args, std::vector<std::string> controller_args,
+BusPair RunPlantAndController(const std::vector<std::string>& plant_args,
+                              const std::vector<std::string>& controller_args,
                               const std::function<void()>& between = nullptr) {
   BackgroundProcess plant(HEHPA_EMU_PATH, plant_args);
   if (between) between();
@@ -182,7 +183,7 @@ TEST(VcanCliTest, CanLogIsCandumpFormatAndReplaysWithCanplayer) {
   EXPECT_EQ(i, frames.size());
 }
 
-TEST(VcanCliTest, RealtimeRunWithHehpaCtrl) {
+TEST(VcanCliTest, RealtimeRunWithHehpaCtrlKeepsEveryStepWithoutAWatchdogTrip) {
   // 100 Hz and no spinning: where this runs (User Mode Linux: one CPU, ~0.2 ms per system call) the
   // plant and the controller take turns on one processor and a round trip takes ~3 ms. The protocol is
   // what is tested, not the tracking (the gains are tuned for 10 kHz).

@@ -4,8 +4,7 @@
 // liveliness, and configuration errors that name what is wrong.
 #include <gtest/gtest.h>
 
-#include <signal.h>
-
+#include <csignal>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -45,7 +44,7 @@ TEST(DdsCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
   EXPECT_EQ(summary["bus"]["dds"]["config"], "built-in loopback configuration");
 }
 
-TEST(DdsCliTest, RealtimeRunWithHehpaCtrl) {
+TEST(DdsCliTest, RealtimeRunWithHehpaCtrlKeepsEveryStepWithoutAWatchdogTrip) {
   // 1 kHz, no spinning, and a watchdog of 50 ms: two processes and Cyclone's threads share two CPUs in
   // CI, where a process can be off the CPU for a few ms. The protocol is tested here, not the watchdog.
   TempDir dir;
