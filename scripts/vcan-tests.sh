@@ -12,8 +12,10 @@ ctest_command="ctest --test-dir $build -L vcan --output-on-failure"
 have_native_vcan() {
   ip link show vcan0 >/dev/null 2>&1 && return 0
   modprobe vcan >/dev/null 2>&1 || true
-  ip link add dev vcan0 type vcan >/dev/null 2>&1 && ip link set up vcan0 && return 0
-  return 1
+  ip link add dev vcan0 type vcan >/dev/null 2>&1 && ip link set up vcan0 || return 1
+  # a second bus: campaigns with one interface per worker
+  ip link show vcan1 >/dev/null 2>&1 || { ip link add dev vcan1 type vcan && ip link set up vcan1; } || return 1
+  return 0
 }
 
 if have_native_vcan; then
@@ -36,6 +38,7 @@ for m in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko driver
 done
 ip link set lo up  # DDS (the tests with CAN and DDS at once) runs on the guest's own loopback
 ip link add dev vcan0 type vcan && ip link set up vcan0
+ip link add dev vcan1 type vcan && ip link set up vcan1  # campaigns: one interface per worker
 cd $build && $ctest_command > $work/log 2>&1
 echo \$? > $work/status
 poweroff -f

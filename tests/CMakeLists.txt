@@ -39,7 +39,8 @@ hehpa_add_test(apps_test LIBRARIES nlohmann_json::nlohmann_json SOURCES apps/cli
 
 # On a real kernel CAN stack: vcan0 must exist (scripts/vcan-tests.sh provides it, in UML if need be).
 hehpa_add_test(io_bridge_vcan_test LIBRARIES hehpa::io_bridge LABELS vcan SOURCES io_bridge/socketcan_test.cpp)
-hehpa_add_test(apps_vcan_test LIBRARIES nlohmann_json::nlohmann_json LABELS vcan SOURCES apps/vcan_cli_test.cpp)
+hehpa_add_test(apps_vcan_test LIBRARIES nlohmann_json::nlohmann_json LABELS vcan SOURCES
+  apps/vcan_cli_test.cpp apps/vcan_campaign_test.cpp)
 # DDS participants: only in a private network namespace or under the loopback-only configuration
 # (scripts/dds-tests.sh runs them so, one at a time).
 hehpa_add_test(hil_dds_test LIBRARIES hehpa::hil hehpa::io_bridge_dds LABELS dds SOURCES hil/dds_test.cpp hil/link_cases.cpp)

@@ -19,7 +19,10 @@ class CampaignCommand final : public Subcommand {
         "campaign", "run a fault campaign: every run of SPEC.yaml on N worker processes, results and a report in OUT");
     command_->add_option("spec", options_.spec_path, "campaign spec (YAML)")->required();
     command_->add_option("--out", options_.out_dir, "output directory (results.jsonl, report.html, ...)")->required();
-    command_->add_option("--jobs,-j", options_.jobs, "worker processes")->check(CLI::Range(1, 4096));
+    command_
+        ->add_option("--jobs,-j", options_.jobs,
+                     "worker processes (default 2; with --controller-cmd one per --can interface)")
+        ->check(CLI::Range(1, 4096));
     command_->add_flag("--resume", options_.resume, "run exactly the runs OUT/results.jsonl has no line for");
     command_->add_option("--shard", options_.shard, "I/N: only the I-th (from 0) of N disjoint slices");
     command_->add_option("--replay", options_.replay, "run only this run, with its trace and plots, into OUT")
@@ -29,16 +32,34 @@ class CampaignCommand final : public Subcommand {
     command_->add_option("--worst", options_.worst, "worst runs replayed with traces for the report")
         ->check(CLI::Range(0, 100));
     command_->add_flag("--no-plots", no_plots_, "no PNGs in the report (no python3 needed)");
+    command_->add_flag("--bus-quantization", options_.bus_quantization,
+                       "in-process runs: quantize commands and sensors as the bus codecs do");
+    command_->add_option("--controller-cmd", options_.controller.command,
+                         "run each run against this controller on the bus: a /bin/sh command line started per run, "
+                         "with {iface} {step_us} {params} {profile} {controller} {run} {seed} {run_dir} replaced");
+    command_
+        ->add_option("--can", options_.controller.can_interfaces,
+                     "IFACE[,IFACE...]: with --controller-cmd, one CAN interface per worker")
+        ->delimiter(',');
+    command_->add_option("--mode", mode_, "with --controller-cmd: lockstep (default; deterministic) or realtime")
+        ->check(CLI::IsMember({"lockstep", "realtime"}));
+    command_
+        ->add_option("--controller-timeout", options_.controller.timeout_s,
+                     "seconds the plant waits for the controller's start, and in lockstep for each tick, before "
+                     "the run is controller_timeout (or controller_crashed if it ended)")
+        ->check(CLI::PositiveNumber);
   }
 
   int Run(char** /*argv*/) override {
     PythonPlotter plotter;
     options_.plotter = no_plots_ ? nullptr : &plotter;
+    options_.controller.realtime = mode_ == "realtime";
     return campaign::RunCampaign(options_) ? kExitSuccess : kExitCampaignFailures;
   }
 
  private:
   campaign::CampaignOptions options_;
+  std::string mode_ = "lockstep";
   bool no_plots_ = false;
 };
 

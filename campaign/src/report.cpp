@@ -96,13 +96,34 @@ bool Failed(const json& line) { return line.value("verdict", "") != "pass"; }
 
 // Runs `todo` on `jobs` forked workers, appending each result as it comes.
 
-std::string ReplayCommand(const fault_injection::CampaignSpec& spec, std::int64_t run, const std::string& out_dir) {
+namespace {
+
+// One word for /bin/sh, whatever it holds.
+std::string ShellQuoted(const std::string& text) {
+  std::string quoted = "'";
+  for (const char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+}  // namespace
+
+std::string ReplayFlags(const CampaignOptions& options) {
+  if (!options.controller.enabled()) return options.bus_quantization ? " --bus-quantization" : "";
+  std::string flags = " --controller-cmd " + ShellQuoted(options.controller.command) + " --can " +
+                      options.controller.can_interfaces.front();
+  if (options.controller.realtime) flags += " --mode realtime";
+  flags += " --controller-timeout " + FormatNumber(options.controller.timeout_s);
+  return flags;
+}
+
+std::string ReplayCommand(const fault_injection::CampaignSpec& spec, std::int64_t run, const std::string& out_dir,
+                          const ReplaySetup& replay) {
   return "hehpa-emu campaign " + spec.path + " --replay " + std::to_string(run) + " --out " +
-         (fs::path(out_dir) / ("replay-" + std::to_string(run))).string();
+         (fs::path(out_dir) / ("replay-" + std::to_string(run))).string() + replay.flags;
 }
 
 bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec* spec, const std::vector<json>& lines,
-                 std::int64_t expected_runs, double wall_s, int worst, Plotter* plotter) {
+                 std::int64_t expected_runs, double wall_s, int worst, Plotter* plotter, const ReplaySetup& replay) {
   std::map<std::string, std::size_t> verdicts;
   for (const json& l : lines) ++verdicts[l.value("verdict", "?")];
   const std::vector<const json*> ranked = Ranked(lines);
@@ -111,14 +132,18 @@ bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec
 
   // Worst runs, replayed with their traces for the plots.
   std::vector<std::pair<std::string, std::string>> worst_traces;
-  if (spec != nullptr) {
+  if (spec != nullptr && replay.rerun_worst) {
     for (int i = 0; i < worst && i < static_cast<int>(ranked.size()); ++i) {
       const std::int64_t run = ranked[static_cast<std::size_t>(i)]->value("run", std::int64_t{-1});
-      if (run < 0 || ranked[static_cast<std::size_t>(i)]->value("verdict", "") == "crashed") continue;
+      const std::string verdict = ranked[static_cast<std::size_t>(i)]->value("verdict", "");
+      if (run < 0 || verdict == "crashed" || verdict.rfind("controller_", 0) == 0) continue;
       const fs::path dir = fs::path(out_dir) / "worst" / ("run-" + std::to_string(run));
       fs::create_directories(dir);
       try {
-        ExecuteCampaignRun(*spec, fault_injection::MaterializeRun(*spec, run), (dir / "trace.csv").string());
+        RunEnvironment environment = replay.environment;
+        if (environment.controller != nullptr) environment.run_dir = dir.string();
+        ExecuteCampaignRun(*spec, fault_injection::MaterializeRun(*spec, run), (dir / "trace.csv").string(),
+                           environment);
         worst_traces.emplace_back("run " + std::to_string(run), (dir / "trace.csv").string());
       } catch (const std::exception& e) {
         std::cerr << "hehpa-emu: report: replaying run " << run << ": " << e.what() << "\n";
@@ -156,7 +181,7 @@ bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec
         for (const auto& f : (*l)["failed"]) text << "; " << f.get<std::string>();
       }
       if (l->contains("message")) text << "; " << (*l)["message"].get<std::string>();
-      text << "\n    " << (spec ? ReplayCommand(*spec, l->value("run", std::int64_t{0}), out_dir) : "") << "\n";
+      text << "\n    " << (spec ? ReplayCommand(*spec, l->value("run", std::int64_t{0}), out_dir, replay) : "") << "\n";
     }
   }
   if (static_cast<std::int64_t>(lines.size()) < expected_runs) {
@@ -212,7 +237,7 @@ bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec
          << l->value("verdict", "?") << "</td><td>" << Short(Figure(*l, "a_error_max")) << "</td><td>"
          << Short(Figure(*l, "a_error_rms")) << "</td><td>" << Short(Figure(*l, "p_B_max")) << "</td><td>"
          << HtmlEscape(ValuesText(*l)) << "</td><td>" << HtmlEscape(why) << "</td><td><code>"
-         << (spec ? HtmlEscape(ReplayCommand(*spec, run, out_dir)) : "") << "</code></td></tr>\n";
+         << (spec ? HtmlEscape(ReplayCommand(*spec, run, out_dir, replay)) : "") << "</code></td></tr>\n";
   }
   html << "</table></body></html>\n";
   hil::WriteTextFile(fs::path(out_dir) / "report.html", html.str());

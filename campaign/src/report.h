@@ -17,13 +17,25 @@ namespace hehpa::campaign {
 /// A line's verdict is anything but "pass".
 bool Failed(const nlohmann::ordered_json& line);
 
+/// How the report's runs are replayed: the flags each replay command needs besides the spec (the
+/// controller and its bus), and how the worst runs are rerun for their traces.
+struct ReplaySetup {
+  std::string flags;
+  RunEnvironment environment;  ///< its run_dir is set per replay
+  bool rerun_worst = true;     ///< false: nothing to rerun them with (a merge of runs on a bus)
+};
+
+/// The flags that make a replay run as `options` ran the campaign ("" in-process).
+std::string ReplayFlags(const CampaignOptions& options);
+
 /// The command that replays run `run` of `spec` alone, into OUT/replay-RUN.
-std::string ReplayCommand(const fault_injection::CampaignSpec& spec, std::int64_t run, const std::string& out_dir);
+std::string ReplayCommand(const fault_injection::CampaignSpec& spec, std::int64_t run, const std::string& out_dir,
+                          const ReplaySetup& replay);
 
 /// Writes the report of `lines` (of `expected_runs`) into out_dir; `spec` null when it is gone (a
 /// merge of an old spec: no replays). Returns true when every run has a result and passed.
 bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec* spec,
                  const std::vector<nlohmann::ordered_json>& lines, std::int64_t expected_runs, double wall_s, int worst,
-                 Plotter* plotter);
+                 Plotter* plotter, const ReplaySetup& replay);
 
 }  // namespace hehpa::campaign

@@ -25,7 +25,12 @@
 #include "hehpa/hil/output_files.h"
 #include "hehpa/hil/parameter_set.h"
 #include "hehpa/hil/session.h"
+#include "hehpa/hil/plant_bus_node.h"
 #include "hehpa/hil/trace_csv.h"
+#include "hehpa/io_bridge/links.h"
+#include "hehpa/io_bridge/message_gate.h"
+#include "hehpa/io_bridge/socketcan.h"
+#include "controller_process.h"
 #include "report.h"
 #include "results_file.h"
 
@@ -57,20 +62,22 @@ struct Worker {
   pid_t pid = -1;
   int fd = -1;
   std::int64_t run = 0;
+  std::size_t slot = 0;  ///< its bus, with an external controller
   std::string output;
   Clock::time_point started;
   bool killed_for_time = false;
 };
 
 // In the child: run, write the line to the pipe, leave without running the parent's atexit work.
-[[noreturn]] void ChildMain(const fault_injection::CampaignSpec& spec, std::int64_t index, int fd) {
+[[noreturn]] void ChildMain(const fault_injection::CampaignSpec& spec, std::int64_t index, int fd,
+                            const RunEnvironment& environment) {
   std::string text;
   try {
     if (const char* crash = std::getenv("HEHPA_CAMPAIGN_CRASH_RUN"); crash && std::to_string(index) == crash) {
       std::abort();  // test hook: a run that dies the way a real bug would
     }
     const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, index);
-    text = ExecuteCampaignRun(spec, run).dump();
+    text = ExecuteCampaignRun(spec, run, {}, environment).dump();
   } catch (const std::exception& e) {
     json line = {{"run", index}, {"verdict", "invalid"}, {"message", e.what()}};
     text = line.dump();
@@ -110,8 +117,26 @@ class Progress {
   Clock::time_point started_, last_;
 };
 
-void RunWorkers(const fault_injection::CampaignSpec& spec, const std::vector<std::int64_t>& todo, int jobs,
-                double timeout_s, ResultsFile& results, std::size_t& failed) {
+// The run's own folder, for what an external controller leaves.
+std::string RunDir(const CampaignOptions& options, std::int64_t run) {
+  return (fs::path(options.out_dir) / "runs" / ("run-" + std::to_string(run))).string();
+}
+
+RunEnvironment EnvironmentFor(const CampaignOptions& options, std::int64_t run, std::size_t slot) {
+  RunEnvironment environment;
+  environment.bus_quantization = options.bus_quantization;
+  if (options.controller.enabled()) {
+    environment.controller = &options.controller;
+    environment.slot = slot;
+    environment.run_dir = RunDir(options, run);
+  }
+  return environment;
+}
+
+void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions& options,
+                const std::vector<std::int64_t>& todo, int jobs, ResultsFile& results, std::size_t& failed) {
+  const double timeout_s = options.run_timeout_s;
+  std::vector<bool> slot_busy(static_cast<std::size_t>(jobs), false);
   std::vector<Worker> workers;
   std::size_t next = 0, done = 0;
   Progress progress(todo.size(), isatty(STDERR_FILENO) != 0);
@@ -144,6 +169,7 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const std::vector<std
     if (Failed(line)) ++failed;
     results.Append(line);
     close(w.fd);
+    slot_busy[w.slot] = false;
     ++done;
     progress.Update(done, failed);
   };
@@ -152,15 +178,19 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const std::vector<std
       int fds[2];
       if (pipe2(fds, O_CLOEXEC) != 0)
         throw emulator::SetupError(std::string("campaign: pipe: ") + std::strerror(errno));
+      std::size_t slot = 0;
+      while (slot_busy[slot]) ++slot;  // a free one exists: fewer workers than slots are running
+      const RunEnvironment environment = EnvironmentFor(options, todo[next], slot);
       std::fflush(nullptr);  // nothing buffered is written twice by the child
       const pid_t pid = fork();
       if (pid < 0) throw emulator::SetupError(std::string("campaign: fork: ") + std::strerror(errno));
       if (pid == 0) {
         close(fds[0]);
-        ChildMain(spec, todo[next], fds[1]);
+        ChildMain(spec, todo[next], fds[1], environment);
       }
       close(fds[1]);
-      workers.push_back({pid, fds[0], todo[next], {}, Clock::now(), false});
+      slot_busy[slot] = true;
+      workers.push_back({pid, fds[0], todo[next], slot, {}, Clock::now(), false});
       ++next;
     }
     std::vector<pollfd> polls;
@@ -212,28 +242,49 @@ fault_injection::CampaignSpec LoadCampaign(const std::string& path) {
   return fault_injection::LoadCampaignSpec(path, CheckParameterOverrides);
 }
 
+namespace {
+
+// The profile as the run names it, a CSV relative to the spec's folder made absolute.
+std::string ProfileName(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run) {
+  std::string name = run.profile;
+  if (name != "sine" && name != "pulse" && !fs::path(name).is_absolute() && !spec.base_dir.empty()) {
+    name = (fs::path(spec.base_dir) / name).string();
+  }
+  return name;
+}
+
+std::string ExternalControllerCommand(const ExternalController& controller, const fault_injection::CampaignSpec& spec,
+                                      const fault_injection::CampaignRun& run, std::size_t slot,
+                                      const std::string& run_dir) {
+  return SubstitutePlaceholders(controller.command,
+                                {{"iface", controller.can_interfaces.at(slot)},
+                                 {"step_us", std::to_string(spec.step_us)},
+                                 {"params", (fs::path(run_dir) / "params.json").string()},
+                                 {"profile", ProfileName(spec, run)},
+                                 {"controller", run.controller},
+                                 {"run", std::to_string(run.index)},
+                                 {"seed", std::to_string(run.seed)},
+                                 {"run_dir", run_dir}},
+                                "--controller-cmd");
+}
+
+}  // namespace
+
 json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run,
-                        const std::string& trace_path) {
+                        const std::string& trace_path, const RunEnvironment& environment) {
   json line = BaseLine(run);
   const hil::ParameterSet set = hil::LoadParameterSet(spec.params_file, run.overrides, spec.duration_s);
   const fault_injection::FaultScenario& scenario = run.scenario;
-  if (scenario.HasBusFaults()) {
+  const ExternalController* external = environment.controller;
+  if (scenario.HasBusFaults() && external == nullptr) {
     throw emulator::ConfigError(spec.origin +
-                                ": bus faults need a transport; campaign runs are in-process (use run --scenario)");
+                                ": bus faults need a transport: give the campaign --controller-cmd and --can");
   }
   hil::SessionConfig config;
   config.step_ns = static_cast<std::int64_t>(spec.step_us) * 1000;
   config.duration_s = set.scenario.t_end;
   config.disturbance = run.disturbance;
-  std::string profile_name = run.profile;
-  if (profile_name != "sine" && profile_name != "pulse" && !fs::path(profile_name).is_absolute() &&
-      !spec.base_dir.empty()) {
-    profile_name = (fs::path(spec.base_dir) / profile_name).string();
-  }
-  const auto profile = profiles::MakeAccelerationProfile(profile_name, set.scenario);
-  hil::ControllerSource controller(
-      run.controller == "smc" ? controller_ref::ControllerKind::kSmc : controller_ref::ControllerKind::kFtsmc, set,
-      config.step_ns);
+  const auto profile = profiles::MakeAccelerationProfile(ProfileName(spec, run), set.scenario);
   hil::ScenarioBinding faults(scenario, set, config.step_ns);
   config.faults = &faults;
   hil::MetricsRecorder metrics;
@@ -244,7 +295,71 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
     writer = std::make_unique<hil::CsvTraceWriter>(trace_path);
     sinks.push_back(writer.get());
   }
-  const hil::SessionResult result = hil::RunSession(set, config, *profile, controller, sinks);
+
+  hil::SessionResult result;
+  std::optional<std::string> controller_verdict;  // controller_crashed or controller_timeout
+  std::string controller_message;
+  if (external == nullptr) {
+    hil::ControllerSource controller(
+        run.controller == "smc" ? controller_ref::ControllerKind::kSmc : controller_ref::ControllerKind::kFtsmc, set,
+        config.step_ns);
+    std::optional<hil::QuantizingSource> quantized;
+    hil::ValveSource& source =
+        environment.bus_quantization ? static_cast<hil::ValveSource&>(quantized.emplace(controller)) : controller;
+    result = hil::RunSession(set, config, *profile, source, sinks);
+  } else {
+    // The plant as a bus node on this worker's interface, the user's controller on the other end.
+    const std::string& run_dir = environment.run_dir;
+    std::error_code error;
+    fs::create_directories(run_dir, error);
+    if (error) throw emulator::SetupError("campaign: run folder '" + run_dir + "': " + error.message());
+    hil::WriteJsonFile(fs::path(run_dir) / "params.json", hil::ParameterSetToJson(set));
+    config.realtime = external->realtime;
+    std::unique_ptr<io_bridge::CanController> can = std::make_unique<io_bridge::SocketCanController>(
+        io_bridge::SocketCanController::Options{external->can_interfaces.at(environment.slot), false, 0});
+    can->Start();
+    if (hil::BusFaultGate* gate = faults.EnableBusFaults(/*controller_on_can=*/true)) {
+      can = io_bridge::WithMessageGate(std::move(can), *gate);
+    }
+    io_bridge::CanPlantLink link(*can);
+    hil::PlantBusNodeOptions node_options;
+    node_options.mode = external->realtime ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep;
+    node_options.step_ns = config.step_ns;
+    node_options.watchdog_s =
+        2.5 * std::max(io_bridge::BusSchema::Builtin().Message("ValveCommand").cycle_time_us * 1e-6,
+                       emulator::StepSeconds(config.step_ns));
+    node_options.start_timeout_s = external->timeout_s;
+    node_options.lockstep_timeout_s = external->timeout_s;
+    hil::PlantBusNode node(link, node_options);
+    const std::string command = ExternalControllerCommand(*external, spec, run, environment.slot, run_dir);
+    ControllerProcess controller(command, run_dir);
+    bool started = true;
+    try {
+      result = hil::RunSession(set, config, *profile, node, sinks);
+    } catch (const hil::BusPeerError& e) {
+      started = false;
+      controller_message = e.what();
+    }
+    const bool lost = !started || node.lost_controller();
+    if (lost) {
+      // Ended by itself (a crash, or an early exit: long gone after a timeout), or still there and silent.
+      const bool ended_by_itself = controller.WaitForExit(0.2);
+      controller.Stop(0);
+      controller_verdict = ended_by_itself ? "controller_crashed" : "controller_timeout";
+      if (controller_message.empty()) controller_message = result.stop_reason;
+      controller_message =
+          ended_by_itself
+              ? "the controller ended (" + controller.ExitDescription() + "): " + controller_message
+              : (started ? "the controller stopped answering: " : "the controller never started the run: ") +
+                    controller_message;
+    } else {
+      controller.Stop(2.0);  // it ends by itself on Status(stopped); if not, it is stopped
+    }
+    line["external_controller"] = {{"command", command},
+                                   {"interface", external->can_interfaces.at(environment.slot)},
+                                   {"exit", controller.ExitDescription()},
+                                   {"stderr_tail", controller.StderrTail(20)}};
+  }
   if (writer) writer->Close();
 
   const hil::AcceptanceFigures f = hil::ComputeAcceptanceFigures(metrics, result, spec.acceptance.settle_after_s);
@@ -257,17 +372,69 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
                         {"safe_state_entries", f.safe_state_entries},
                         {"rows", f.rows}};
   const std::vector<std::string> failed = hil::FailedCriteria(spec.acceptance, f, result);
-  line["verdict"] = failed.empty() ? "pass" : "fail";
+  if (controller_verdict) {
+    line["verdict"] = *controller_verdict;
+    line["message"] = controller_message;
+  } else {
+    line["verdict"] = failed.empty() ? "pass" : "fail";
+  }
   if (!failed.empty()) line["failed"] = failed;
   line["figures"] = figures;
   line["wall_ms"] = result.wall_time_s * 1e3;
   return line;
 }
 
+namespace {
+
+// Everything an external controller's runs need, checked before any run: an interface per worker
+// that opens, a command that exists, placeholders that are known. Returns the worker count.
+int CheckRunSetup(const CampaignOptions& options, const fault_injection::CampaignSpec& spec) {
+  const ExternalController& controller = options.controller;
+  if (!controller.enabled()) {
+    if (!controller.can_interfaces.empty()) throw emulator::ConfigError("--can is for runs against --controller-cmd");
+    return options.jobs == 0 ? 2 : options.jobs;
+  }
+  if (controller.can_interfaces.empty()) {
+    throw emulator::ConfigError("--controller-cmd needs a bus: --can IFACE[,IFACE...] (one per worker)");
+  }
+  if (options.bus_quantization) {
+    throw emulator::ConfigError("--bus-quantization is for in-process runs; over --can the codecs quantize");
+  }
+  const int interfaces = static_cast<int>(controller.can_interfaces.size());
+  const int jobs = options.jobs == 0 ? interfaces : options.jobs;
+  if (jobs > interfaces) {
+    throw emulator::ConfigError("--jobs " + std::to_string(jobs) +
+                                " needs as many CAN interfaces, one per worker; --can gives " +
+                                std::to_string(interfaces));
+  }
+  const std::string command =
+      ExternalControllerCommand(controller, spec, fault_injection::MaterializeRun(spec, 0), 0, RunDir(options, 0));
+  CheckCommandExists(command, "--controller-cmd");
+  for (const std::string& name : controller.can_interfaces) {
+    try {
+      io_bridge::SocketCanController probe({name, false, 0});
+      probe.Start();
+    } catch (const io_bridge::TransportError& e) {
+      throw emulator::ConfigError(std::string("--can: ") + e.what());
+    }
+  }
+  return jobs;
+}
+
+json ControllerInfo(const CampaignOptions& options) {
+  if (!options.controller.enabled()) return {{"in_process", true}, {"bus_quantization", options.bus_quantization}};
+  return {{"command", options.controller.command},
+          {"transport", "can"},
+          {"mode", options.controller.realtime ? "realtime" : "lockstep"}};
+}
+
+}  // namespace
+
 bool RunCampaign(const CampaignOptions& options) {
   const fault_injection::CampaignSpec spec = LoadCampaign(options.spec_path);
   const fault_injection::Shard shard = fault_injection::ParseShard(options.shard);
-  if (options.jobs < 1) throw emulator::ConfigError("--jobs " + std::to_string(options.jobs) + " must be at least 1");
+  if (options.jobs < 0) throw emulator::ConfigError("--jobs " + std::to_string(options.jobs) + " must be at least 1");
+  const int jobs = CheckRunSetup(options, spec);
   const std::int64_t total = fault_injection::RunCount(spec);
   const fs::path dir(options.out_dir);
   std::error_code error;
@@ -280,7 +447,9 @@ bool RunCampaign(const CampaignOptions& options) {
                                   std::to_string(total - 1));
     }
     const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, options.replay);
-    const json line = ExecuteCampaignRun(spec, run, (dir / "trace.csv").string());
+    RunEnvironment environment = EnvironmentFor(options, options.replay, 0);
+    if (environment.controller != nullptr) environment.run_dir = dir.string();
+    const json line = ExecuteCampaignRun(spec, run, (dir / "trace.csv").string(), environment);
     hil::WriteJsonFile(dir / "result.json", line);
     hil::WriteTextFile(dir / "scenario.yaml", run.scenario_yaml);
     std::cout << line.dump(1) << "\n  trace " << (dir / "trace.csv").string() << "\n";
@@ -293,7 +462,8 @@ bool RunCampaign(const CampaignOptions& options) {
 
   const fs::path info_path = dir / "campaign.json";
   const fs::path results_path = dir / "results.jsonl";
-  const json info = CampaignInfo(spec, shard);
+  json info = CampaignInfo(spec, shard);
+  info["controller"] = ControllerInfo(options);
   if (fs::exists(results_path) || fs::exists(info_path)) {
     if (!options.resume) {
       throw emulator::ConfigError(
@@ -301,9 +471,11 @@ bool RunCampaign(const CampaignOptions& options) {
           "' already holds campaign results: add --resume to finish them, or choose another --out");
     }
     const json previous = hil::ReadJsonFile(info_path);
-    if (previous.value("digest", "") != spec.digest || previous.value("shard", "") != shard.ToString()) {
+    if (previous.value("digest", "") != spec.digest || previous.value("shard", "") != shard.ToString() ||
+        previous.value("controller", json()) != info["controller"]) {
       throw emulator::ConfigError("--resume: '" + options.out_dir + "' holds results of another spec or shard (" +
-                                  previous.value("spec", "?") + ", shard " + previous.value("shard", "?") + ")");
+                                  previous.value("spec", "?") + ", shard " + previous.value("shard", "?") +
+                                  ", controller " + previous.value("controller", json()).dump() + ")");
     }
   }
   hil::WriteJsonFile(info_path, info);
@@ -324,16 +496,19 @@ bool RunCampaign(const CampaignOptions& options) {
   std::size_t failed = 0;
   {
     ResultsFile results(results_path.string());
-    RunWorkers(spec, todo, options.jobs, options.run_timeout_s, results, failed);
+    RunWorkers(spec, options, todo, jobs, results, failed);
   }
   const double wall_s = std::chrono::duration<double>(Clock::now() - started).count();
   if (!todo.empty()) {
     std::cerr << "campaign: " << todo.size() << " runs in " << emulator::FormatNumber(std::round(wall_s * 1000) / 1000)
               << " s (" << emulator::FormatNumber(std::round(static_cast<double>(todo.size()) / wall_s * 10) / 10)
-              << " runs/s on " << options.jobs << " workers)\n";
+              << " runs/s on " << jobs << " workers)\n";
   }
+  ReplaySetup replay;
+  replay.flags = ReplayFlags(options);
+  replay.environment = EnvironmentFor(options, 0, 0);
   return WriteReport(options.out_dir, &spec, ReadCampaignResults(results_path.string(), false), in_shard, wall_s,
-                     options.worst, options.plotter);
+                     options.worst, options.plotter, replay);
 }
 
 bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>& shard_dirs, Plotter* plotter) {
@@ -344,9 +519,11 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
     const json info = hil::ReadJsonFile(fs::path(shard_dir) / "campaign.json");
     if (first_info.is_null()) {
       first_info = info;
-    } else if (info.value("digest", "") != first_info.value("digest", "")) {
-      throw emulator::ConfigError("merge: '" + shard_dir + "' holds results of another spec (" +
-                                  info.value("spec", "?") + ") than '" + shard_dirs.front() + "'");
+    } else if (info.value("digest", "") != first_info.value("digest", "") ||
+               info.value("controller", json()) != first_info.value("controller", json())) {
+      throw emulator::ConfigError("merge: '" + shard_dir + "' holds results of another spec or controller (" +
+                                  info.value("spec", "?") + ", " + info.value("controller", json()).dump() +
+                                  ") than '" + shard_dirs.front() + "'");
     }
     for (json& line : ReadCampaignResults((fs::path(shard_dir) / "results.jsonl").string(), false)) {
       const std::int64_t run = line["run"].get<std::int64_t>();
@@ -383,7 +560,23 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
   if (!spec)
     std::cerr << "hehpa-emu: merge: the spec " << info.value("spec", "?")
               << " is gone or changed: no worst-run traces\n";
-  return WriteReport(out_dir, spec ? &*spec : nullptr, lines, info.value("runs", std::int64_t{0}), 0, 3, plotter);
+  // How the shards ran: in-process runs are rerun so for the worst traces; runs against a controller
+  // on a bus are not (a merge has no bus), and their replay commands name the interface as IFACE.
+  ReplaySetup replay;
+  const json controller = info.value("controller", json::object());
+  if (controller.contains("command")) {
+    CampaignOptions as_run;
+    as_run.controller.command = controller.value("command", "");
+    as_run.controller.can_interfaces = {"IFACE"};
+    as_run.controller.realtime = controller.value("mode", "") == "realtime";
+    replay.flags = ReplayFlags(as_run);
+    replay.rerun_worst = false;
+  } else {
+    replay.environment.bus_quantization = controller.value("bus_quantization", false);
+    replay.flags = replay.environment.bus_quantization ? " --bus-quantization" : "";
+  }
+  return WriteReport(out_dir, spec ? &*spec : nullptr, lines, info.value("runs", std::int64_t{0}), 0, 3, plotter,
+                     replay);
 }
 
 }  // namespace hehpa::campaign

@@ -237,6 +237,24 @@ TEST_F(CampaignCliTest, BadSpecExitsTwoBeforeRunning) {
   EXPECT_FALSE(std::filesystem::exists(dir_ / "x/results.jsonl"));
 }
 
+TEST_F(CampaignCliTest, AnExternalControllersSetupErrorsExitTwoBeforeAnyRun) {
+  const auto expect_setup_error = [&](const std::vector<std::string>& extra, const std::string& named) {
+    std::vector<std::string> args = {"campaign", spec_, "--out", dir_ / "x"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = testing::RunHehpaEmu(args);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_THAT(r.err, HasSubstr(named));
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "x/results.jsonl"));
+  };
+  expect_setup_error({"--controller-cmd", "fw --can {iface}"}, "--controller-cmd needs a bus: --can");
+  expect_setup_error({"--can", "vcan0"}, "--can is for runs against --controller-cmd");
+  expect_setup_error({"--controller-cmd", "hehpa-no-such-firmware --can {iface}", "--can", "vcan0"},
+                     "command not found: 'hehpa-no-such-firmware'");
+  expect_setup_error({"--controller-cmd", "/bin/true --bus {ifce}", "--can", "vcan0"}, "unknown placeholder '{ifce}'");
+  expect_setup_error({"--controller-cmd", "/bin/true {iface}", "--can", "vcan0", "--bus-quantization"},
+                     "--bus-quantization is for in-process runs");
+}
+
 TEST(CampaignShippedTest, EveryShippedCampaignSpecLoadsAndValidates) {
   for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/campaigns"))) {
     if (entry.path().extension() != ".yaml") continue;

@@ -32,16 +32,40 @@ class Plotter {
                             const std::vector<std::string>& plane_axes, const TraceList& worst_traces) = 0;
 };
 
+/// The user's controller, a process on the bus, in place of the built-in one in-process. Each run
+/// starts `command` (through /bin/sh) with its placeholders replaced, runs the plant as a bus node
+/// against it, and stops it; each worker has its own CAN interface.
+struct ExternalController {
+  /// {iface} {step_us} {params} (the run's parameter set, a JSON file) {profile} {controller}
+  /// (the run's ftsmc/smc) {run} {seed} {run_dir} (where controller.stdout and .stderr are kept)
+  std::string command;
+  std::vector<std::string> can_interfaces;  ///< one per worker
+  bool realtime = false;                    ///< wall-clock pacing instead of lockstep
+  double timeout_s = 10;  ///< for Control(start), and in lockstep for each Tick: longer is controller_timeout
+  bool enabled() const { return !command.empty(); }
+};
+
+/// How one run is executed: in-process (optionally quantized as the bus would), or against an
+/// external controller on the bus of worker `slot`, keeping its files in `run_dir`.
+struct RunEnvironment {
+  const ExternalController* controller = nullptr;
+  std::size_t slot = 0;
+  std::string run_dir;
+  bool bus_quantization = false;
+};
+
 struct CampaignOptions {
   std::string spec_path;
   std::string out_dir;
-  int jobs = 2;
+  int jobs = 0;  ///< 0: one per CAN interface with an external controller, else 2
   bool resume = false;
   std::string shard = "0/1";
   std::int64_t replay = -1;    ///< >= 0: run only this one, with its trace, into out_dir
   double run_timeout_s = 120;  ///< a run still going after this is killed and recorded as "timeout"
   int worst = 3;               ///< worst runs replayed with traces for the report
   Plotter* plotter = nullptr;  ///< null: no plots
+  ExternalController controller;
+  bool bus_quantization = false;  ///< in-process: commands and sensors quantized as the bus codecs do
 };
 
 /// hil's check of a run's parameter overrides (fault_injection::OverrideCheck): each applies to the
@@ -51,9 +75,12 @@ void CheckParameterOverrides(const std::vector<std::string>& overrides);
 /// A campaign spec file with every run's overrides checked. Throws ConfigError.
 fault_injection::CampaignSpec LoadCampaign(const std::string& path);
 
-/// One run in this process: the line results.jsonl gets for it. With `trace_path`, its trace too.
+/// One run from this process: the line results.jsonl gets for it. With `trace_path`, its trace too.
+/// Against an external controller, a controller that crashes, exits early, never starts the run or
+/// stops answering gives the verdict controller_crashed or controller_timeout, with its stderr's tail.
 nlohmann::ordered_json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec,
-                                          const fault_injection::CampaignRun& run, const std::string& trace_path = {});
+                                          const fault_injection::CampaignRun& run, const std::string& trace_path = {},
+                                          const RunEnvironment& environment = {});
 
 /// `hehpa-emu campaign`: true when every run (of the shard) has a result and passed. Throws
 /// emulator::ConfigError for a bad spec or option, emulator::SetupError when the results cannot be

@@ -1,0 +1,180 @@
+// SPDX-License-Identifier: Apache-2.0
+// Campaigns against a controller that is a process on the bus (label "vcan": vcan0 and vcan1): the
+// same verdicts and figures as in-process with bus quantization, a firmware's crash and hang as
+// verdicts of their runs, and setup errors named before any run.
+#include <gtest/gtest.h>
+#include <gmock/gmock.h>
+
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace hehpa {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::ProcessResult;
+using testing::ReadFile;
+using testing::RunHehpaEmu;
+using testing::TempDir;
+using json = nlohmann::json;
+
+// The reference controller as a user's CI would start it for each run.
+const std::string kHehpaCtrl = std::string(HEHPA_CTRL_PATH) +
+                               " --can {iface} --step-us {step_us} --params {params} --profile {profile}"
+                               " --controller {controller}";
+
+// results.jsonl by run, without the wall time (the one figure that is not deterministic).
+std::map<std::int64_t, json> ResultsByRun(const std::string& dir) {
+  std::map<std::int64_t, json> out;
+  std::istringstream in(ReadFile(dir + "/results.jsonl"));
+  for (std::string line; std::getline(in, line);) {
+    json j = json::parse(line);
+    j.erase("wall_ms");
+    out[j["run"].get<std::int64_t>()] = j;
+  }
+  return out;
+}
+
+TEST(VcanCampaignTest, RunsAgainstHehpaCtrlOnTwoBusesGiveTheInProcessVerdictsAndFiguresWithBusQuantization) {
+  TempDir dir;
+  const std::string spec = testing::SourcePath("profiles/campaigns/paper-disturbance.yaml");
+  // Every 7th run of the 42: both controllers, every amplitude, each onset.
+  const ProcessResult in_process = RunHehpaEmu({"campaign", spec, "--shard", "0/7", "--bus-quantization", "--worst",
+                                                "0", "--no-plots", "--out", dir / "in-process"});
+  ASSERT_TRUE(in_process.exit_code == 0 || in_process.exit_code == 6) << in_process.err;
+  const ProcessResult on_bus = RunHehpaEmu({"campaign", spec, "--shard", "0/7", "--controller-cmd", kHehpaCtrl, "--can",
+                                            "vcan0,vcan1", "--worst", "0", "--no-plots", "--out", dir / "bus"});
+  EXPECT_EQ(on_bus.exit_code, in_process.exit_code) << on_bus.err;
+  const auto expected = ResultsByRun(dir / "in-process"), got = ResultsByRun(dir / "bus");
+  ASSERT_EQ(expected.size(), 6u);
+  ASSERT_EQ(got.size(), expected.size());
+  std::map<std::string, int> interfaces;
+  for (const auto& [run, line] : expected) {
+    const json& bus = got.at(run);
+    EXPECT_EQ(bus["verdict"], line["verdict"]) << "run " << run << ": " << bus.dump();
+    EXPECT_EQ(bus["figures"], line["figures"]) << "run " << run;
+    EXPECT_EQ(bus["values"], line["values"]) << "run " << run;
+    EXPECT_EQ(bus["external_controller"]["exit"], "exit status 0") << bus.dump();
+    ++interfaces[bus["external_controller"]["interface"].get<std::string>()];
+    // The command as started, its log and the parameter set it was given, in the run's folder.
+    const std::string run_dir = dir / ("bus/runs/run-" + std::to_string(run));
+    EXPECT_THAT(bus["external_controller"]["command"].get<std::string>(), HasSubstr(run_dir + "/params.json"));
+    EXPECT_TRUE(std::filesystem::exists(run_dir + "/controller.stderr"));
+    EXPECT_EQ(json::parse(ReadFile(run_dir + "/params.json"))["controller"]["T_s"], 1e-4);
+  }
+  EXPECT_EQ(interfaces.size(), 2u) << "each worker on its own bus";
+}
+
+// Five runs; the "firmware" segfaults on run 3 and hangs on run 4, and is hehpa-ctrl otherwise.
+constexpr const char* kFiveRunSpec = R"(
+name: five
+faults:
+  - {kind: disturbance, shape: trapezoid, start: 30 ms, duration: 20 ms, rise: 4 ms, amplitude: 100 N}
+vary:
+  mode: grid
+  axes:
+    - {path: "faults[0].amplitude", values: [100 N, 150 N, 200 N, 250 N, 300 N]}
+acceptance:
+  a_error_max: 5 m/s^2
+)";
+
+TEST(VcanCampaignTest, AFirmwareThatCrashesOrHangsFailsThoseRunsOnlyAndResumeRerunsNothing) {
+  TempDir dir;
+  testing::WriteFile(dir / "five.yaml", kFiveRunSpec);
+  const std::string firmware =
+      "case {run} in 3) exec sh -c 'echo dying >&2; kill -SEGV $$' ;; 4) exec sleep 60 ;; *) exec " + kHehpaCtrl +
+      " ;; esac";
+  const std::vector<std::string> args = {"campaign",
+                                         dir / "five.yaml",
+                                         "--controller-cmd",
+                                         firmware,
+                                         "--can",
+                                         "vcan0,vcan1",
+                                         "--controller-timeout",
+                                         "5",
+                                         "--worst",
+                                         "0",
+                                         "--no-plots",
+                                         "--out",
+                                         dir / "out"};
+  const ProcessResult first = RunHehpaEmu(args);
+  EXPECT_EQ(first.exit_code, 6) << first.err;  // some runs did not pass
+  const auto results = ResultsByRun(dir / "out");
+  ASSERT_EQ(results.size(), 5u) << first.err;
+  for (const auto& [run, line] : results) {
+    const std::string verdict = line["verdict"];
+    if (run == 3) {
+      EXPECT_EQ(verdict, "controller_crashed") << line.dump();
+      EXPECT_THAT(line["message"].get<std::string>(), HasSubstr("signal 11"));
+      EXPECT_THAT(line["external_controller"]["stderr_tail"].get<std::string>(), HasSubstr("dying"));
+    } else if (run == 4) {
+      EXPECT_EQ(verdict, "controller_timeout") << line.dump();
+      EXPECT_THAT(line["message"].get<std::string>(), HasSubstr("never started the run"));
+    } else {
+      EXPECT_EQ(verdict, "pass") << line.dump();
+    }
+  }
+  const std::string report = ReadFile(dir / "out/report.txt");
+  EXPECT_THAT(report, HasSubstr("controller_crashed: 1"));
+  EXPECT_THAT(report, HasSubstr("--controller-cmd"));  // the replay commands run against the controller too
+  const ProcessResult resumed = RunHehpaEmu([&] {
+    auto a = args;
+    a.emplace_back("--resume");
+    return a;
+  }());
+  EXPECT_EQ(resumed.exit_code, 6) << resumed.err;
+  EXPECT_EQ(ResultsByRun(dir / "out"), results);
+  EXPECT_THAT(resumed.err, HasSubstr("5 runs already done, 0 to go"));
+}
+
+// A lost command burst of one step is ridden through; one of ten steps trips the watchdog (2.5 steps).
+constexpr const char* kCommandLossSpec = R"(
+name: command-loss
+duration: 40 ms
+faults:
+  - {kind: bus, message: command, mode: drop, start: 20 ms, duration: 1 ms}
+vary:
+  axes:
+    - {path: "faults[0].duration", values: [0.1 ms, 1 ms]}
+)";
+
+TEST(VcanCampaignTest, BusFaultAxesActOnEachRunsBus) {
+  TempDir dir;
+  testing::WriteFile(dir / "loss.yaml", kCommandLossSpec);
+  const ProcessResult r = RunHehpaEmu({"campaign", dir / "loss.yaml", "--controller-cmd", kHehpaCtrl, "--can",
+                                       "vcan0,vcan1", "--worst", "0", "--no-plots", "--out", dir / "out"});
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 6) << r.err;
+  const auto results = ResultsByRun(dir / "out");
+  ASSERT_EQ(results.size(), 2u);
+  EXPECT_EQ(results.at(0)["figures"]["safe_state_entries"], 0) << results.at(0).dump();
+  EXPECT_GE(results.at(1)["figures"]["safe_state_entries"].get<int>(), 1) << results.at(1).dump();
+  // In-process, the same spec has no bus for its faults: each run says so.
+  const ProcessResult in_process =
+      RunHehpaEmu({"campaign", dir / "loss.yaml", "--worst", "0", "--no-plots", "--out", dir / "in-process"});
+  EXPECT_EQ(in_process.exit_code, 6);
+  EXPECT_THAT(ResultsByRun(dir / "in-process").at(0)["message"].get<std::string>(),
+              HasSubstr("bus faults need a transport"));
+}
+
+TEST(VcanCampaignTest, AMissingInterfaceOrTooFewForTheWorkersIsASetupErrorBeforeAnyRun) {
+  TempDir dir;
+  const std::string spec = testing::SourcePath("profiles/campaigns/paper-disturbance.yaml");
+  const ProcessResult missing = RunHehpaEmu(
+      {"campaign", spec, "--controller-cmd", kHehpaCtrl, "--can", "vcan0,hehpa-nocan9", "--out", dir / "a"});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.err, HasSubstr("hehpa-nocan9"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "a/results.jsonl"));
+  const ProcessResult too_few = RunHehpaEmu(
+      {"campaign", spec, "--controller-cmd", kHehpaCtrl, "--can", "vcan0,vcan1", "--jobs", "3", "--out", dir / "b"});
+  EXPECT_EQ(too_few.exit_code, 2);
+  EXPECT_THAT(too_few.err, HasSubstr("--jobs 3 needs as many CAN interfaces"));
+}
+
+}  // namespace
+}  // namespace hehpa
