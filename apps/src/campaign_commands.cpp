@@ -32,6 +32,8 @@ class CampaignCommand final : public Subcommand {
     command_->add_option("--worst", options_.worst, "worst runs replayed with traces for the report")
         ->check(CLI::Range(0, 100));
     command_->add_flag("--no-plots", no_plots_, "no PNGs in the report (no python3 needed)");
+    command_->add_option("--junit", options_.junit_path,
+                         "also write the results as JUnit XML to this file (one testcase per run), for CI systems");
     command_->add_flag("--bus-quantization", options_.bus_quantization,
                        "in-process runs: quantize commands and sensors as the bus codecs do");
     command_->add_option("--controller-cmd", options_.controller.command,
@@ -70,16 +72,18 @@ class MergeCommand final : public Subcommand {
     command_->add_option("shards", inputs_, "the shards' --out folders")->required();
     command_->add_option("--out", out_, "output directory")->required();
     command_->add_flag("--no-plots", no_plots_, "no PNGs in the report");
+    command_->add_option("--junit", junit_, "also write the merged results as JUnit XML to this file");
   }
 
   int Run(char** /*argv*/) override {
     PythonPlotter plotter;
-    return campaign::RunCampaignMerge(out_, inputs_, no_plots_ ? nullptr : &plotter) ? kExitSuccess
-                                                                                     : kExitCampaignFailures;
+    return campaign::RunCampaignMerge(out_, inputs_, no_plots_ ? nullptr : &plotter, junit_) ? kExitSuccess
+                                                                                             : kExitCampaignFailures;
   }
 
  private:
   std::string out_;
+  std::string junit_;
   std::vector<std::string> inputs_;
   bool no_plots_ = false;
 };

@@ -122,6 +122,78 @@ std::string ReplayCommand(const fault_injection::CampaignSpec& spec, std::int64_
          (fs::path(out_dir) / ("replay-" + std::to_string(run))).string() + replay.flags;
 }
 
+namespace {
+
+// Text for an XML attribute or element.
+std::string XmlEscape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      case '\n': out += "&#10;"; break;
+      default:
+        // XML 1.0 has no other control characters, even escaped.
+        if (static_cast<unsigned char>(c) >= 0x20 || c == '\t') out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+void WriteJUnit(const std::string& path, const std::string& suite_name, const std::vector<json>& lines, double wall_s,
+                const fault_injection::CampaignSpec* spec, const std::string& out_dir, const ReplaySetup& replay) {
+  std::size_t failures = 0, errors = 0;
+  std::ostringstream cases;
+  double total_s = 0;
+  for (const json& l : lines) {
+    const std::int64_t run = l.value("run", std::int64_t{-1});
+    const std::string verdict = l.value("verdict", "?");
+    const double time_s = l.value("wall_ms", 0.0) / 1000;
+    total_s += time_s;
+    cases << "    <testcase classname=\"" << XmlEscape(suite_name) << "\" name=\""
+          << XmlEscape("run " + std::to_string(run) + ": " + ValuesText(l)) << "\" time=\"" << Short(time_s) << "\"";
+    if (verdict == "pass") {
+      cases << "/>\n";
+      continue;
+    }
+    cases << ">\n";
+    // The firmware's failures (criteria, crash, timeout) are failures; the emulator's are errors.
+    const bool error = verdict == "crashed" || verdict == "timeout" || verdict == "invalid";
+    (error ? errors : failures) += 1;
+    std::string message = verdict;
+    if (l.contains("failed")) {
+      std::string criteria;
+      for (const json& c : l["failed"]) criteria += (criteria.empty() ? "" : ", ") + c.get<std::string>();
+      message += ": failed " + criteria;
+    }
+    if (l.contains("message")) message += ": " + l.value("message", "");
+    const std::string replay_command = spec != nullptr ? ReplayCommand(*spec, run, out_dir, replay) : "";
+    cases << "      <" << (error ? "error" : "failure") << " type=\"" << XmlEscape(verdict) << "\" message=\""
+          << XmlEscape(message) << "\">"
+          << XmlEscape(message + (replay_command.empty() ? "" : "\nreplay: " + replay_command)) << "</"
+          << (error ? "error" : "failure") << ">\n";
+    if (l.contains("external_controller")) {
+      cases << "      <system-out>" << XmlEscape(l["external_controller"].value("stderr_tail", ""))
+            << "</system-out>\n";
+    }
+    cases << "    </testcase>\n";
+  }
+  std::ostringstream xml;
+  xml << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      << "<testsuites tests=\"" << lines.size() << "\" failures=\"" << failures << "\" errors=\"" << errors
+      << "\" time=\"" << Short(wall_s > 0 ? wall_s : total_s) << "\">\n"
+      << "  <testsuite name=\"" << XmlEscape(suite_name) << "\" tests=\"" << lines.size() << "\" failures=\""
+      << failures << "\" errors=\"" << errors << "\" skipped=\"0\" time=\"" << Short(wall_s > 0 ? wall_s : total_s)
+      << "\">\n"
+      << cases.str() << "  </testsuite>\n</testsuites>\n";
+  hil::WriteTextFile(path, xml.str());
+}
+
 bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec* spec, const std::vector<json>& lines,
                  std::int64_t expected_runs, double wall_s, int worst, Plotter* plotter, const ReplaySetup& replay) {
   std::map<std::string, std::size_t> verdicts;

@@ -32,6 +32,15 @@ std::string ReplayFlags(const CampaignOptions& options);
 std::string ReplayCommand(const fault_injection::CampaignSpec& spec, std::int64_t run, const std::string& out_dir,
                           const ReplaySetup& replay);
 
+/// A JUnit XML file of `lines` as CI systems (Jenkins, GitLab) read it: one testsuite named
+/// `suite_name` (tests, failures, errors, time), one testcase per run named by its axis values, with
+/// its time; a run that did not pass has a <failure> (its criteria, or the controller's crash or
+/// timeout) or, when the emulator could not run it (crashed, timeout, invalid), an <error>, each
+/// message naming the command that replays it; <system-out> holds an external controller's stderr tail.
+void WriteJUnit(const std::string& path, const std::string& suite_name,
+                const std::vector<nlohmann::ordered_json>& lines, double wall_s,
+                const fault_injection::CampaignSpec* spec, const std::string& out_dir, const ReplaySetup& replay);
+
 /// Writes the report of `lines` (of `expected_runs`) into out_dir; `spec` null when it is gone (a
 /// merge of an old spec: no replays). Returns true when every run has a result and passed.
 bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec* spec,

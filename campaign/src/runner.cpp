@@ -507,11 +507,17 @@ bool RunCampaign(const CampaignOptions& options) {
   ReplaySetup replay;
   replay.flags = ReplayFlags(options);
   replay.environment = EnvironmentFor(options, 0, 0);
-  return WriteReport(options.out_dir, &spec, ReadCampaignResults(results_path.string(), false), in_shard, wall_s,
-                     options.worst, options.plotter, replay);
+  const std::vector<json> lines = ReadCampaignResults(results_path.string(), false);
+  const bool passed =
+      WriteReport(options.out_dir, &spec, lines, in_shard, wall_s, options.worst, options.plotter, replay);
+  if (!options.junit_path.empty()) {
+    WriteJUnit(options.junit_path, spec.name, lines, wall_s, &spec, options.out_dir, replay);
+  }
+  return passed;
 }
 
-bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>& shard_dirs, Plotter* plotter) {
+bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>& shard_dirs, Plotter* plotter,
+                      const std::string& junit_path) {
   if (shard_dirs.empty()) throw emulator::ConfigError("merge needs the shards' result folders");
   std::map<std::int64_t, json> merged;
   json first_info;
@@ -575,8 +581,13 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
     replay.environment.bus_quantization = controller.value("bus_quantization", false);
     replay.flags = replay.environment.bus_quantization ? " --bus-quantization" : "";
   }
-  return WriteReport(out_dir, spec ? &*spec : nullptr, lines, info.value("runs", std::int64_t{0}), 0, 3, plotter,
-                     replay);
+  const bool passed =
+      WriteReport(out_dir, spec ? &*spec : nullptr, lines, info.value("runs", std::int64_t{0}), 0, 3, plotter, replay);
+  if (!junit_path.empty()) {
+    WriteJUnit(junit_path, info.value("name", std::string("campaign")), lines, 0, spec ? &*spec : nullptr, out_dir,
+               replay);
+  }
+  return passed;
 }
 
 }  // namespace hehpa::campaign

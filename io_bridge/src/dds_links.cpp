@@ -680,8 +680,9 @@ void DdsControllerLink::Emit(std::vector<ControllerSample>& out) {
       continue;
     }
     const bool paired = reading != readings_.end();
+    const int hold_ms = p.status.mode == RunMode::kLockstep ? kLockstepStatusHoldMs : kStatusHoldMs;
     const bool given_up = (!readings_.empty() && readings_.rbegin()->first > p.status.step) ||
-                          done + 1 < pending_.size() || now - p.since >= std::chrono::milliseconds(kStatusHoldMs);
+                          done + 1 < pending_.size() || now - p.since >= std::chrono::milliseconds(hold_ms);
     if (!paired && !given_up) break;  // its Sensors_ sample may still be on the way
     sample.complete = paired;
     out.push_back(sample);

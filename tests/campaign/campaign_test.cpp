@@ -229,6 +229,52 @@ TEST_F(CampaignCliTest, ACrashingRunIsRecordedAsFailedAndTheRestCarryOn) {
   EXPECT_EQ(results.at(5)["figures"]["rows"], 1001);
 }
 
+// What a CI system reads of a JUnit file, as Python's own XML parser reads it (Jenkins and GitLab
+// take the testsuite's counts and each testcase's name, time, failure or error).
+const char* kJUnitReader = R"(
+import sys, xml.etree.ElementTree as ET
+root = ET.parse(sys.argv[1]).getroot()
+assert root.tag == "testsuites", root.tag
+for suite in root.findall("testsuite"):
+    cases = suite.findall("testcase")
+    failures = [c for c in cases if c.find("failure") is not None]
+    errors = [c for c in cases if c.find("error") is not None]
+    assert int(suite.get("tests")) == len(cases)
+    assert int(suite.get("failures")) == len(failures) and int(suite.get("errors")) == len(errors)
+    assert all(float(c.get("time")) >= 0 for c in cases) and float(suite.get("time")) > 0
+    print(suite.get("name"), len(cases), len(failures), len(errors))
+    for c in failures + errors:
+        f = c.find("failure") if c.find("failure") is not None else c.find("error")
+        print(c.get("name"), "|", f.get("type"), "|", f.get("message"), "|", f.text.splitlines()[-1])
+)";
+
+TEST_F(CampaignCliTest, JUnitFileHasATestcasePerRunWithTheFailuresAndErrorsCountedAsCiSystemsReadThem) {
+  setenv("HEHPA_CAMPAIGN_CRASH_RUN", "4", 1);
+  const auto r = testing::RunHehpaEmu(
+      {"campaign", spec_, "-j", "2", "--out", dir_ / "j", "--no-plots", "--worst", "0", "--junit", dir_ / "j.xml"});
+  unsetenv("HEHPA_CAMPAIGN_CRASH_RUN");
+  EXPECT_EQ(r.exit_code, 6) << r.err;
+  const auto results = ResultsByRun(dir_ / "j");
+  std::size_t failed = 0;
+  for (const auto& [run, line] : results) failed += line["verdict"] == "fail";
+  ASSERT_GT(failed, 0u) << "the grid has runs that fail their criteria";
+  testing::BackgroundProcess reader("/usr/bin/python3", {"-c", kJUnitReader, dir_ / "j.xml"});
+  const testing::ProcessResult read = reader.Wait();
+  ASSERT_EQ(read.exit_code, 0) << read.err;
+  EXPECT_THAT(read.out, HasSubstr("grid 18 " + std::to_string(failed) + " 1\n"));
+  // The crashed run is an error of the emulator, named by its axis values, with its replay command.
+  EXPECT_THAT(read.out, HasSubstr("run 4: faults[0].mu_d=0.2"));
+  EXPECT_THAT(read.out, HasSubstr("| crashed | crashed: the worker died of signal 6"));
+  EXPECT_THAT(read.out, HasSubstr("replay: hehpa-emu campaign " + spec_ + " --replay 4"));
+  EXPECT_THAT(read.out, HasSubstr("| fail | fail: failed a_error_max"));
+  // merge writes the same file for the whole campaign.
+  const auto m =
+      testing::RunHehpaEmu({"merge", dir_ / "j", "--out", dir_ / "m", "--no-plots", "--junit", dir_ / "m.xml"});
+  EXPECT_EQ(m.exit_code, 6) << m.err;
+  testing::BackgroundProcess merged_reader("/usr/bin/python3", {"-c", kJUnitReader, dir_ / "m.xml"});
+  EXPECT_THAT(merged_reader.Wait().out, HasSubstr("grid 18 " + std::to_string(failed) + " 1\n"));
+}
+
 TEST_F(CampaignCliTest, BadSpecExitsTwoBeforeRunning) {
   testing::WriteFile(spec_, "vary:\n  axes:\n    - {path: controller, values: [pid]}\n");
   const auto r = testing::RunHehpaEmu({"campaign", spec_, "--out", dir_ / "x"});

@@ -65,7 +65,9 @@ struct CampaignOptions {
   int worst = 3;               ///< worst runs replayed with traces for the report
   Plotter* plotter = nullptr;  ///< null: no plots
   ExternalController controller;
-  bool bus_quantization = false;  ///< in-process: commands and sensors quantized as the bus codecs do
+  bool bus_quantization = false;
+  std::string junit_path;  ///< non-empty: a JUnit XML file of the results (of the shard), for CI systems  ///<
+                           ///< in-process: commands and sensors quantized as the bus codecs do
 };
 
 /// hil's check of a run's parameter overrides (fault_injection::OverrideCheck): each applies to the
@@ -89,7 +91,8 @@ bool RunCampaign(const CampaignOptions& options);
 
 /// `hehpa-emu merge`: joins the results of shards (same spec) into out_dir and reports; true when
 /// every run of the campaign has a result and passed.
-bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>& shard_dirs, Plotter* plotter);
+bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>& shard_dirs, Plotter* plotter,
+                      const std::string& junit_path = {});
 
 /// The lines of a results file, in file order; a torn last line (a kill in mid-write) is dropped and,
 /// with `repair`, cut off the file. Throws ConfigError for a line that is not a result.

@@ -55,6 +55,10 @@ namespace hehpa::io_bridge {
 inline constexpr int kTickHoldMs = 50;
 inline constexpr int kLockstepDepth = 256;
 inline constexpr int kStatusHoldMs = 5;  ///< how long a Status waits for its Sensors_ sample
+/// The same in lockstep, where the plant waits for the answer: long enough for any scheduling delay
+/// of a loaded machine (a sanitizer build, a shared CI runner), so the sample is complete at any speed;
+/// it only elapses when the sample was lost (a bus fault).
+inline constexpr int kLockstepStatusHoldMs = 250;
 
 class DdsEntities;
 
