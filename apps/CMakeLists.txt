@@ -42,3 +42,8 @@ target_compile_definitions(hehpa-emu-dds PRIVATE HEHPA_WITH_DDS=1)
 target_link_libraries(hehpa-emu-dds PRIVATE hehpa::apps hehpa::io_bridge_dds)
 add_executable(hehpa-ctrl hehpa_ctrl/main.cpp)
 target_link_libraries(hehpa-ctrl PRIVATE hehpa::apps hehpa::io_bridge_dds)
+
+# cmake --install: the three programs and hehpa-vcan-run (a user's CI runs campaigns under it).
+include(GNUInstallDirs)
+install(TARGETS hehpa-emu hehpa-emu-dds hehpa-ctrl RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+install(PROGRAMS "${PROJECT_SOURCE_DIR}/scripts/hehpa-vcan-run" DESTINATION "${CMAKE_INSTALL_BINDIR}")

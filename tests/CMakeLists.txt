@@ -46,6 +46,12 @@ hehpa_add_test(apps_vcan_test LIBRARIES nlohmann_json::nlohmann_json LABELS vcan
 hehpa_add_test(hil_dds_test LIBRARIES hehpa::hil hehpa::io_bridge_dds LABELS dds SOURCES hil/dds_test.cpp hil/link_cases.cpp)
 hehpa_add_test(apps_dds_test LIBRARIES nlohmann_json::nlohmann_json LABELS dds SOURCES apps/dds_cli_test.cpp)
 
+# hehpa-vcan-run as a user's CI runs it (natively where the kernel has vcan, else in User Mode Linux).
+add_test(NAME VcanRunTest.GivesTheInterfacesTheCallersDirectoryAndEnvironmentAndReturnsTheStatus
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/apps/vcan_run_test.sh" "${PROJECT_SOURCE_DIR}/scripts/hehpa-vcan-run")
+set_tests_properties(VcanRunTest.GivesTheInterfacesTheCallersDirectoryAndEnvironmentAndReturnsTheStatus
+                     PROPERTIES TIMEOUT 300)
+
 # The module graph (docs/architecture.md): every include points inward, and the check can fail.
 add_test(NAME LayeringTest.EveryIncludePointsInward COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-layering.sh")
 add_test(NAME LayeringTest.SiblingAndOutwardIncludesFail COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-layering.sh" --self-test)

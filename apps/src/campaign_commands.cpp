@@ -39,6 +39,9 @@ class CampaignCommand final : public Subcommand {
     command_->add_option("--controller-cmd", options_.controller.command,
                          "run each run against this controller on the bus: a /bin/sh command line started per run, "
                          "with {iface} {step_us} {params} {profile} {controller} {run} {seed} {run_dir} replaced");
+    command_->add_flag("--controller-attach", options_.controller.attach,
+                       "run against a controller that stays up on the one --can interface (hehpa-ctrl --serve, a "
+                       "box): runs one after another, each started by its Control(start)");
     command_
         ->add_option("--can", options_.controller.can_interfaces,
                      "IFACE[,IFACE...]: with --controller-cmd, one CAN interface per worker")

@@ -10,6 +10,7 @@
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/hil/controller_node.h"
 #include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
 #include "hehpa/emulator/realtime.h"
 #include "hehpa/io_bridge/codec.h"
 #include "hehpa/io_bridge/dds_options.h"
@@ -28,6 +29,7 @@ int RunHehpaCtrl(int argc, char** argv) {
   std::string profile_name = "sine";
   double timeout_s = 30;
   bool round_trip = false;
+  bool serve = false;
   std::vector<std::string> fault_commands;
   parameters.AddTo(app, false);
   can_options.AddTo(app, /*required=*/false);
@@ -38,6 +40,9 @@ int RunHehpaCtrl(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_flag("--round-trip", round_trip,
                "benchmark: time each command to the plant's next sensor sample and print percentiles as JSON");
+  app.add_flag("--serve", serve,
+               "stay up across runs (a campaign's --controller-attach): after the plant's Status(stopped), "
+               "answer its next Status(waiting) with a start, the controller's state reset");
   app.add_option("--fault-command", fault_commands,
                  "STEP:FAULT[:stop]: on answering sample STEP, send FaultCommand(start, or stop) for the plant "
                  "scenario's fault FAULT (one with trigger: bus); repeatable");
@@ -90,6 +95,21 @@ int RunHehpaCtrl(int argc, char** argv) {
     options.idle_timeout_s = timeout_s;
     options.measure_round_trip = round_trip;
     hil::ControllerNodeResult result = hil::RunControllerNode(*link, set, *profile, options);
+    // Serving: every run the plant ends is followed by the next, from a fresh controller state (the
+    // link stays: a new plant's sequence counters resynchronise it), until the plant is silent for
+    // --timeout; then it exits 0.
+    options.ignore_stops_before_start = true;  // the last run's repeated Status(stopped)
+    for (int runs = 1; serve && result.plant_stopped; ++runs) {
+      std::cout << "hehpa-ctrl: run " << runs << ": " << result.samples << " samples answered, "
+                << result.incomplete_samples << " incomplete" << std::endl;
+      link->ResetForNextRun();
+      result = hil::RunControllerNode(*link, set, *profile, options);
+      if (!result.plant_stopped && result.samples == 0 && result.error.rfind("no sample from the plant", 0) == 0) {
+        std::cout << "hehpa-ctrl: served " << runs << " runs; no plant for " << emulator::FormatNumber(timeout_s)
+                  << " s" << std::endl;
+        return kExitSuccess;
+      }
+    }
     if (round_trip) {
       const std::size_t samples = result.round_trip_us.size();
       const emulator::Percentiles p = emulator::ComputePercentiles(result.round_trip_us);

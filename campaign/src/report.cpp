@@ -109,8 +109,9 @@ std::string ShellQuoted(const std::string& text) {
 
 std::string ReplayFlags(const CampaignOptions& options) {
   if (!options.controller.enabled()) return options.bus_quantization ? " --bus-quantization" : "";
-  std::string flags = " --controller-cmd " + ShellQuoted(options.controller.command) + " --can " +
-                      options.controller.can_interfaces.front();
+  std::string flags = (options.controller.attach ? std::string(" --controller-attach")
+                                                 : " --controller-cmd " + ShellQuoted(options.controller.command)) +
+                      " --can " + options.controller.can_interfaces.front();
   if (options.controller.realtime) flags += " --mode realtime";
   flags += " --controller-timeout " + FormatNumber(options.controller.timeout_s);
   return flags;

@@ -331,8 +331,10 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
     node_options.start_timeout_s = external->timeout_s;
     node_options.lockstep_timeout_s = external->timeout_s;
     hil::PlantBusNode node(link, node_options);
-    const std::string command = ExternalControllerCommand(*external, spec, run, environment.slot, run_dir);
-    ControllerProcess controller(command, run_dir);
+    const std::string command =
+        external->attach ? "" : ExternalControllerCommand(*external, spec, run, environment.slot, run_dir);
+    std::optional<ControllerProcess> controller;
+    if (!external->attach) controller.emplace(command, run_dir);
     bool started = true;
     try {
       result = hil::RunSession(set, config, *profile, node, sinks);
@@ -342,23 +344,28 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
     }
     const bool lost = !started || node.lost_controller();
     if (lost) {
-      // Ended by itself (a crash, or an early exit: long gone after a timeout), or still there and silent.
-      const bool ended_by_itself = controller.WaitForExit(0.2);
-      controller.Stop(0);
+      // Ended by itself (a crash, or an early exit: long gone after a timeout), or still there and
+      // silent; an attached controller is not ours to watch, so it is only ever silent.
+      const bool ended_by_itself = controller && controller->WaitForExit(0.2);
+      if (controller) controller->Stop(0);
       controller_verdict = ended_by_itself ? "controller_crashed" : "controller_timeout";
       if (controller_message.empty()) controller_message = result.stop_reason;
       controller_message =
           ended_by_itself
-              ? "the controller ended (" + controller.ExitDescription() + "): " + controller_message
+              ? "the controller ended (" + controller->ExitDescription() + "): " + controller_message
               : (started ? "the controller stopped answering: " : "the controller never started the run: ") +
                     controller_message;
-    } else {
-      controller.Stop(2.0);  // it ends by itself on Status(stopped); if not, it is stopped
+    } else if (controller) {
+      controller->Stop(2.0);  // it ends by itself on Status(stopped); if not, it is stopped
     }
-    line["external_controller"] = {{"command", command},
-                                   {"interface", external->can_interfaces.at(environment.slot)},
-                                   {"exit", controller.ExitDescription()},
-                                   {"stderr_tail", controller.StderrTail(20)}};
+    line["external_controller"] = {{"interface", external->can_interfaces.at(environment.slot)}};
+    if (controller) {
+      line["external_controller"]["command"] = command;
+      line["external_controller"]["exit"] = controller->ExitDescription();
+      line["external_controller"]["stderr_tail"] = controller->StderrTail(20);
+    } else {
+      line["external_controller"]["attached"] = true;
+    }
   }
   if (writer) writer->Close();
 
@@ -391,11 +398,24 @@ namespace {
 int CheckRunSetup(const CampaignOptions& options, const fault_injection::CampaignSpec& spec) {
   const ExternalController& controller = options.controller;
   if (!controller.enabled()) {
-    if (!controller.can_interfaces.empty()) throw emulator::ConfigError("--can is for runs against --controller-cmd");
+    if (!controller.can_interfaces.empty())
+      throw emulator::ConfigError("--can is for runs against --controller-cmd or --controller-attach");
     return options.jobs == 0 ? 2 : options.jobs;
   }
+  if (controller.attach && !controller.command.empty()) {
+    throw emulator::ConfigError(
+        "--controller-attach is for a controller that stays up; --controller-cmd starts one per "
+        "run: give one of them");
+  }
   if (controller.can_interfaces.empty()) {
-    throw emulator::ConfigError("--controller-cmd needs a bus: --can IFACE[,IFACE...] (one per worker)");
+    throw emulator::ConfigError(controller.attach
+                                    ? "--controller-attach needs the controller's bus: --can IFACE"
+                                    : "--controller-cmd needs a bus: --can IFACE[,IFACE...] (one per worker)");
+  }
+  if (controller.attach && (controller.can_interfaces.size() != 1 || options.jobs > 1)) {
+    throw emulator::ConfigError(
+        "--controller-attach runs one run after another on one bus: one --can interface and "
+        "--jobs 1");
   }
   if (options.bus_quantization) {
     throw emulator::ConfigError("--bus-quantization is for in-process runs; over --can the codecs quantize");
@@ -407,9 +427,11 @@ int CheckRunSetup(const CampaignOptions& options, const fault_injection::Campaig
                                 " needs as many CAN interfaces, one per worker; --can gives " +
                                 std::to_string(interfaces));
   }
-  const std::string command =
-      ExternalControllerCommand(controller, spec, fault_injection::MaterializeRun(spec, 0), 0, RunDir(options, 0));
-  CheckCommandExists(command, "--controller-cmd");
+  if (!controller.attach) {
+    const std::string command =
+        ExternalControllerCommand(controller, spec, fault_injection::MaterializeRun(spec, 0), 0, RunDir(options, 0));
+    CheckCommandExists(command, "--controller-cmd");
+  }
   for (const std::string& name : controller.can_interfaces) {
     try {
       io_bridge::SocketCanController probe({name, false, 0});
@@ -423,6 +445,9 @@ int CheckRunSetup(const CampaignOptions& options, const fault_injection::Campaig
 
 json ControllerInfo(const CampaignOptions& options) {
   if (!options.controller.enabled()) return {{"in_process", true}, {"bus_quantization", options.bus_quantization}};
+  if (options.controller.attach) {
+    return {{"attached", true}, {"transport", "can"}, {"mode", options.controller.realtime ? "realtime" : "lockstep"}};
+  }
   return {{"command", options.controller.command},
           {"transport", "can"},
           {"mode", options.controller.realtime ? "realtime" : "lockstep"}};
@@ -570,9 +595,10 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
   // on a bus are not (a merge has no bus), and their replay commands name the interface as IFACE.
   ReplaySetup replay;
   const json controller = info.value("controller", json::object());
-  if (controller.contains("command")) {
+  if (controller.contains("command") || controller.contains("attached")) {
     CampaignOptions as_run;
     as_run.controller.command = controller.value("command", "");
+    as_run.controller.attach = controller.value("attached", false);
     as_run.controller.can_interfaces = {"IFACE"};
     as_run.controller.realtime = controller.value("mode", "") == "realtime";
     replay.flags = ReplayFlags(as_run);

@@ -24,6 +24,7 @@ ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const Pa
   ControllerNodeResult result;
   emulator::ValveInputs command;
   auto last_sample = Clock::now();
+  bool in_run = false;
   while (true) {
     const std::vector<io_bridge::ControllerSample> samples = link.Poll(std::chrono::microseconds(100'000));
     if (!samples.empty()) last_sample = Clock::now();
@@ -34,11 +35,12 @@ ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const Pa
       switch (sample.status.state) {
         case io_bridge::PlantRunState::kWaiting: link.SendControl(io_bridge::ControlCommand::kStart); continue;
         case io_bridge::PlantRunState::kStopped:
+          if (options.ignore_stops_before_start && !in_run) continue;
           result.plant_stopped = true;
           result.rejections = link.rejections();
           return result;
         case io_bridge::PlantRunState::kRunning:
-        case io_bridge::PlantRunState::kSafe: break;
+        case io_bridge::PlantRunState::kSafe: in_run = true; break;
       }
       const std::int64_t k = sample.status.step;
       if (!sample.complete) ++result.incomplete_samples;

@@ -247,6 +247,13 @@ void ControllerBusEndpoint::OnFrame(const CanFrame& frame) {
   }
 }
 
+void ControllerBusEndpoint::ResetForNextRun() {
+  validator_.ResetSequences();
+  received_mask_ = 0;
+  current_ = {};
+  samples_.clear();
+}
+
 std::vector<ControllerBusEndpoint::Sample> ControllerBusEndpoint::TakeSamples() {
   std::vector<Sample> out = std::move(samples_);
   samples_.clear();

@@ -133,6 +133,29 @@ TEST(VcanCampaignTest, AFirmwareThatCrashesOrHangsFailsThoseRunsOnlyAndResumeRer
   EXPECT_THAT(resumed.err, HasSubstr("5 runs already done, 0 to go"));
 }
 
+TEST(VcanCampaignTest, AControllerThatStaysUpServesRunAfterRunWithTheInProcessResults) {
+  TempDir dir;
+  testing::WriteFile(dir / "five.yaml", kFiveRunSpec);
+  const ProcessResult in_process = RunHehpaEmu(
+      {"campaign", dir / "five.yaml", "--bus-quantization", "--worst", "0", "--no-plots", "--out", dir / "in-process"});
+  ASSERT_EQ(in_process.exit_code, 0) << in_process.err;
+  // One hehpa-ctrl for the whole campaign, as a box on the bench would be; it leaves 3 s after the last run.
+  testing::BackgroundProcess box(HEHPA_CTRL_PATH, {"--can", "vcan0", "--serve", "--timeout", "3"});
+  const ProcessResult attached = RunHehpaEmu({"campaign", dir / "five.yaml", "--controller-attach", "--can", "vcan0",
+                                              "--worst", "0", "--no-plots", "--out", dir / "attached"});
+  const ProcessResult served = box.Wait();
+  ASSERT_EQ(attached.exit_code, 0) << attached.err;
+  EXPECT_EQ(served.exit_code, 0) << served.err;
+  EXPECT_THAT(served.out, HasSubstr("served 5 runs"));
+  const auto expected = ResultsByRun(dir / "in-process"), got = ResultsByRun(dir / "attached");
+  ASSERT_EQ(got.size(), 5u);
+  for (const auto& [run, line] : expected) {
+    EXPECT_EQ(got.at(run)["verdict"], line["verdict"]) << "run " << run;
+    EXPECT_EQ(got.at(run)["figures"], line["figures"]) << "run " << run;
+    EXPECT_EQ(got.at(run)["external_controller"]["attached"], true);
+  }
+}
+
 // A lost command burst of one step is ridden through; one of ten steps trips the watchdog (2.5 steps).
 constexpr const char* kCommandLossSpec = R"(
 name: command-loss

@@ -293,12 +293,15 @@ TEST_F(CampaignCliTest, AnExternalControllersSetupErrorsExitTwoBeforeAnyRun) {
     EXPECT_FALSE(std::filesystem::exists(dir_ / "x/results.jsonl"));
   };
   expect_setup_error({"--controller-cmd", "fw --can {iface}"}, "--controller-cmd needs a bus: --can");
-  expect_setup_error({"--can", "vcan0"}, "--can is for runs against --controller-cmd");
+  expect_setup_error({"--can", "vcan0"}, "--can is for runs against --controller-cmd or --controller-attach");
   expect_setup_error({"--controller-cmd", "hehpa-no-such-firmware --can {iface}", "--can", "vcan0"},
                      "command not found: 'hehpa-no-such-firmware'");
   expect_setup_error({"--controller-cmd", "/bin/true --bus {ifce}", "--can", "vcan0"}, "unknown placeholder '{ifce}'");
   expect_setup_error({"--controller-cmd", "/bin/true {iface}", "--can", "vcan0", "--bus-quantization"},
                      "--bus-quantization is for in-process runs");
+  expect_setup_error({"--controller-attach"}, "--controller-attach needs the controller's bus");
+  expect_setup_error({"--controller-attach", "--can", "vcan0,vcan1"}, "one --can interface and --jobs 1");
+  expect_setup_error({"--controller-attach", "--controller-cmd", "/bin/true", "--can", "vcan0"}, "give one of them");
 }
 
 TEST(CampaignShippedTest, EveryShippedCampaignSpecLoadsAndValidates) {

@@ -40,9 +40,12 @@ struct ExternalController {
   /// (the run's ftsmc/smc) {run} {seed} {run_dir} (where controller.stdout and .stderr are kept)
   std::string command;
   std::vector<std::string> can_interfaces;  ///< one per worker
-  bool realtime = false;                    ///< wall-clock pacing instead of lockstep
+  /// No command: a controller that stays up (a box) on the one interface; runs go one after another,
+  /// each starting when it answers the plant's Status(waiting) with Control(start).
+  bool attach = false;
+  bool realtime = false;  ///< wall-clock pacing instead of lockstep
   double timeout_s = 10;  ///< for Control(start), and in lockstep for each Tick: longer is controller_timeout
-  bool enabled() const { return !command.empty(); }
+  bool enabled() const { return !command.empty() || attach; }
 };
 
 /// How one run is executed: in-process (optionally quantized as the bus would), or against an

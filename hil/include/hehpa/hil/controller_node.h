@@ -23,6 +23,8 @@ struct ControllerNodeOptions {
   std::int64_t step_ns = 100'000;   ///< the plant's I/O step (the step counter's unit)
   double idle_timeout_s = 30;       ///< give up after this long without a sample from the plant
   bool measure_round_trip = false;  ///< time each command to the plant's next sensor frame
+  /// Serving run after run: a Status(stopped) before this run's first sample is the last run's.
+  bool ignore_stops_before_start = false;
   /// FaultCommands to send, each on answering the sample of its step (a test bench's fault button).
   std::vector<std::pair<std::int64_t, io_bridge::FaultCommand>> fault_commands = {};
 };

@@ -89,6 +89,7 @@ class FrameValidator {
   /// node does not reject the traffic of its own side on a shared bus.
   void AcceptOnlyFrom(std::string sender) { accepted_sender_ = std::move(sender); }
   /// Forgets the counter sequences (after a restart of the other side).
+  void ResetSequences() { last_counter_.clear(); }
   const RejectionCounts& rejections() const { return rejections_; }
 
  private:

@@ -75,6 +75,9 @@ class ControllerLink {
   virtual std::vector<ControllerSample> Poll(std::chrono::microseconds timeout) = 0;
   /// The transport saw the plant go (DDS liveliness); a CAN bus cannot tell.
   virtual bool peer_lost() const { return false; }
+  /// A controller that stays up, before the plant's next run: the plant restarts its sequence
+  /// counters, so this side forgets the last run's (and any half-received sample).
+  virtual void ResetForNextRun() {}
   virtual const RejectionCounts& rejections() const = 0;
   virtual LinkCounters counters() const = 0;
   /// Round trip: MarkRoundTrip() just before sending a command; the time to the next sensor reading.
@@ -111,6 +114,7 @@ class CanControllerLink final : public ControllerLink {
   void SendControl(ControlCommand command) override { endpoint_.SendControl(command); }
   void SendFaultCommand(const FaultCommand& command) override { endpoint_.SendFaultCommand(command); }
   std::vector<ControllerSample> Poll(std::chrono::microseconds timeout) override;
+  void ResetForNextRun() override { endpoint_.ResetForNextRun(); }
   const RejectionCounts& rejections() const override { return endpoint_.rejections(); }
   LinkCounters counters() const override;
   void MarkRoundTrip() override { endpoint_.MarkRoundTrip(); }

@@ -143,6 +143,8 @@ class ControllerBusEndpoint {
   };
   /// Samples closed by a Status frame since the last call, oldest first.
   std::vector<Sample> TakeSamples();
+  /// Before the next run of a plant that restarted: its counters begin anew, no sample is half-read.
+  void ResetForNextRun();
 
   const RejectionCounts& rejections() const { return validator_.rejections(); }
   std::uint64_t send_drops() const { return send_drops_; }
