@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_common.h"
 #include "commands.h"
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/apps/plots.h"
@@ -36,6 +37,7 @@ class CampaignCommand final : public Subcommand {
                          "also write the results as JUnit XML to this file (one testcase per run), for CI systems");
     command_->add_flag("--bus-quantization", options_.bus_quantization,
                        "in-process runs: quantize commands and sensors as the bus codecs do");
+    dds_.AddTo(*command_);
     command_->add_option("--controller-cmd", options_.controller.command,
                          "run each run against this controller on the bus: a /bin/sh command line started per run, "
                          "with {iface} {step_us} {params} {profile} {controller} {run} {seed} {run_dir} replaced");
@@ -55,15 +57,19 @@ class CampaignCommand final : public Subcommand {
         ->check(CLI::PositiveNumber);
   }
 
-  int Run(char** /*argv*/) override {
+  int Run(char** argv) override {
+    if (dds_.enabled && !io_bridge::RegisteredDdsTransport().available()) cli::ContinueInDdsTwin(argv);
     PythonPlotter plotter;
     options_.plotter = no_plots_ ? nullptr : &plotter;
     options_.controller.realtime = mode_ == "realtime";
+    options_.controller.dds = dds_.enabled;
+    if (dds_.enabled) options_.controller.dds_options = dds_.Resolve();
     return campaign::RunCampaign(options_) ? kExitSuccess : kExitCampaignFailures;
   }
 
  private:
   campaign::CampaignOptions options_;
+  cli::DdsCliOptions dds_;
   std::string mode_ = "lockstep";
   bool no_plots_ = false;
 };

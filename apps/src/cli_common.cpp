@@ -1,7 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "cli_common.h"
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -56,6 +61,17 @@ void DdsCliOptions::AddTo(CLI::App& command) {
   command.add_option("--dds-config", config_path,
                      "Cyclone DDS configuration XML (default: CYCLONEDDS_URI if set, else loopback only)");
   command.add_flag("--ros2-names", ros2_names, "ROS 2 names: topics rt/hehpa/..., types hehpa::msg::dds_::Name_");
+}
+
+void ContinueInDdsTwin(char** argv) {
+  std::error_code error;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  const std::filesystem::path twin = (error ? std::filesystem::path(argv[0]) : self).parent_path() / "hehpa-emu-dds";
+  std::string twin_text = twin.string();
+  argv[0] = twin_text.data();
+  execv(twin_text.c_str(), argv);
+  throw emulator::SetupError("--dds: cannot start " + twin_text +
+                             " (hehpa-emu's twin with the DDS transport): " + std::strerror(errno));
 }
 
 io_bridge::DdsOptions DdsCliOptions::Resolve() const {

@@ -56,6 +56,10 @@ struct DdsCliOptions {
   io_bridge::DdsOptions Resolve() const;
 };
 
+/// hehpa-emu has no DDS (dds_options.h): a --dds command continues in its twin hehpa-emu-dds, next
+/// to it, with the same arguments. Throws SetupError when the twin cannot be started.
+[[noreturn]] void ContinueInDdsTwin(char** argv);
+
 /// CLI11's parse; returns an exit code when the program should end now (help, usage error).
 bool ParseCommandLine(CLI::App& app, int argc, char** argv, const char* program, int& exit_code);
 

@@ -29,18 +29,6 @@ namespace {
 using emulator::ConfigError;
 using emulator::FormatNumber;
 
-// hehpa-emu has no DDS (dds_options.h): a --dds run continues in hehpa-emu-dds, next to it.
-[[noreturn]] void ContinueInDdsTwin(char** argv) {
-  std::error_code error;
-  const fs::path self = fs::read_symlink("/proc/self/exe", error);
-  const fs::path twin = (error ? fs::path(argv[0]) : self).parent_path() / "hehpa-emu-dds";
-  std::string twin_text = twin.string();
-  argv[0] = twin_text.data();
-  execv(twin_text.c_str(), argv);
-  throw emulator::SetupError("--dds: cannot start " + twin_text +
-                             " (hehpa-emu's twin with the DDS transport): " + std::strerror(errno));
-}
-
 class RunCommand final : public Subcommand {
  public:
   void Register(CLI::App& app) override {
@@ -74,7 +62,7 @@ class RunCommand final : public Subcommand {
   }
 
   int Run(char** argv) override {
-    if (dds_.enabled && !io_bridge::RegisteredDdsTransport().available()) ContinueInDdsTwin(argv);
+    if (dds_.enabled && !io_bridge::RegisteredDdsTransport().available()) cli::ContinueInDdsTwin(argv);
     return RunBus();
   }
 

@@ -109,9 +109,11 @@ std::string ShellQuoted(const std::string& text) {
 
 std::string ReplayFlags(const CampaignOptions& options) {
   if (!options.controller.enabled()) return options.bus_quantization ? " --bus-quantization" : "";
-  std::string flags = (options.controller.attach ? std::string(" --controller-attach")
-                                                 : " --controller-cmd " + ShellQuoted(options.controller.command)) +
-                      " --can " + options.controller.can_interfaces.front();
+  std::string flags =
+      (options.controller.attach ? std::string(" --controller-attach")
+                                 : " --controller-cmd " + ShellQuoted(options.controller.command)) +
+      (options.controller.dds ? " --dds --dds-domain " + std::to_string(options.controller.dds_options.domain_id)
+                              : " --can " + options.controller.can_interfaces.front());
   if (options.controller.realtime) flags += " --mode realtime";
   flags += " --controller-timeout " + FormatNumber(options.controller.timeout_s);
   return flags;

@@ -244,6 +244,11 @@ fault_injection::CampaignSpec LoadCampaign(const std::string& path) {
 
 namespace {
 
+// Worker `slot`'s DDS domain.
+std::uint32_t DdsDomainOf(const ExternalController& controller, std::size_t slot) {
+  return controller.dds_options.domain_id + static_cast<std::uint32_t>(slot);
+}
+
 // The profile as the run names it, a CSV relative to the spec's folder made absolute.
 std::string ProfileName(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run) {
   std::string name = run.profile;
@@ -257,7 +262,8 @@ std::string ExternalControllerCommand(const ExternalController& controller, cons
                                       const fault_injection::CampaignRun& run, std::size_t slot,
                                       const std::string& run_dir) {
   return SubstitutePlaceholders(controller.command,
-                                {{"iface", controller.can_interfaces.at(slot)},
+                                {{"iface", controller.dds ? "" : controller.can_interfaces.at(slot)},
+                                 {"dds_domain", controller.dds ? std::to_string(DdsDomainOf(controller, slot)) : ""},
                                  {"step_us", std::to_string(spec.step_us)},
                                  {"params", (fs::path(run_dir) / "params.json").string()},
                                  {"profile", ProfileName(spec, run)},
@@ -315,22 +321,31 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
     if (error) throw emulator::SetupError("campaign: run folder '" + run_dir + "': " + error.message());
     hil::WriteJsonFile(fs::path(run_dir) / "params.json", hil::ParameterSetToJson(set));
     config.realtime = external->realtime;
-    std::unique_ptr<io_bridge::CanController> can = std::make_unique<io_bridge::SocketCanController>(
-        io_bridge::SocketCanController::Options{external->can_interfaces.at(environment.slot), false, 0});
-    can->Start();
-    if (hil::BusFaultGate* gate = faults.EnableBusFaults(/*controller_on_can=*/true)) {
-      can = io_bridge::WithMessageGate(std::move(can), *gate);
-    }
-    io_bridge::CanPlantLink link(*can);
     hil::PlantBusNodeOptions node_options;
     node_options.mode = external->realtime ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep;
     node_options.step_ns = config.step_ns;
     node_options.watchdog_s =
         2.5 * std::max(io_bridge::BusSchema::Builtin().Message("ValveCommand").cycle_time_us * 1e-6,
                        emulator::StepSeconds(config.step_ns));
+    // The worker's bus. A scenario's bus faults act on CAN frames, or on DDS samples.
+    std::unique_ptr<io_bridge::CanController> can;
+    std::unique_ptr<io_bridge::PlantLink> link;
+    hil::BusFaultGate* gate = faults.EnableBusFaults(/*controller_on_can=*/!external->dds);
+    if (external->dds) {
+      io_bridge::DdsOptions dds = external->dds_options;
+      dds.domain_id = DdsDomainOf(*external, environment.slot);
+      link = io_bridge::RegisteredDdsTransport().make_plant_link(dds, node_options.mode, node_options.watchdog_s);
+      if (gate != nullptr) link->SetFaultGate(gate);
+    } else {
+      can = std::make_unique<io_bridge::SocketCanController>(
+          io_bridge::SocketCanController::Options{external->can_interfaces.at(environment.slot), false, 0});
+      can->Start();
+      if (gate != nullptr) can = io_bridge::WithMessageGate(std::move(can), *gate);
+      link = std::make_unique<io_bridge::CanPlantLink>(*can);
+    }
     node_options.start_timeout_s = external->timeout_s;
     node_options.lockstep_timeout_s = external->timeout_s;
-    hil::PlantBusNode node(link, node_options);
+    hil::PlantBusNode node(*link, node_options);
     const std::string command =
         external->attach ? "" : ExternalControllerCommand(*external, spec, run, environment.slot, run_dir);
     std::optional<ControllerProcess> controller;
@@ -358,7 +373,12 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
     } else if (controller) {
       controller->Stop(2.0);  // it ends by itself on Status(stopped); if not, it is stopped
     }
-    line["external_controller"] = {{"interface", external->can_interfaces.at(environment.slot)}};
+    line["external_controller"] = json::object();
+    if (external->dds) {
+      line["external_controller"]["dds_domain"] = DdsDomainOf(*external, environment.slot);
+    } else {
+      line["external_controller"]["interface"] = external->can_interfaces.at(environment.slot);
+    }
     if (controller) {
       line["external_controller"]["command"] = command;
       line["external_controller"]["exit"] = controller->ExitDescription();
@@ -407,18 +427,40 @@ int CheckRunSetup(const CampaignOptions& options, const fault_injection::Campaig
         "--controller-attach is for a controller that stays up; --controller-cmd starts one per "
         "run: give one of them");
   }
-  if (controller.can_interfaces.empty()) {
-    throw emulator::ConfigError(controller.attach
-                                    ? "--controller-attach needs the controller's bus: --can IFACE"
-                                    : "--controller-cmd needs a bus: --can IFACE[,IFACE...] (one per worker)");
+  if (controller.dds && !controller.can_interfaces.empty()) {
+    throw emulator::ConfigError("give the runs one kind of bus: --can IFACE[,IFACE...] or --dds");
   }
-  if (controller.attach && (controller.can_interfaces.size() != 1 || options.jobs > 1)) {
+  if (controller.can_interfaces.empty() && !controller.dds) {
+    throw emulator::ConfigError(controller.attach
+                                    ? "--controller-attach needs the controller's bus: --can IFACE or --dds"
+                                    : "--controller-cmd needs a bus: --can IFACE[,IFACE...] (one per "
+                                      "worker) or --dds (a domain per worker)");
+  }
+  if (controller.attach && (controller.can_interfaces.size() > 1 || options.jobs > 1)) {
     throw emulator::ConfigError(
-        "--controller-attach runs one run after another on one bus: one --can interface and "
+        "--controller-attach runs one run after another on one bus: one --can interface (or one DDS domain) and "
         "--jobs 1");
   }
   if (options.bus_quantization) {
-    throw emulator::ConfigError("--bus-quantization is for in-process runs; over --can the codecs quantize");
+    throw emulator::ConfigError("--bus-quantization is for in-process runs; on a bus the codecs quantize");
+  }
+  if (controller.dds) {
+    const int jobs = controller.attach ? 1 : (options.jobs == 0 ? 2 : options.jobs);
+    const std::uint32_t last = DdsDomainOf(controller, static_cast<std::size_t>(jobs - 1));
+    if (last > 230) {
+      throw emulator::ConfigError("--dds-domain " + std::to_string(controller.dds_options.domain_id) + " with " +
+                                  std::to_string(jobs) + " workers needs domains up to " + std::to_string(last) +
+                                  "; DDS domains end at 230");
+    }
+    if (!io_bridge::RegisteredDdsTransport().available()) {
+      throw emulator::ConfigError("--dds: this build has no DDS transport");
+    }
+    if (!controller.attach) {
+      CheckCommandExists(
+          ExternalControllerCommand(controller, spec, fault_injection::MaterializeRun(spec, 0), 0, RunDir(options, 0)),
+          "--controller-cmd");
+    }
+    return jobs;
   }
   const int interfaces = static_cast<int>(controller.can_interfaces.size());
   const int jobs = options.jobs == 0 ? interfaces : options.jobs;
@@ -445,11 +487,13 @@ int CheckRunSetup(const CampaignOptions& options, const fault_injection::Campaig
 
 json ControllerInfo(const CampaignOptions& options) {
   if (!options.controller.enabled()) return {{"in_process", true}, {"bus_quantization", options.bus_quantization}};
+  const char* transport = options.controller.dds ? "dds" : "can";
   if (options.controller.attach) {
-    return {{"attached", true}, {"transport", "can"}, {"mode", options.controller.realtime ? "realtime" : "lockstep"}};
+    return {
+        {"attached", true}, {"transport", transport}, {"mode", options.controller.realtime ? "realtime" : "lockstep"}};
   }
   return {{"command", options.controller.command},
-          {"transport", "can"},
+          {"transport", transport},
           {"mode", options.controller.realtime ? "realtime" : "lockstep"}};
 }
 
@@ -497,7 +541,8 @@ bool RunCampaign(const CampaignOptions& options) {
     }
     const json previous = hil::ReadJsonFile(info_path);
     if (previous.value("digest", "") != spec.digest || previous.value("shard", "") != shard.ToString() ||
-        previous.value("controller", json()) != info["controller"]) {
+        // Results from before campaign.json recorded the controller are in-process ones.
+        previous.value("controller", json{{"in_process", true}, {"bus_quantization", false}}) != info["controller"]) {
       throw emulator::ConfigError("--resume: '" + options.out_dir + "' holds results of another spec or shard (" +
                                   previous.value("spec", "?") + ", shard " + previous.value("shard", "?") +
                                   ", controller " + previous.value("controller", json()).dump() + ")");
@@ -599,7 +644,8 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
     CampaignOptions as_run;
     as_run.controller.command = controller.value("command", "");
     as_run.controller.attach = controller.value("attached", false);
-    as_run.controller.can_interfaces = {"IFACE"};
+    as_run.controller.dds = controller.value("transport", "") == "dds";
+    if (!as_run.controller.dds) as_run.controller.can_interfaces = {"IFACE"};
     as_run.controller.realtime = controller.value("mode", "") == "realtime";
     replay.flags = ReplayFlags(as_run);
     replay.rerun_worst = false;

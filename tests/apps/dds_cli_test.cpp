@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <csignal>
+#include <map>
+#include <set>
+#include <sstream>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -42,6 +45,43 @@ TEST(DdsCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
   EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
   EXPECT_EQ(summary["bus"]["controller_link"], "dds:" + Domain(0));
   EXPECT_EQ(summary["bus"]["dds"]["config"], "built-in loopback configuration");
+}
+
+// results.jsonl by run, without the wall time.
+std::map<std::int64_t, nlohmann::json> ResultsByRun(const std::string& dir) {
+  std::map<std::int64_t, nlohmann::json> out;
+  std::istringstream in(ReadFile(dir + "/results.jsonl"));
+  for (std::string line; std::getline(in, line);) {
+    nlohmann::json j = nlohmann::json::parse(line);
+    j.erase("wall_ms");
+    out[j["run"].get<std::int64_t>()] = j;
+  }
+  return out;
+}
+
+TEST(DdsCliTest, CampaignAgainstHehpaCtrlInADomainPerWorkerGivesTheInProcessVerdictsAndFigures) {
+  TempDir dir;
+  const std::string spec = testing::SourcePath("profiles/campaigns/paper-disturbance.yaml");
+  const ProcessResult in_process = RunHehpaEmu({"campaign", spec, "--shard", "0/14", "--bus-quantization", "--worst",
+                                                "0", "--no-plots", "--out", dir / "in-process"});
+  ASSERT_TRUE(in_process.exit_code == 0 || in_process.exit_code == 6) << in_process.err;
+  const std::string controller = std::string(HEHPA_CTRL_PATH) +
+                                 " --dds --dds-domain {dds_domain} --step-us {step_us} --params {params}"
+                                 " --profile {profile} --controller {controller}";
+  const ProcessResult on_dds =
+      RunHehpaEmu({"campaign", spec, "--shard", "0/14", "--controller-cmd", controller, "--dds", "--dds-domain",
+                   Domain(10), "--jobs", "2", "--worst", "0", "--no-plots", "--out", dir / "dds"});
+  EXPECT_EQ(on_dds.exit_code, in_process.exit_code) << on_dds.err;
+  const auto expected = ResultsByRun(dir / "in-process"), got = ResultsByRun(dir / "dds");
+  ASSERT_EQ(expected.size(), 3u);
+  ASSERT_EQ(got.size(), expected.size());
+  std::set<int> domains;
+  for (const auto& [run, line] : expected) {
+    EXPECT_EQ(got.at(run)["verdict"], line["verdict"]) << "run " << run << ": " << got.at(run).dump();
+    EXPECT_EQ(got.at(run)["figures"], line["figures"]) << "run " << run;
+    domains.insert(got.at(run)["external_controller"]["dds_domain"].get<int>());
+  }
+  EXPECT_EQ(domains, (std::set<int>{std::stoi(Domain(10)), std::stoi(Domain(10)) + 1}));
 }
 
 TEST(DdsCliTest, RealtimeRunWithHehpaCtrlKeepsEveryStepWithoutAWatchdogTrip) {

@@ -300,8 +300,11 @@ TEST_F(CampaignCliTest, AnExternalControllersSetupErrorsExitTwoBeforeAnyRun) {
   expect_setup_error({"--controller-cmd", "/bin/true {iface}", "--can", "vcan0", "--bus-quantization"},
                      "--bus-quantization is for in-process runs");
   expect_setup_error({"--controller-attach"}, "--controller-attach needs the controller's bus");
-  expect_setup_error({"--controller-attach", "--can", "vcan0,vcan1"}, "one --can interface and --jobs 1");
+  expect_setup_error({"--controller-attach", "--can", "vcan0,vcan1"}, "runs one run after another on one bus");
   expect_setup_error({"--controller-attach", "--controller-cmd", "/bin/true", "--can", "vcan0"}, "give one of them");
+  expect_setup_error({"--controller-cmd", "/bin/true", "--can", "vcan0", "--dds"}, "one kind of bus");
+  expect_setup_error({"--controller-cmd", "/bin/true {dds_domain}", "--dds", "--dds-domain", "230"},
+                     "needs domains up to 231");
 }
 
 TEST(CampaignShippedTest, EveryShippedCampaignSpecLoadsAndValidates) {

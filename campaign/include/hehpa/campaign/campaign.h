@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hehpa/fault_injection/campaign_spec.h"
+#include "hehpa/io_bridge/dds_options.h"
 
 namespace hehpa::campaign {
 
@@ -34,12 +35,15 @@ class Plotter {
 
 /// The user's controller, a process on the bus, in place of the built-in one in-process. Each run
 /// starts `command` (through /bin/sh) with its placeholders replaced, runs the plant as a bus node
-/// against it, and stops it; each worker has its own CAN interface.
+/// against it, and stops it; each worker has its own bus: a CAN interface, or a DDS domain.
 struct ExternalController {
-  /// {iface} {step_us} {params} (the run's parameter set, a JSON file) {profile} {controller}
-  /// (the run's ftsmc/smc) {run} {seed} {run_dir} (where controller.stdout and .stderr are kept)
+  /// {iface} (CAN) {dds_domain} (DDS) {step_us} {params} (the run's parameter set, a JSON file)
+  /// {profile} {controller} (the run's ftsmc/smc) {run} {seed} {run_dir} (where controller.stdout and
+  /// .stderr are kept)
   std::string command;
   std::vector<std::string> can_interfaces;  ///< one per worker
+  bool dds = false;                         ///< on DDS instead: worker i in domain dds_options.domain_id + i
+  io_bridge::DdsOptions dds_options;
   /// No command: a controller that stays up (a box) on the one interface; runs go one after another,
   /// each starting when it answers the plant's Status(waiting) with Control(start).
   bool attach = false;
