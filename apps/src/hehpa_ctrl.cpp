@@ -96,8 +96,8 @@ int RunHehpaCtrl(int argc, char** argv) {
     options.measure_round_trip = round_trip;
     hil::ControllerNodeResult result = hil::RunControllerNode(*link, set, *profile, options);
     // Serving: every run the plant ends is followed by the next, from a fresh controller state (the
-    // link stays: a new plant's sequence counters resynchronise it), until the plant is silent for
-    // --timeout; then it exits 0.
+    // link stays, and forgets the last run's sequence counters: the next plant starts its own at 0),
+    // until the plant is silent for --timeout; then it exits 0.
     options.ignore_stops_before_start = true;  // the last run's repeated Status(stopped)
     for (int runs = 1; serve && result.plant_stopped; ++runs) {
       std::cout << "hehpa-ctrl: run " << runs << ": " << result.samples << " samples answered, "
