@@ -104,7 +104,7 @@ int RunHehpaCtrl(int argc, char** argv) {
                 << result.incomplete_samples << " incomplete" << std::endl;
       link->ResetForNextRun();
       result = hil::RunControllerNode(*link, set, *profile, options);
-      if (!result.plant_stopped && result.samples == 0 && result.error.rfind("no sample from the plant", 0) == 0) {
+      if (result.plant_silent && result.samples == 0) {
         std::cout << "hehpa-ctrl: served " << runs << " runs; no plant for " << emulator::FormatNumber(timeout_s)
                   << " s" << std::endl;
         return kExitSuccess;

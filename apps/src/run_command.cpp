@@ -113,11 +113,7 @@ int RunCommand::RunBus() {
   hil::PlantBusNodeOptions node_options;
   node_options.mode = mode_ == "realtime" ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep;
   node_options.step_ns = run_.parameters.step_ns();
-  // The controller answers every sample, so its command period is the I/O step, or the schema's cycle
-  // time if that is longer.
-  const double command_period_s = std::max(io_bridge::BusSchema::Builtin().Message("ValveCommand").cycle_time_us * 1e-6,
-                                           emulator::StepSeconds(node_options.step_ns));
-  node_options.watchdog_s = watchdog_ms_ > 0 ? watchdog_ms_ * 1e-3 : 2.5 * command_period_s;
+  node_options.watchdog_s = watchdog_ms_ > 0 ? watchdog_ms_ * 1e-3 : hil::DefaultWatchdogSeconds(node_options.step_ns);
   node_options.start_timeout_s = start_timeout_s_;
   node_options.lockstep_timeout_s = lockstep_timeout_s_;
 

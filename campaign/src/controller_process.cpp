@@ -30,6 +30,11 @@ bool IsExecutable(const std::string& path) {
 
 }  // namespace
 
+std::string SignalName(int signal) {
+  const char* name = strsignal(signal);
+  return "signal " + std::to_string(signal) + (name != nullptr ? std::string(" (") + name + ")" : "");
+}
+
 std::string SubstitutePlaceholders(const std::string& text, const std::map<std::string, std::string>& values,
                                    const std::string& what) {
   std::string out;
@@ -151,11 +156,7 @@ void ControllerProcess::Stop(double grace_s) {
 
 std::string ControllerProcess::ExitDescription() const {
   if (!exited_) return "running";
-  if (WIFSIGNALED(status_)) {
-    const int signal = WTERMSIG(status_);
-    const char* name = strsignal(signal);
-    return "signal " + std::to_string(signal) + (name != nullptr ? std::string(" (") + name + ")" : "");
-  }
+  if (WIFSIGNALED(status_)) return SignalName(WTERMSIG(status_));
   return "exit status " + std::to_string(WIFEXITED(status_) ? WEXITSTATUS(status_) : -1);
 }
 

@@ -11,6 +11,9 @@
 
 namespace hehpa::campaign {
 
+/// "signal 11 (Segmentation fault)".
+std::string SignalName(int signal);
+
 /// `text` with every {name} of `values` replaced; throws ConfigError naming an unknown {name}.
 std::string SubstitutePlaceholders(const std::string& text, const std::map<std::string, std::string>& values,
                                    const std::string& what);

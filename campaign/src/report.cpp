@@ -186,13 +186,13 @@ void WriteJUnit(const std::string& path, const std::string& suite_name, const st
     }
     cases << "    </testcase>\n";
   }
+  const std::string time = Short(wall_s > 0 ? wall_s : total_s);
   std::ostringstream xml;
   xml << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       << "<testsuites tests=\"" << lines.size() << "\" failures=\"" << failures << "\" errors=\"" << errors
-      << "\" time=\"" << Short(wall_s > 0 ? wall_s : total_s) << "\">\n"
+      << "\" time=\"" << time << "\">\n"
       << "  <testsuite name=\"" << XmlEscape(suite_name) << "\" tests=\"" << lines.size() << "\" failures=\""
-      << failures << "\" errors=\"" << errors << "\" skipped=\"0\" time=\"" << Short(wall_s > 0 ? wall_s : total_s)
-      << "\">\n"
+      << failures << "\" errors=\"" << errors << "\" skipped=\"0\" time=\"" << time << "\">\n"
       << cases.str() << "  </testsuite>\n</testsuites>\n";
   hil::WriteTextFile(path, xml.str());
 }

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cmath>
@@ -90,11 +91,6 @@ struct Worker {
   _exit(0);
 }
 
-std::string SignalName(int signal) {
-  const char* name = strsignal(signal);
-  return "signal " + std::to_string(signal) + (name ? std::string(" (") + name + ")" : "");
-}
-
 class Progress {
  public:
   Progress(std::size_t total, bool enabled) : total_(total), enabled_(enabled), started_(Clock::now()) {}
@@ -136,7 +132,6 @@ RunEnvironment EnvironmentFor(const CampaignOptions& options, std::int64_t run, 
 void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions& options,
                 const std::vector<std::int64_t>& todo, int jobs, ResultsFile& results, std::size_t& failed) {
   const double timeout_s = options.run_timeout_s;
-  std::vector<bool> slot_busy(static_cast<std::size_t>(jobs), false);
   std::vector<Worker> workers;
   std::size_t next = 0, done = 0;
   Progress progress(todo.size(), isatty(STDERR_FILENO) != 0);
@@ -169,7 +164,6 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
     if (Failed(line)) ++failed;
     results.Append(line);
     close(w.fd);
-    slot_busy[w.slot] = false;
     ++done;
     progress.Update(done, failed);
   };
@@ -178,8 +172,8 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
       int fds[2];
       if (pipe2(fds, O_CLOEXEC) != 0)
         throw emulator::SetupError(std::string("campaign: pipe: ") + std::strerror(errno));
-      std::size_t slot = 0;
-      while (slot_busy[slot]) ++slot;  // a free one exists: fewer workers than slots are running
+      std::size_t slot = 0;  // the first bus no running worker has (fewer than `jobs` are running)
+      while (std::any_of(workers.begin(), workers.end(), [&](const Worker& w) { return w.slot == slot; })) ++slot;
       const RunEnvironment environment = EnvironmentFor(options, todo[next], slot);
       std::fflush(nullptr);  // nothing buffered is written twice by the child
       const pid_t pid = fork();
@@ -189,7 +183,6 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
         ChildMain(spec, todo[next], fds[1], environment);
       }
       close(fds[1]);
-      slot_busy[slot] = true;
       workers.push_back({pid, fds[0], todo[next], slot, {}, Clock::now(), false});
       ++next;
     }
@@ -324,9 +317,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
     hil::PlantBusNodeOptions node_options;
     node_options.mode = external->realtime ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep;
     node_options.step_ns = config.step_ns;
-    node_options.watchdog_s =
-        2.5 * std::max(io_bridge::BusSchema::Builtin().Message("ValveCommand").cycle_time_us * 1e-6,
-                       emulator::StepSeconds(config.step_ns));
+    node_options.watchdog_s = hil::DefaultWatchdogSeconds(config.step_ns);
     // The worker's bus. A scenario's bus faults act on CAN frames, or on DDS samples.
     std::unique_ptr<io_bridge::CanController> can;
     std::unique_ptr<io_bridge::PlantLink> link;
@@ -444,8 +435,11 @@ int CheckRunSetup(const CampaignOptions& options, const fault_injection::Campaig
   if (options.bus_quantization) {
     throw emulator::ConfigError("--bus-quantization is for in-process runs; on a bus the codecs quantize");
   }
+  // One bus per worker: a DDS domain each from --dds-domain up, or one of the --can interfaces each.
+  const int interfaces = static_cast<int>(controller.can_interfaces.size());
+  const int jobs = controller.dds ? (controller.attach ? 1 : (options.jobs == 0 ? 2 : options.jobs))
+                                  : (options.jobs == 0 ? interfaces : options.jobs);
   if (controller.dds) {
-    const int jobs = controller.attach ? 1 : (options.jobs == 0 ? 2 : options.jobs);
     const std::uint32_t last = DdsDomainOf(controller, static_cast<std::size_t>(jobs - 1));
     if (last > 230) {
       throw emulator::ConfigError("--dds-domain " + std::to_string(controller.dds_options.domain_id) + " with " +
@@ -455,16 +449,7 @@ int CheckRunSetup(const CampaignOptions& options, const fault_injection::Campaig
     if (!io_bridge::RegisteredDdsTransport().available()) {
       throw emulator::ConfigError("--dds: this build has no DDS transport");
     }
-    if (!controller.attach) {
-      CheckCommandExists(
-          ExternalControllerCommand(controller, spec, fault_injection::MaterializeRun(spec, 0), 0, RunDir(options, 0)),
-          "--controller-cmd");
-    }
-    return jobs;
-  }
-  const int interfaces = static_cast<int>(controller.can_interfaces.size());
-  const int jobs = options.jobs == 0 ? interfaces : options.jobs;
-  if (jobs > interfaces) {
+  } else if (jobs > interfaces) {
     throw emulator::ConfigError("--jobs " + std::to_string(jobs) +
                                 " needs as many CAN interfaces, one per worker; --can gives " +
                                 std::to_string(interfaces));

@@ -61,6 +61,7 @@ ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const Pa
       return result;
     }
     if (std::chrono::duration<double>(Clock::now() - last_sample).count() > options.idle_timeout_s) {
+      result.plant_silent = true;
       result.error = "no sample from the plant on " + link.name() + " for " +
                      emulator::FormatNumber(options.idle_timeout_s) + " s";
       result.rejections = link.rejections();

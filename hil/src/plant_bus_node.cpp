@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "hehpa/hil/plant_bus_node.h"
 
+#include <algorithm>
+
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/emulator/step_clock.h"
+#include "hehpa/io_bridge/bus_schema.h"
 
 namespace hehpa::hil {
 namespace {
@@ -16,6 +19,11 @@ constexpr int kDiagnosticsEverySteps = 100;  // 10 ms at 100 us: the Diagnostics
 constexpr int kStoppedAnnouncements = 5;
 
 }  // namespace
+
+double DefaultWatchdogSeconds(std::int64_t step_ns) {
+  return 2.5 * std::max(io_bridge::BusSchema::Builtin().Message("ValveCommand").cycle_time_us * 1e-6,
+                        emulator::StepSeconds(step_ns));
+}
 
 PlantBusNode::PlantBusNode(io_bridge::PlantLink& link, const PlantBusNodeOptions& options)
     : link_(link), options_(options) {}

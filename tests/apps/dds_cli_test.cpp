@@ -12,12 +12,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "campaign_results.h"
 #include "test_support.h"
 
 namespace hehpa {
 namespace {
 
 using testing::BackgroundProcess;
+using testing::CampaignResultsByRun;
 using testing::ProcessResult;
 using testing::ReadFile;
 using testing::ReadTrace;
@@ -47,18 +49,6 @@ TEST(DdsCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
   EXPECT_EQ(summary["bus"]["dds"]["config"], "built-in loopback configuration");
 }
 
-// results.jsonl by run, without the wall time.
-std::map<std::int64_t, nlohmann::json> ResultsByRun(const std::string& dir) {
-  std::map<std::int64_t, nlohmann::json> out;
-  std::istringstream in(ReadFile(dir + "/results.jsonl"));
-  for (std::string line; std::getline(in, line);) {
-    nlohmann::json j = nlohmann::json::parse(line);
-    j.erase("wall_ms");
-    out[j["run"].get<std::int64_t>()] = j;
-  }
-  return out;
-}
-
 TEST(DdsCliTest, CampaignAgainstHehpaCtrlInADomainPerWorkerGivesTheInProcessVerdictsAndFigures) {
   TempDir dir;
   const std::string spec = testing::SourcePath("profiles/campaigns/paper-disturbance.yaml");
@@ -72,7 +62,7 @@ TEST(DdsCliTest, CampaignAgainstHehpaCtrlInADomainPerWorkerGivesTheInProcessVerd
       RunHehpaEmu({"campaign", spec, "--shard", "0/14", "--controller-cmd", controller, "--dds", "--dds-domain",
                    Domain(10), "--jobs", "2", "--worst", "0", "--no-plots", "--out", dir / "dds"});
   EXPECT_EQ(on_dds.exit_code, in_process.exit_code) << on_dds.err;
-  const auto expected = ResultsByRun(dir / "in-process"), got = ResultsByRun(dir / "dds");
+  const auto expected = CampaignResultsByRun(dir / "in-process"), got = CampaignResultsByRun(dir / "dds");
   ASSERT_EQ(expected.size(), 3u);
   ASSERT_EQ(got.size(), expected.size());
   std::set<int> domains;

@@ -12,11 +12,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "campaign_results.h"
 #include "test_support.h"
 
 namespace hehpa {
 namespace {
 
+using testing::CampaignResultsByRun;
 using ::testing::HasSubstr;
 using testing::ProcessResult;
 using testing::ReadFile;
@@ -29,18 +31,6 @@ const std::string kHehpaCtrl = std::string(HEHPA_CTRL_PATH) +
                                " --can {iface} --step-us {step_us} --params {params} --profile {profile}"
                                " --controller {controller}";
 
-// results.jsonl by run, without the wall time (the one figure that is not deterministic).
-std::map<std::int64_t, json> ResultsByRun(const std::string& dir) {
-  std::map<std::int64_t, json> out;
-  std::istringstream in(ReadFile(dir + "/results.jsonl"));
-  for (std::string line; std::getline(in, line);) {
-    json j = json::parse(line);
-    j.erase("wall_ms");
-    out[j["run"].get<std::int64_t>()] = j;
-  }
-  return out;
-}
-
 TEST(VcanCampaignTest, RunsAgainstHehpaCtrlOnTwoBusesGiveTheInProcessVerdictsAndFiguresWithBusQuantization) {
   TempDir dir;
   const std::string spec = testing::SourcePath("profiles/campaigns/paper-disturbance.yaml");
@@ -51,7 +41,7 @@ TEST(VcanCampaignTest, RunsAgainstHehpaCtrlOnTwoBusesGiveTheInProcessVerdictsAnd
   const ProcessResult on_bus = RunHehpaEmu({"campaign", spec, "--shard", "0/7", "--controller-cmd", kHehpaCtrl, "--can",
                                             "vcan0,vcan1", "--worst", "0", "--no-plots", "--out", dir / "bus"});
   EXPECT_EQ(on_bus.exit_code, in_process.exit_code) << on_bus.err;
-  const auto expected = ResultsByRun(dir / "in-process"), got = ResultsByRun(dir / "bus");
+  const auto expected = CampaignResultsByRun(dir / "in-process"), got = CampaignResultsByRun(dir / "bus");
   ASSERT_EQ(expected.size(), 6u);
   ASSERT_EQ(got.size(), expected.size());
   std::map<std::string, int> interfaces;
@@ -105,7 +95,7 @@ TEST(VcanCampaignTest, AFirmwareThatCrashesOrHangsFailsThoseRunsOnlyAndResumeRer
                                          dir / "out"};
   const ProcessResult first = RunHehpaEmu(args);
   EXPECT_EQ(first.exit_code, 6) << first.err;  // some runs did not pass
-  const auto results = ResultsByRun(dir / "out");
+  const auto results = CampaignResultsByRun(dir / "out");
   ASSERT_EQ(results.size(), 5u) << first.err;
   for (const auto& [run, line] : results) {
     const std::string verdict = line["verdict"];
@@ -129,7 +119,7 @@ TEST(VcanCampaignTest, AFirmwareThatCrashesOrHangsFailsThoseRunsOnlyAndResumeRer
     return a;
   }());
   EXPECT_EQ(resumed.exit_code, 6) << resumed.err;
-  EXPECT_EQ(ResultsByRun(dir / "out"), results);
+  EXPECT_EQ(CampaignResultsByRun(dir / "out"), results);
   EXPECT_THAT(resumed.err, HasSubstr("5 runs already done, 0 to go"));
 }
 
@@ -147,7 +137,7 @@ TEST(VcanCampaignTest, AControllerThatStaysUpServesRunAfterRunWithTheInProcessRe
   ASSERT_EQ(attached.exit_code, 0) << attached.err;
   EXPECT_EQ(served.exit_code, 0) << served.err;
   EXPECT_THAT(served.out, HasSubstr("served 5 runs"));
-  const auto expected = ResultsByRun(dir / "in-process"), got = ResultsByRun(dir / "attached");
+  const auto expected = CampaignResultsByRun(dir / "in-process"), got = CampaignResultsByRun(dir / "attached");
   ASSERT_EQ(got.size(), 5u);
   for (const auto& [run, line] : expected) {
     EXPECT_EQ(got.at(run)["verdict"], line["verdict"]) << "run " << run;
@@ -173,7 +163,7 @@ TEST(VcanCampaignTest, BusFaultAxesActOnEachRunsBus) {
   const ProcessResult r = RunHehpaEmu({"campaign", dir / "loss.yaml", "--controller-cmd", kHehpaCtrl, "--can",
                                        "vcan0,vcan1", "--worst", "0", "--no-plots", "--out", dir / "out"});
   ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 6) << r.err;
-  const auto results = ResultsByRun(dir / "out");
+  const auto results = CampaignResultsByRun(dir / "out");
   ASSERT_EQ(results.size(), 2u);
   EXPECT_EQ(results.at(0)["figures"]["safe_state_entries"], 0) << results.at(0).dump();
   EXPECT_GE(results.at(1)["figures"]["safe_state_entries"].get<int>(), 1) << results.at(1).dump();
@@ -181,7 +171,7 @@ TEST(VcanCampaignTest, BusFaultAxesActOnEachRunsBus) {
   const ProcessResult in_process =
       RunHehpaEmu({"campaign", dir / "loss.yaml", "--worst", "0", "--no-plots", "--out", dir / "in-process"});
   EXPECT_EQ(in_process.exit_code, 6);
-  EXPECT_THAT(ResultsByRun(dir / "in-process").at(0)["message"].get<std::string>(),
+  EXPECT_THAT(CampaignResultsByRun(dir / "in-process").at(0)["message"].get<std::string>(),
               HasSubstr("bus faults need a transport"));
 }
 

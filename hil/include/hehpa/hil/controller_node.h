@@ -33,6 +33,7 @@ struct ControllerNodeResult {
   std::uint64_t samples = 0;             ///< samples answered
   std::uint64_t incomplete_samples = 0;  ///< samples with a sensor message missing or rejected
   bool plant_stopped = false;            ///< ended by the plant's Status(stopped)
+  bool plant_silent = false;             ///< ended by idle_timeout_s without a sample
   std::string error;                     ///< why it ended otherwise
   io_bridge::RejectionCounts rejections;
   std::vector<double> round_trip_us;  ///< with measure_round_trip: command sent -> next sensor frame

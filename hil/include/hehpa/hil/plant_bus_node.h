@@ -27,6 +27,10 @@
 
 namespace hehpa::hil {
 
+/// The default command watchdog: 2.5 command periods. The controller answers every sample, so its
+/// command period is the I/O step, or ValveCommand's cycle time if that is longer.
+double DefaultWatchdogSeconds(std::int64_t step_ns);
+
 struct PlantBusNodeOptions {
   io_bridge::RunMode mode = io_bridge::RunMode::kLockstep;
   std::int64_t step_ns = 100'000;
