@@ -20,7 +20,7 @@ where=\$( (ip link show vcan0 >/dev/null && uname -r) 2>/dev/null )
 for kind in in-process bus; do
   args=(campaign "\$spec" --shard 0/10 --no-plots --worst 0 --out $out/\$kind)
   if [ \$kind = bus ]; then
-    args+=(--controller-cmd "$build/apps/hehpa-ctrl --can {iface} --step-us {step_us} --params {params} --profile {profile} --controller {controller}" --can vcan0,vcan1)
+    args+=(--controller-cmd "$build/apps/hehpa-ctrl --can {iface} --step-us {step_us} --params {params} --reference bus --controller {controller}" --can vcan0,vcan1)
   else
     args+=(--bus-quantization --jobs 2)
   fi

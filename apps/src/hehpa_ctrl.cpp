@@ -27,6 +27,7 @@ int RunHehpaCtrl(int argc, char** argv) {
   cli::DdsCliOptions dds_options;
   std::string controller = "ftsmc";
   std::string profile_name = "sine";
+  std::string reference = "profile";
   double timeout_s = 30;
   bool round_trip = false;
   bool serve = false;
@@ -35,7 +36,12 @@ int RunHehpaCtrl(int argc, char** argv) {
   can_options.AddTo(app, /*required=*/false);
   dds_options.AddTo(app);
   app.add_option("--controller", controller, "ftsmc or smc")->check(CLI::IsMember({"ftsmc", "smc"}));
-  app.add_option("--profile", profile_name, "sine, pulse, or a CSV file with columns t[s],a_T[m/s^2] (as the plant's)");
+  CLI::Option* profile_option = app.add_option(
+      "--profile", profile_name, "sine, pulse, or a CSV file with columns t[s],a_T[m/s^2] (as the plant's)");
+  app.add_option("--reference", reference,
+                 "profile: track --profile; bus: track the Reference messages the plant sends (no --profile)")
+      ->check(CLI::IsMember({"profile", "bus"}))
+      ->excludes(profile_option);
   app.add_option("--timeout", timeout_s, "give up after this many seconds without a sample from the plant")
       ->check(CLI::PositiveNumber);
   app.add_flag("--round-trip", round_trip,
@@ -51,8 +57,8 @@ int RunHehpaCtrl(int argc, char** argv) {
 
   try {
     const hil::ParameterSet set = parameters.Load();
-    const std::unique_ptr<profiles::AccelerationProfile> profile =
-        profiles::MakeAccelerationProfile(profile_name, set.scenario);
+    std::unique_ptr<profiles::AccelerationProfile> profile;
+    if (reference == "profile") profile = profiles::MakeAccelerationProfile(profile_name, set.scenario);
     if (can_options.interface.empty() == !dds_options.enabled) {
       throw emulator::ConfigError("give one transport for the controller: --can IFACE or --dds");
     }
@@ -94,16 +100,23 @@ int RunHehpaCtrl(int argc, char** argv) {
     options.step_ns = parameters.step_ns();
     options.idle_timeout_s = timeout_s;
     options.measure_round_trip = round_trip;
-    hil::ControllerNodeResult result = hil::RunControllerNode(*link, set, *profile, options);
+    options.reference = reference == "bus" ? hil::ReferenceSource::kBus : hil::ReferenceSource::kProfile;
+    const auto answered = [&options](const hil::ControllerNodeResult& r) {
+      std::string text = std::to_string(r.samples) + " samples answered, " + std::to_string(r.incomplete_samples) +
+                         " incomplete";
+      if (options.reference == hil::ReferenceSource::kBus)
+        text += ", " + std::to_string(r.samples_without_reference) + " without their reference";
+      return text;
+    };
+    hil::ControllerNodeResult result = hil::RunControllerNode(*link, set, profile.get(), options);
     // Serving: every run the plant ends is followed by the next, from a fresh controller state (the
     // link stays, and forgets the last run's sequence counters: the next plant starts its own at 0),
     // until the plant is silent for --timeout; then it exits 0.
     options.ignore_stops_before_start = true;  // the last run's repeated Status(stopped)
     for (int runs = 1; serve && result.plant_stopped; ++runs) {
-      std::cout << "hehpa-ctrl: run " << runs << ": " << result.samples << " samples answered, "
-                << result.incomplete_samples << " incomplete" << std::endl;
+      std::cout << "hehpa-ctrl: run " << runs << ": " << answered(result) << std::endl;
       link->ResetForNextRun();
-      result = hil::RunControllerNode(*link, set, *profile, options);
+      result = hil::RunControllerNode(*link, set, profile.get(), options);
       if (result.plant_silent && result.samples == 0) {
         std::cout << "hehpa-ctrl: served " << runs << " runs; no plant for " << emulator::FormatNumber(timeout_s)
                   << " s" << std::endl;
@@ -118,8 +131,7 @@ int RunHehpaCtrl(int argc, char** argv) {
                        .dump()
                 << "\n";
     }
-    std::cout << "hehpa-ctrl: " << result.samples << " samples answered, " << result.incomplete_samples
-              << " incomplete; rejected:";
+    std::cout << "hehpa-ctrl: " << answered(result) << "; rejected:";
     for (int r = 0; r < io_bridge::kRejectReasonCount; ++r) {
       std::cout << ' ' << io_bridge::ToString(static_cast<io_bridge::RejectReason>(r)) << '='
                 << result.rejections.by_reason[static_cast<std::size_t>(r)];

@@ -110,10 +110,10 @@ int RunCommand::RunBus() {
       profiles::MakeAccelerationProfile(run_.profile, set.scenario);
   const std::optional<fault_injection::FaultScenario> scenario = run_.LoadFaultScenario();
   WarnAboutBusLoad();
-  hil::PlantBusNodeOptions node_options;
-  node_options.mode = mode_ == "realtime" ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep;
-  node_options.step_ns = run_.parameters.step_ns();
-  node_options.watchdog_s = watchdog_ms_ > 0 ? watchdog_ms_ * 1e-3 : hil::DefaultWatchdogSeconds(node_options.step_ns);
+  hil::PlantBusNodeOptions node_options = hil::PlantBusNodeOptionsFor(
+      set, mode_ == "realtime" ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep,
+      run_.parameters.step_ns());
+  if (watchdog_ms_ > 0) node_options.watchdog_s = watchdog_ms_ * 1e-3;
   node_options.start_timeout_s = start_timeout_s_;
   node_options.lockstep_timeout_s = lockstep_timeout_s_;
 

@@ -314,10 +314,8 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
     if (error) throw emulator::SetupError("campaign: run folder '" + run_dir + "': " + error.message());
     hil::WriteJsonFile(fs::path(run_dir) / "params.json", hil::ParameterSetToJson(set));
     config.realtime = external->realtime;
-    hil::PlantBusNodeOptions node_options;
-    node_options.mode = external->realtime ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep;
-    node_options.step_ns = config.step_ns;
-    node_options.watchdog_s = hil::DefaultWatchdogSeconds(config.step_ns);
+    hil::PlantBusNodeOptions node_options = hil::PlantBusNodeOptionsFor(
+        set, external->realtime ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep, config.step_ns);
     // The worker's bus. A scenario's bus faults act on CAN frames, or on DDS samples.
     std::unique_ptr<io_bridge::CanController> can;
     std::unique_ptr<io_bridge::PlantLink> link;

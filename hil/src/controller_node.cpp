@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
@@ -16,13 +17,16 @@ using Clock = std::chrono::steady_clock;
 }  // namespace
 
 ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const ParameterSet& parameters,
-                                       const profiles::AccelerationProfile& profile,
+                                       const profiles::AccelerationProfile* profile,
                                        const ControllerNodeOptions& options) {
+  const bool bus_reference = options.reference == ReferenceSource::kBus;
+  if (!bus_reference && profile == nullptr) throw emulator::ConfigError("controller node: no reference profile");
   const std::int64_t steps_per_sample =
       emulator::StepsPerPeriod(parameters.controller.T_s, options.step_ns, "controller.T_s");
   controller_ref::ReferenceController controller(options.kind, parameters.controller, parameters.plant);
   ControllerNodeResult result;
   emulator::ValveInputs command;
+  std::optional<emulator::ReferenceSample> bus_target;  // the plant's newest reference
   auto last_sample = Clock::now();
   bool in_run = false;
   while (true) {
@@ -44,8 +48,14 @@ ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const Pa
       }
       const std::int64_t k = sample.status.step;
       if (!sample.complete) ++result.incomplete_samples;
+      if (sample.reference) bus_target = sample.reference;
       if (k % steps_per_sample == 0) {
-        command = controller.Step(sample.measurement, profile.At(emulator::TimeOfStep(k, options.step_ns))).command;
+        if (!bus_reference) {
+          command = controller.Step(sample.measurement, profile->At(emulator::TimeOfStep(k, options.step_ns))).command;
+        } else {
+          if (!sample.reference) ++result.samples_without_reference;
+          if (bus_target) command = controller.Step(sample.measurement, *bus_target).command;
+        }
       }
       for (const auto& [step, fault_command] : options.fault_commands) {
         if (step == k) link.SendFaultCommand(fault_command);

@@ -25,6 +25,16 @@ double DefaultWatchdogSeconds(std::int64_t step_ns) {
                         emulator::StepSeconds(step_ns));
 }
 
+PlantBusNodeOptions PlantBusNodeOptionsFor(const ParameterSet& parameters, io_bridge::RunMode mode,
+                                           std::int64_t step_ns) {
+  PlantBusNodeOptions options;
+  options.mode = mode;
+  options.step_ns = step_ns;
+  options.watchdog_s = DefaultWatchdogSeconds(step_ns);
+  options.reference_period_steps = emulator::StepsPerPeriod(parameters.controller.T_s, step_ns, "controller.T_s");
+  return options;
+}
+
 PlantBusNode::PlantBusNode(io_bridge::PlantLink& link, const PlantBusNodeOptions& options)
     : link_(link), options_(options) {}
 
@@ -98,9 +108,15 @@ void PlantBusNode::Handle(const io_bridge::PlantInbox& received, std::int64_t k,
 }
 
 void PlantBusNode::Publish(const StepInput& step) {
+  const bool control_sample =
+      options_.reference_period_steps > 0 && step.k % options_.reference_period_steps == 0;
+  const bool reference_sent =
+      control_sample && step.reference != nullptr &&
+      link_.SendReference(static_cast<std::uint32_t>(step.k), *step.reference);
   // A sensor dropout: no frame (CAN) or sample (DDS) carrying a dropped channel goes out.
   link_.SendMeasurement(static_cast<std::uint32_t>(step.k), *step.measurement, step.dropped);
   io_bridge::PlantStatus status;
+  status.reference_sent = reference_sent;
   status.step = static_cast<std::uint32_t>(step.k);
   status.mode = options_.mode;
   status.state = safe_ ? io_bridge::PlantRunState::kSafe : io_bridge::PlantRunState::kRunning;

@@ -40,6 +40,11 @@ StepOutput QuantizingSource::Step(const StepInput& step, RunContext& context) {
   const emulator::PlantMeasurement quantized = quantizer_.Measurement(*step.measurement);
   StepInput seen = step;
   seen.measurement = &quantized;
+  emulator::ReferenceSample reference;
+  if (step.reference != nullptr) {
+    reference = quantizer_.Reference(*step.reference);
+    seen.reference = &reference;
+  }
   StepOutput out = inner_.Step(seen, context);
   out.valves = quantizer_.Command(out.valves);
   return out;

@@ -8,6 +8,7 @@
 #include <deque>
 #include <map>
 #include <mutex>
+#include <tuple>
 
 #include "hehpa.h"  // idlc's C types for io_bridge/hehpa.idl
 #include "hehpa/emulator/step_clock.h"
@@ -213,9 +214,10 @@ class DdsEntities {
   }
 
   dds_entity_t participant = 0, waitset = 0;
-  dds_entity_t sensors_topic = 0, status_topic = 0, diagnostics_topic = 0, command_topic = 0, tick_topic = 0,
-               control_topic = 0, fault_command_topic = 0;
-  dds_entity_t sensors = 0, status = 0, diagnostics = 0, command = 0, tick = 0, control = 0, fault_command = 0;
+  dds_entity_t sensors_topic = 0, reference_topic = 0, status_topic = 0, diagnostics_topic = 0, command_topic = 0,
+               tick_topic = 0, control_topic = 0, fault_command_topic = 0;
+  dds_entity_t sensors = 0, reference = 0, status = 0, diagnostics = 0, command = 0, tick = 0, control = 0,
+               fault_command = 0;
   std::uint64_t written = 0, write_failures = 0;
 
  private:
@@ -228,6 +230,7 @@ namespace {
 
 void CreateTopics(DdsEntities& dds) {
   dds.sensors_topic = dds.Topic(hehpa_msg_dds__Sensors__desc, "Sensors_");
+  dds.reference_topic = dds.Topic(hehpa_msg_dds__Reference__desc, "Reference_");
   dds.status_topic = dds.Topic(hehpa_msg_dds__Status__desc, "Status_");
   dds.diagnostics_topic = dds.Topic(hehpa_msg_dds__Diagnostics__desc, "Diagnostics_");
   dds.command_topic = dds.Topic(hehpa_msg_dds__ValveCommand__desc, "ValveCommand_");
@@ -283,6 +286,33 @@ const std::vector<SensorField>& SensorFields() {
   return fields;
 }
 
+// The fields of Reference_ with the schema signals that give their ranges.
+struct ReferenceField {
+  double hehpa_msg_dds__Reference_::*sample;
+  double emulator::ReferenceSample::*reference;
+  const SignalSpec* signal;
+};
+
+const std::vector<ReferenceField>& ReferenceFields() {
+  static const std::vector<ReferenceField> fields = [] {
+    using S = hehpa_msg_dds__Reference_;
+    using R = emulator::ReferenceSample;
+    const std::tuple<const char*, double S::*, double R::*> members[] = {
+        {"a_T", &S::a_T, &R::a_T}, {"v_T", &S::v_T, &R::v_T}, {"x_T", &S::x_T, &R::x_T}};
+    std::vector<ReferenceField> out;
+    for (const auto& [name, sample, reference] : members) {
+      const SignalSpec* signal = nullptr;
+      for (const MessageSpec& m : BusSchema::Builtin().messages()) {
+        if (m.name.rfind("Reference", 0) == 0 && m.SignalIndex(name) >= 0) signal = &m.Signal(name);
+      }
+      if (signal == nullptr) throw emulator::ConfigError(std::string("bus schema: no reference signal ") + name);
+      out.push_back({sample, reference, signal});
+    }
+    return out;
+  }();
+  return fields;
+}
+
 }  // namespace
 
 // ----- the plant's end -----
@@ -296,6 +326,7 @@ DdsPlantLink::DdsPlantLink(const DdsOptions& options, RunMode mode, double comma
   const bool lockstep = mode == RunMode::kLockstep;
   const std::int32_t depth = lockstep ? kLockstepDepth : 1;
   d.sensors = d.Writer(d.sensors_topic, Qos(lockstep, depth), "Sensors_");
+  d.reference = d.Writer(d.reference_topic, Qos(lockstep, depth), "Reference_");
   d.status = d.Writer(d.status_topic, Qos(true, depth).Lease(options.lease_s / 2), "Status_");
   d.diagnostics = d.Writer(d.diagnostics_topic, Qos(true, 1), "Diagnostics_");
   Qos command_qos(true, 1);
@@ -319,6 +350,7 @@ std::string DdsPlantLink::name() const { return "dds:" + std::to_string(options_
 // an unknown mode, a NaN command.
 namespace {
 void Corrupt(hehpa_msg_dds__Sensors_& s) { s.x_P = std::nan(""); }
+void Corrupt(hehpa_msg_dds__Reference_& s) { s.a_T = std::nan(""); }
 void Corrupt(hehpa_msg_dds__Status_& s) { s.mode = 0xFF; }
 void Corrupt(hehpa_msg_dds__Diagnostics_& s) { s.counter = s.counter - 1; }
 void Corrupt(hehpa_msg_dds__ValveCommand_& s) { s.u_s = std::nan(""); }
@@ -359,6 +391,22 @@ void DdsPlantLink::SendMeasurement(std::uint32_t step, const emulator::PlantMeas
   Emit(MessageClass::kSensors, dds_->sensors, s);
 }
 
+bool DdsPlantLink::SendReference(std::uint32_t step, const emulator::ReferenceSample& r) {
+  const emulator::ReferenceSample q = quantizer_.Reference(r);
+  hehpa_msg_dds__Reference_ s{};
+  s.step = step;
+  for (const ReferenceField& f : ReferenceFields()) {
+    if (!std::isfinite(q.*f.reference)) {
+      ++counts_.unsent_not_finite;
+      return false;
+    }
+    s.*f.sample = q.*f.reference;
+  }
+  s.counter = reference_counter_++;
+  Emit(MessageClass::kOther, dds_->reference, s);
+  return true;
+}
+
 void DdsPlantLink::SendStatus(const PlantStatus& status) {
   hehpa_msg_dds__Status_ s{};
   s.counter = status_counter_++;
@@ -368,6 +416,7 @@ void DdsPlantLink::SendStatus(const PlantStatus& status) {
   s.watchdog_tripped = status.watchdog_tripped;
   s.overrun = status.overrun;
   s.fault_active = status.fault_active;
+  s.reference_sent = status.reference_sent;
   Emit(MessageClass::kStatus, dds_->status, s);
 }
 
@@ -556,6 +605,8 @@ void DdsControllerLink::CreateModeEntities(RunMode mode) {
   mode_ = mode;
   const bool lockstep = mode == RunMode::kLockstep;
   d.sensors = d.Reader(d.sensors_topic, Qos(lockstep, lockstep ? kLockstepDepth : 1), kDataAvailable, "Sensors_");
+  d.reference =
+      d.Reader(d.reference_topic, Qos(lockstep, lockstep ? kLockstepDepth : 1), kDataAvailable, "Reference_");
   Qos command_qos(true, 1);
   command_qos.Lease(options_.lease_s / 2);
   if (mode == RunMode::kRealtime) command_qos.Deadline(emulator::StepSeconds(step_ns_));
@@ -566,7 +617,7 @@ bool DdsControllerLink::Ready() {
   const DdsEntities& d = *dds_;
   return mode_ && DdsEntities::Matched(d.command, true) && DdsEntities::Matched(d.control, true) &&
          DdsEntities::Matched(d.tick, true) && DdsEntities::Matched(d.sensors, false) &&
-         DdsEntities::Matched(d.status, false);
+         DdsEntities::Matched(d.reference, false) && DdsEntities::Matched(d.status, false);
 }
 
 void DdsControllerLink::SendCommand(const emulator::ValveInputs& u) {
@@ -624,6 +675,7 @@ void DdsControllerLink::Take() {
     status.watchdog_tripped = s.watchdog_tripped;
     status.overrun = s.overrun;
     status.fault_active = s.fault_active;
+    status.reference_sent = s.reference_sent;
     if (!mode_) CreateModeEntities(status.mode);
     const bool running = status.state == PlantRunState::kRunning || status.state == PlantRunState::kSafe;
     if (running && status.mode == RunMode::kRealtime) {
@@ -648,6 +700,18 @@ void DdsControllerLink::Take() {
       last_reading_ = y;
       while (readings_.size() > static_cast<std::size_t>(kLockstepDepth)) readings_.erase(readings_.begin());
       round_trip_.Arrived();
+    });
+    d.TakeAll<hehpa_msg_dds__Reference_>(d.reference, [&](const hehpa_msg_dds__Reference_& s) {
+      if (!CounterAccepted(last_reference_counter_, s.counter, skipped_counters_)) {
+        return Reject(rejections_, RejectReason::kBadCounter);
+      }
+      emulator::ReferenceSample r;
+      for (const ReferenceField& f : ReferenceFields()) {
+        if (!InRange(*f.signal, s.*f.sample)) return Reject(rejections_, RejectReason::kOutOfRange);
+        r.*f.reference = s.*f.sample;
+      }
+      references_[s.step] = r;
+      while (references_.size() > static_cast<std::size_t>(kLockstepDepth)) references_.erase(references_.begin());
     });
   }
   dds_liveliness_changed_status_t liveliness;
@@ -679,7 +743,10 @@ void DdsControllerLink::Emit(std::vector<ControllerSample>& out) {
       out.push_back(sample);
       continue;
     }
-    const bool paired = reading != readings_.end();
+    const auto reference = references_.find(p.status.step);
+    if (p.status.reference_sent && reference != references_.end()) sample.reference = reference->second;
+    const bool paired =
+        reading != readings_.end() && (!p.status.reference_sent || reference != references_.end());
     const int hold_ms = p.status.mode == RunMode::kLockstep ? kLockstepStatusHoldMs : kStatusHoldMs;
     const bool given_up = (!readings_.empty() && readings_.rbegin()->first > p.status.step) ||
                           done + 1 < pending_.size() || now - p.since >= std::chrono::milliseconds(hold_ms);

@@ -43,6 +43,29 @@ Field FieldOf(const SignalSpec& s) {
   return f;
 }
 
+// Messages that DDS carries as one sample of a sample's data (several CAN frames, one struct with the
+// step, since DDS keeps no order between topics).
+struct Group {
+  const char* prefix;
+  const char* struct_name;
+  const char* comment;
+  const char* step_comment;
+};
+constexpr Group kGroups[] = {
+    {"Sensors", "Sensors_", "the sensor readings of one sample", "the sample the readings belong to (Status_.step)"},
+    {"Reference", "Reference_",
+     "the reference of the coming control sample from the run's profile, sent every control period before its "
+     "sensors",
+     "the sample it is the reference of (Status_.step, whose reference_sent is set)"},
+};
+
+const Group* GroupOf(const MessageSpec& m) {
+  for (const Group& g : kGroups) {
+    if (m.name.rfind(g.prefix, 0) == 0) return &g;
+  }
+  return nullptr;
+}
+
 // The messages grouped by struct, in schema order, with the fields every struct carries.
 std::vector<Struct> Structs(const BusSchema& schema) {
   std::vector<Struct> out;
@@ -53,12 +76,11 @@ std::vector<Struct> Structs(const BusSchema& schema) {
     if (it == out.end()) {
       Struct s;
       s.name = name;
-      s.comment = name == "Sensors_" ? "the sensor readings of one sample" : m.comment;
+      const Group* group = GroupOf(m);
+      s.comment = group != nullptr ? group->comment : m.comment;
       s.fields.push_back({"unsigned long", "uint32", "counter",
                           "sequence number of the sample, +1 each (a repeated one is rejected)"});
-      if (name == "Sensors_") {
-        s.fields.push_back({"unsigned long", "uint32", "step", "the sample the readings belong to (Status_.step)"});
-      }
+      if (group != nullptr) s.fields.push_back({"unsigned long", "uint32", "step", group->step_comment});
       out.push_back(std::move(s));
       it = out.end() - 1;
     }
@@ -72,7 +94,8 @@ std::vector<Struct> Structs(const BusSchema& schema) {
 }  // namespace
 
 std::string IdlStructName(const MessageSpec& message) {
-  return message.name.rfind("Sensors", 0) == 0 ? "Sensors_" : message.name + "_";
+  const Group* group = GroupOf(message);
+  return group != nullptr ? group->struct_name : message.name + "_";
 }
 
 bool IsPhysicalSignal(const SignalSpec& s) { return s.factor != 1 || s.offset != 0 || !s.unit.empty(); }

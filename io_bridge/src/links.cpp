@@ -46,7 +46,7 @@ std::vector<ControllerSample> CanControllerLink::Poll(std::chrono::microseconds 
   can_.Poll(timeout);
   std::vector<ControllerSample> out;
   for (const ControllerBusEndpoint::Sample& s : endpoint_.TakeSamples())
-    out.push_back({s.status, s.measurement, s.complete});
+    out.push_back({s.status, s.measurement, s.reference, s.complete});
   return out;
 }
 

@@ -6,7 +6,6 @@
 namespace hehpa::io_bridge {
 namespace {
 
-using emulator::kSensorChannels;
 constexpr std::pair<const char*, double emulator::ValveInputs::*> kCommandSignals[] = {
     {"u_s", &emulator::ValveInputs::u_s},
     {"u_PC", &emulator::ValveInputs::u_PC},
@@ -14,37 +13,65 @@ constexpr std::pair<const char*, double emulator::ValveInputs::*> kCommandSignal
 
 bool IsE2e(const SignalSpec& s) { return s.name == "E2E_CRC" || s.name == "E2E_Counter"; }
 
-// The plant's sensor messages and, for each, which signal index carries which field. Throws
-// ConfigError unless every field is carried exactly once and every sensor signal is a field.
-std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double emulator::PlantMeasurement::*>>>>
-SensorLayout(const BusSchema& schema) {
-  std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double emulator::PlantMeasurement::*>>>> layout;
-  std::vector<int> carried(emulator::kSensorChannels.size(), 0);
+constexpr std::pair<const char*, double emulator::ReferenceSample::*> kReferenceSignals[] = {
+    {"a_T", &emulator::ReferenceSample::a_T},
+    {"v_T", &emulator::ReferenceSample::v_T},
+    {"x_T", &emulator::ReferenceSample::x_T},
+};
+
+template <class T>
+using MessageLayout = std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double T::*>>>>;
+
+// The plant's messages whose name starts with `prefix` and, for each, which signal index carries which
+// field of T. Throws ConfigError unless every field is carried exactly once and every signal but the
+// E2E header is a field.
+template <class T, class Fields>
+MessageLayout<T> Layout(const BusSchema& schema, const std::string& prefix, const Fields& table) {
+  MessageLayout<T> layout;
+  std::vector<int> carried(std::size(table), 0);
   for (const MessageSpec& m : schema.messages()) {
-    if (m.sender != kPlantNode || m.name.rfind("Sensors", 0) != 0) continue;
-    std::vector<std::pair<int, double emulator::PlantMeasurement::*>> fields;
+    if (m.sender != kPlantNode || m.name.rfind(prefix, 0) != 0) continue;
+    std::vector<std::pair<int, double T::*>> fields;
     for (std::size_t i = 0; i < m.signals.size(); ++i) {
       if (IsE2e(m.signals[i])) continue;
       bool found = false;
-      for (std::size_t f = 0; f < emulator::kSensorChannels.size(); ++f) {
-        if (m.signals[i].name == emulator::kSensorChannels[f].name) {
-          fields.emplace_back(static_cast<int>(i), emulator::kSensorChannels[f].field);
+      std::size_t f = 0;
+      for (const auto& entry : table) {
+        if (m.signals[i].name == entry.first) {
+          fields.emplace_back(static_cast<int>(i), entry.second);
           ++carried[f];
           found = true;
         }
+        ++f;
       }
-      if (!found)
-        throw emulator::ConfigError("bus schema: " + m.name + "." + m.signals[i].name + " is no sensor signal");
+      if (!found) {
+        throw emulator::ConfigError("bus schema: " + m.name + "." + m.signals[i].name + " is no " + prefix +
+                                    " signal");
+      }
     }
     layout.emplace_back(&m, std::move(fields));
   }
-  for (std::size_t f = 0; f < carried.size(); ++f) {
+  std::size_t f = 0;
+  for (const auto& entry : table) {
     if (carried[f] != 1) {
-      throw emulator::ConfigError(std::string("bus schema: sensor ") + emulator::kSensorChannels[f].name +
-                                  " is carried " + std::to_string(carried[f]) + " times (must be once)");
+      throw emulator::ConfigError("bus schema: " + prefix + " signal " + entry.first + " is carried " +
+                                  std::to_string(carried[f]) + " times (must be once)");
     }
+    ++f;
   }
   return layout;
+}
+
+MessageLayout<emulator::PlantMeasurement> SensorLayout(const BusSchema& schema) {
+  std::vector<std::pair<std::string, double emulator::PlantMeasurement::*>> table;
+  for (const emulator::SensorChannel& c : emulator::kSensorChannels) table.emplace_back(c.name, c.field);
+  return Layout<emulator::PlantMeasurement>(schema, "Sensors", table);
+}
+
+MessageLayout<emulator::ReferenceSample> ReferenceLayout(const BusSchema& schema) {
+  std::vector<std::pair<std::string, double emulator::ReferenceSample::*>> table(std::begin(kReferenceSignals),
+                                                                                   std::end(kReferenceSignals));
+  return Layout<emulator::ReferenceSample>(schema, "Reference", table);
 }
 
 template <class T>
@@ -63,8 +90,18 @@ BusQuantizer::BusQuantizer(const BusSchema& schema) {
     for (const auto& [index, field] : fields)
       sensors_.emplace_back(&message->signals[static_cast<std::size_t>(index)], field);
   }
+  for (const auto& [message, fields] : ReferenceLayout(schema)) {
+    for (const auto& [index, field] : fields)
+      reference_.emplace_back(&message->signals[static_cast<std::size_t>(index)], field);
+  }
   const MessageSpec& command = schema.Message("ValveCommand");
   for (const auto& [name, field] : kCommandSignals) commands_.emplace_back(&command.Signal(name), field);
+}
+
+emulator::ReferenceSample BusQuantizer::Reference(const emulator::ReferenceSample& r) const {
+  emulator::ReferenceSample q = r;
+  for (const auto& [signal, field] : reference_) q.*field = Quantize(*signal, r.*field);
+  return q;
 }
 
 emulator::PlantMeasurement BusQuantizer::Measurement(const emulator::PlantMeasurement& y) const {
@@ -97,6 +134,7 @@ PlantBusEndpoint::PlantBusEndpoint(CanController& can, const BusSchema& schema)
     }
     sensors_.push_back({MessageSender(*message), std::move(fields), channels});
   }
+  for (auto& [message, fields] : ReferenceLayout(schema)) references_.push_back({MessageSender(*message), std::move(fields)});
   can_.AddFrameHandler([this](const CanFrame& frame) { OnFrame(frame); });
 }
 
@@ -123,6 +161,22 @@ void PlantBusEndpoint::SendMeasurement(const emulator::PlantMeasurement& y, emul
   }
 }
 
+bool PlantBusEndpoint::SendReference(const emulator::ReferenceSample& r) {
+  std::vector<CanFrame> frames;
+  for (ReferenceMessage& m : references_) {
+    CanFrame frame = m.sender.Begin();
+    for (const auto& [index, field] : m.fields) {
+      if (m.sender.Set(frame, index, r.*field) == EncodeStatus::kNotFinite) {
+        unsent_ += references_.size();  // a NaN target: none of the reference goes out, never half of it
+        return false;
+      }
+    }
+    frames.push_back(frame);
+  }
+  for (std::size_t i = 0; i < frames.size(); ++i) Send(references_[i].sender, frames[i]);
+  return true;
+}
+
 void PlantBusEndpoint::SendStatus(const PlantStatus& s) {
   CanFrame frame = status_.Begin();
   SetStatusField(status_, frame, "step", s.step);
@@ -131,6 +185,7 @@ void PlantBusEndpoint::SendStatus(const PlantStatus& s) {
   SetStatusField(status_, frame, "watchdog_tripped", s.watchdog_tripped);
   SetStatusField(status_, frame, "overrun", s.overrun);
   SetStatusField(status_, frame, "fault_active", s.fault_active);
+  SetStatusField(status_, frame, "reference_sent", s.reference_sent);
   Send(status_, frame);
 }
 
@@ -180,6 +235,7 @@ ControllerBusEndpoint::ControllerBusEndpoint(CanController& can, const BusSchema
       fault_command_(schema.Message("FaultCommand")) {
   validator_.AcceptOnlyFrom(kPlantNode);
   for (auto& [message, fields] : SensorLayout(schema)) sensors_.push_back({message, std::move(fields)});
+  for (auto& [message, fields] : ReferenceLayout(schema)) references_.push_back({message, std::move(fields)});
   can_.AddFrameHandler([this](const CanFrame& frame) { OnFrame(frame); });
 }
 
@@ -231,11 +287,24 @@ void ControllerBusEndpoint::OnFrame(const CanFrame& frame) {
     sample.status.watchdog_tripped = Value(status_, frame, "watchdog_tripped") != 0;
     sample.status.overrun = Value(status_, frame, "overrun") != 0;
     sample.status.fault_active = Value(status_, frame, "fault_active") != 0;
+    sample.status.reference_sent = Value(status_, frame, "reference_sent") != 0;
     sample.measurement = current_;
-    sample.complete = received_mask_ == (1U << sensors_.size()) - 1;
+    const bool reference_complete = reference_mask_ == (1U << references_.size()) - 1;
+    if (sample.status.reference_sent && reference_complete) sample.reference = current_reference_;
+    sample.complete =
+        received_mask_ == (1U << sensors_.size()) - 1 && (!sample.status.reference_sent || reference_complete);
     received_mask_ = 0;
+    reference_mask_ = 0;
     samples_.push_back(sample);
     return;
+  }
+  for (std::size_t m = 0; m < references_.size(); ++m) {
+    if (r.message != references_[m].spec) continue;
+    for (const auto& [index, field] : references_[m].fields) {
+      current_reference_.*field =
+          DecodeSignal(references_[m].spec->signals[static_cast<std::size_t>(index)], frame.data.data());
+    }
+    reference_mask_ |= 1U << m;
   }
   for (std::size_t m = 0; m < sensors_.size(); ++m) {
     if (r.message != sensors_[m].spec) continue;
@@ -250,7 +319,9 @@ void ControllerBusEndpoint::OnFrame(const CanFrame& frame) {
 void ControllerBusEndpoint::ResetForNextRun() {
   validator_.ResetSequences();
   received_mask_ = 0;
+  reference_mask_ = 0;
   current_ = {};
+  current_reference_ = {};
   samples_.clear();
 }
 

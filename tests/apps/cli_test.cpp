@@ -205,10 +205,11 @@ TEST(CliTest, BusLoadCountsWorstCaseFrames) {
   const ProcessResult r = RunHehpaEmu({"bus-load", "--bitrate", "1000000", "--data-bitrate", "5000000", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto load = nlohmann::json::parse(r.out);
-  // An 8-byte classic frame is at most 135 bits: 111 + 24 stuff bits. Eight messages every 100 us and
-  // Diagnostics every 10 ms on 1 Mbit/s: 8 * 1.35 + 0.0135 = 10.81 of the bus.
+  // An 8-byte classic frame is at most 135 bits: 111 + 24 stuff bits. Ten messages every 100 us (the
+  // reference's two among them) and Diagnostics every 10 ms on 1 Mbit/s: 10 * 1.35 + 0.0135 = 13.51
+  // of the bus.
   for (const auto& m : load["messages"]) EXPECT_EQ(m["classic_bits"], 135);
-  EXPECT_NEAR(load["classic_load"].get<double>(), 8 * 1.35 + 0.0135, 1e-9);
+  EXPECT_NEAR(load["classic_load"].get<double>(), 10 * 1.35 + 0.0135, 1e-9);
   EXPECT_LT(load["fd_load"].get<double>(), load["classic_load"].get<double>());
 }
 

@@ -35,11 +35,12 @@ TEST(DdsCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
   BackgroundProcess plant(HEHPA_EMU_PATH, {"run", "--dds", "--dds-domain", Domain(0), "--mode", "lockstep",
                                            "--duration", "0.03", "--out", dir / "dds"});
-  BackgroundProcess controller(HEHPA_CTRL_PATH, {"--dds", "--dds-domain", Domain(0), "--controller", "ftsmc"});
+  BackgroundProcess controller(HEHPA_CTRL_PATH,
+                               {"--dds", "--dds-domain", Domain(0), "--controller", "ftsmc", "--reference", "bus"});
   const ProcessResult p = plant.Wait(), c = controller.Wait();
   ASSERT_EQ(p.exit_code, 0) << p.err;
   ASSERT_EQ(c.exit_code, 0) << c.err;
-  EXPECT_NE(c.out.find("301 samples answered, 0 incomplete"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find("301 samples answered, 0 incomplete, 0 without their reference"), std::string::npos) << c.out;
   // DDS carries doubles holding the CAN signals' quantized values: the same run as over CAN.
   EXPECT_TRUE(testing::SameCommonColumns(dir / "sim/trace.csv", dir / "dds/trace.csv", 301, 20));
   const auto summary = nlohmann::json::parse(ReadFile(dir / "dds/summary.json"));
@@ -57,7 +58,7 @@ TEST(DdsCliTest, CampaignAgainstHehpaCtrlInADomainPerWorkerGivesTheInProcessVerd
   ASSERT_TRUE(in_process.exit_code == 0 || in_process.exit_code == 6) << in_process.err;
   const std::string controller = std::string(HEHPA_CTRL_PATH) +
                                  " --dds --dds-domain {dds_domain} --step-us {step_us} --params {params}"
-                                 " --profile {profile} --controller {controller}";
+                                 " --reference bus --controller {controller}";
   const ProcessResult on_dds =
       RunHehpaEmu({"campaign", spec, "--shard", "0/14", "--controller-cmd", controller, "--dds", "--dds-domain",
                    Domain(10), "--jobs", "2", "--worst", "0", "--no-plots", "--out", dir / "dds"});

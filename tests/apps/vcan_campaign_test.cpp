@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -26,9 +27,9 @@ using testing::RunHehpaEmu;
 using testing::TempDir;
 using json = nlohmann::json;
 
-// The reference controller as a user's CI would start it for each run.
+// The reference controller as a user's CI would start it for each run, tracking the plant's Reference.
 const std::string kHehpaCtrl = std::string(HEHPA_CTRL_PATH) +
-                               " --can {iface} --step-us {step_us} --params {params} --profile {profile}"
+                               " --can {iface} --step-us {step_us} --params {params} --reference bus"
                                " --controller {controller}";
 
 TEST(VcanCampaignTest, RunsAgainstHehpaCtrlOnTwoBusesGiveTheInProcessVerdictsAndFiguresWithBusQuantization) {
@@ -123,22 +124,42 @@ TEST(VcanCampaignTest, AFirmwareThatCrashesOrHangsFailsThoseRunsOnlyAndResumeRer
   EXPECT_THAT(resumed.err, HasSubstr("5 runs already done, 0 to go"));
 }
 
-TEST(VcanCampaignTest, AControllerThatStaysUpServesRunAfterRunWithTheInProcessResults) {
+// Six runs over two profiles: a box that cannot be told its profile tracks the plant's Reference.
+constexpr const char* kTwoProfileSpec = R"(
+name: two-profiles
+faults:
+  - {kind: disturbance, shape: trapezoid, start: 30 ms, duration: 20 ms, rise: 4 ms, amplitude: 100 N}
+vary:
+  mode: grid
+  axes:
+    - {path: "faults[0].amplitude", values: [100 N, 200 N, 300 N]}
+    - {path: profile, values: [sine, pulse]}
+acceptance:
+  a_error_max: 5 m/s^2
+)";
+
+TEST(VcanCampaignTest, AControllerThatStaysUpServesRunAfterRunOverTwoProfilesWithTheInProcessResults) {
   TempDir dir;
-  testing::WriteFile(dir / "five.yaml", kFiveRunSpec);
+  testing::WriteFile(dir / "six.yaml", kTwoProfileSpec);
   const ProcessResult in_process = RunHehpaEmu(
-      {"campaign", dir / "five.yaml", "--bus-quantization", "--worst", "0", "--no-plots", "--out", dir / "in-process"});
+      {"campaign", dir / "six.yaml", "--bus-quantization", "--worst", "0", "--no-plots", "--out", dir / "in-process"});
   ASSERT_EQ(in_process.exit_code, 0) << in_process.err;
-  // One hehpa-ctrl for the whole campaign, as a box on the bench would be; it leaves 3 s after the last run.
-  testing::BackgroundProcess box(HEHPA_CTRL_PATH, {"--can", "vcan0", "--serve", "--timeout", "3"});
-  const ProcessResult attached = RunHehpaEmu({"campaign", dir / "five.yaml", "--controller-attach", "--can", "vcan0",
+  // One hehpa-ctrl for the whole campaign, as a box on the bench would be, never told the profile; it
+  // leaves 3 s after the last run.
+  testing::BackgroundProcess box(HEHPA_CTRL_PATH,
+                                 {"--can", "vcan0", "--serve", "--reference", "bus", "--timeout", "3"});
+  const ProcessResult attached = RunHehpaEmu({"campaign", dir / "six.yaml", "--controller-attach", "--can", "vcan0",
                                               "--worst", "0", "--no-plots", "--out", dir / "attached"});
   const ProcessResult served = box.Wait();
   ASSERT_EQ(attached.exit_code, 0) << attached.err;
   EXPECT_EQ(served.exit_code, 0) << served.err;
-  EXPECT_THAT(served.out, HasSubstr("served 5 runs"));
+  EXPECT_THAT(served.out, HasSubstr("served 6 runs"));
+  EXPECT_THAT(served.out, HasSubstr("0 incomplete, 0 without their reference"));
   const auto expected = CampaignResultsByRun(dir / "in-process"), got = CampaignResultsByRun(dir / "attached");
-  ASSERT_EQ(got.size(), 5u);
+  ASSERT_EQ(got.size(), 6u);
+  std::set<std::string> profiles;
+  for (const auto& [run, line] : got) profiles.insert(line["profile"].get<std::string>());
+  EXPECT_EQ(profiles, (std::set<std::string>{"sine", "pulse"}));
   for (const auto& [run, line] : expected) {
     EXPECT_EQ(got.at(run)["verdict"], line["verdict"]) << "run " << run;
     EXPECT_EQ(got.at(run)["figures"], line["figures"]) << "run " << run;

@@ -45,7 +45,7 @@ TEST(VcanCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
   const BusPair run = RunPlantAndController(
       {"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.03", "--out", dir / "bus"},
-      {"--can", kInterface, "--controller", "ftsmc"});
+      {"--can", kInterface, "--controller", "ftsmc", "--reference", "bus"});
   ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
   ASSERT_EQ(run.controller.exit_code, 0) << run.controller.err;
 
@@ -65,7 +65,7 @@ TEST(VcanCliTest, ScenarioBusFaultsHitTheFramesAndTheWatchdogCatchesTheCommandLo
   const BusPair run =
       RunPlantAndController({"run", "--can", kInterface, "--mode", "lockstep", "--duration", "0.04", "--scenario",
                              testing::SourcePath("profiles/scenarios/bus-faults.yaml"), "--out", dir / "bus"},
-                            {"--can", kInterface, "--controller", "ftsmc"});
+                            {"--can", kInterface, "--controller", "ftsmc", "--reference", "bus"});
   ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
   ASSERT_EQ(run.controller.exit_code, 0) << run.controller.err;
   const auto summary = nlohmann::json::parse(ReadFile(dir / "bus/summary.json"));
@@ -124,7 +124,7 @@ TEST(VcanCliTest, ControllerOnCanWhileAnotherNodeWatchesOnDds) {
                                            "lockstep", "--duration", "0.03", "--out", dir / "bus"});
   BackgroundProcess monitor(HEHPA_CTRL_PATH, {"--dds", "--dds-domain", "220"});
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // DDS discovery, before the run starts
-  BackgroundProcess controller(HEHPA_CTRL_PATH, {"--can", kInterface});
+  BackgroundProcess controller(HEHPA_CTRL_PATH, {"--can", kInterface, "--reference", "bus"});
   const ProcessResult p = plant.Wait(), c = controller.Wait(), m = monitor.Wait();
   ASSERT_EQ(p.exit_code, 0) << p.err;
   ASSERT_EQ(c.exit_code, 0) << c.err;

@@ -314,7 +314,7 @@ TEST(DdsTest, ControllerOnCanWhileDdsMonitorsEverySample) {
   EXPECT_TRUE(dds_link.ReadyToStart());
   ControllerNodeResult node;
   std::thread controller([&] {
-    node = RunControllerNode(controller_link, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10});
+    node = RunControllerNode(controller_link, set, &profile, {ControllerKind::kFtsmc, config.step_ns, 10});
   });
   PlantBusNode plant(links, Lockstep());
   Rows rows;
@@ -331,6 +331,9 @@ TEST(DdsTest, ControllerOnCanWhileDdsMonitorsEverySample) {
     ASSERT_EQ(seen[k].status.step, k);
     ASSERT_EQ(seen[k].measurement.a_P, quantizer.Measurement(rows.rows[k].measurement).a_P) << k;
     ASSERT_EQ(seen[k].measurement.p_B, quantizer.Measurement(rows.rows[k].measurement).p_B) << k;
+    ASSERT_TRUE(seen[k].reference) << k;  // the Reference_ of every sample, paired by its step
+    ASSERT_EQ(seen[k].reference->a_T, quantizer.Reference(rows.rows[k].reference).a_T) << k;
+    ASSERT_EQ(seen[k].reference->x_T, quantizer.Reference(rows.rows[k].reference).x_T) << k;
   }
   EXPECT_EQ(monitor.rejections().total(), 0u);
 }

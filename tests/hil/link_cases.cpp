@@ -149,6 +149,44 @@ TEST_P(LinkProtocolTest, SensorsArriveAsTheBusQuantizerPredicts) {
   EXPECT_EQ(links.controller->rejections().total(), 0u);
 }
 
+TEST_P(LinkProtocolTest, ReferenceArrivesWithItsSampleAsTheBusQuantizerPredicts) {
+  LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);
+  Connect(*links.plant, *links.controller, io_bridge::RunMode::kLockstep);
+  const emulator::ReferenceSample target{11.23456, 0.3456789, 0.0123456789};
+  io_bridge::PlantStatus status;
+  status.mode = io_bridge::RunMode::kLockstep;
+  status.state = io_bridge::PlantRunState::kRunning;
+  // Sample 7 with its reference, sample 8 whose target cannot be encoded (NaN: not sent, not announced).
+  for (std::uint32_t k : {7u, 8u}) {
+    emulator::ReferenceSample r = target;
+    if (k == 8) r.v_T = std::nan("");
+    status.step = k;
+    status.reference_sent = links.plant->SendReference(k, r);
+    EXPECT_EQ(status.reference_sent, k == 7);
+    links.plant->SendMeasurement(k, SomeMeasurement(), 0);
+    links.plant->SendStatus(status);
+  }
+  std::vector<io_bridge::ControllerSample> samples;
+  for (int i = 0; i < 100 && samples.size() < 2; ++i) {
+    for (const auto& sample : links.controller->Poll(microseconds(50'000))) samples.push_back(sample);
+  }
+  ASSERT_EQ(samples.size(), 2u);
+  EXPECT_TRUE(samples[0].complete);
+  EXPECT_TRUE(samples[0].status.reference_sent);
+  ASSERT_TRUE(samples[0].reference);
+  const emulator::ReferenceSample q = io_bridge::BusQuantizer().Reference(target);
+  EXPECT_EQ(samples[0].reference->a_T, q.a_T);  // bit for bit
+  EXPECT_EQ(samples[0].reference->v_T, q.v_T);
+  EXPECT_EQ(samples[0].reference->x_T, q.x_T);
+  EXPECT_NEAR(samples[0].reference->x_T, target.x_T, 5e-9);  // the position sensor's 10 nm
+  EXPECT_NEAR(samples[0].reference->v_T, target.v_T, 5e-6);
+  EXPECT_NEAR(samples[0].reference->a_T, target.a_T, 5e-5);
+  EXPECT_TRUE(samples[1].complete);  // nothing announced is missing
+  EXPECT_FALSE(samples[1].status.reference_sent);
+  EXPECT_FALSE(samples[1].reference);
+  EXPECT_EQ(links.controller->rejections().total(), 0u);
+}
+
 TEST_P(LinkProtocolTest, CommandsTicksAndControlReachThePlant) {
   LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);
   Connect(*links.plant, *links.controller, io_bridge::RunMode::kLockstep);
@@ -180,17 +218,20 @@ TEST_P(LinkProtocolTest, LockstepIsIdenticalToSimWithBusQuantization) {
   config.duration_s = set.scenario.t_end;
   const SinusoidProfile profile(set.scenario);
 
-  // In-process, with the codec's scaling applied to sensors and commands.
+  // In-process, with the codec's scaling applied to sensors, reference and commands.
   ControllerSource in_process(ControllerKind::kFtsmc, set, config.step_ns);
   QuantizingSource quantized(in_process);
   Rows expected;
   RunSession(set, config, profile, quantized, {&expected});
 
-  // Over the transport: the plant here, the controller node on another thread.
+  // Over the transport: the plant here, the controller node on another thread tracking the plant's
+  // Reference messages (it is given no profile).
   LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);
   ControllerNodeResult node;
   std::thread controller([&] {
-    node = RunControllerNode(*links.controller, set, profile, {ControllerKind::kFtsmc, config.step_ns, 10});
+    ControllerNodeOptions options{ControllerKind::kFtsmc, config.step_ns, 10};
+    options.reference = ReferenceSource::kBus;
+    node = RunControllerNode(*links.controller, set, nullptr, options);
   });
   PlantBusNode plant(*links.plant, Lockstep());
   Rows actual;

@@ -5,6 +5,9 @@
 // or both). The session then integrates the step.
 //
 //   start:    before step 0 the plant sends Status(waiting) every 100 ms until a Control(start).
+//   reference: every control period (controller.T_s) the profile's targets for the sample go out
+//             before its sensors, announced in its Status (a controller may track them instead of
+//             a profile of its own).
 //   lockstep: at step k it sends the sensors and Status(k), then waits for Tick(k); the last valid
 //             ValveCommand received is applied from t_k. Virtual time: however slow either side is,
 //             the run is the same.
@@ -22,6 +25,7 @@
 #include <string>
 
 #include "hehpa/emulator/errors.h"
+#include "hehpa/hil/parameter_set.h"
 #include "hehpa/hil/session.h"
 #include "hehpa/io_bridge/links.h"
 
@@ -37,7 +41,13 @@ struct PlantBusNodeOptions {
   double watchdog_s = 250e-6;      ///< 2.5 periods of ValveCommand by default
   double start_timeout_s = 30;     ///< how long to wait for Control(start)
   double lockstep_timeout_s = 10;  ///< how long to wait for a Tick before declaring the controller lost
+  std::int64_t reference_period_steps = 1;  ///< the Reference goes out every this many steps (0: never)
 };
+
+/// The options of a plant node for this parameter set: the watchdog's default, the reference every
+/// controller.T_s (throws ConfigError naming the key unless it is a whole number of steps).
+PlantBusNodeOptions PlantBusNodeOptionsFor(const ParameterSet& parameters, io_bridge::RunMode mode,
+                                           std::int64_t step_ns);
 
 class PlantBusNode final : public ValveSource {
  public:

@@ -138,7 +138,8 @@ class ScheduleSource final : public ValveSource {
 };
 
 /// Wraps another source with what the bus does to values (`sim --bus-quantization`): the measurement
-/// it sees and the command it returns pass through the codec's scaling and saturation.
+/// and reference it sees and the command it returns pass through the codec's scaling and saturation,
+/// as for a controller on the bus that tracks the plant's Reference (hehpa-ctrl --reference bus).
 class QuantizingSource final : public ValveSource {
  public:
   explicit QuantizingSource(ValveSource& inner) : inner_(inner) {}

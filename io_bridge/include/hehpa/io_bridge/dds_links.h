@@ -4,6 +4,7 @@
 // ports that the CAN transport also implements. Types: io_bridge/hehpa.idl through idlc.
 //
 // Topics (default name / with ros2_names), one per IDL struct:
+//   hehpa/reference    rt/hehpa/reference    Reference_     plant -> controller, every control period
 //   hehpa/sensors      rt/hehpa/sensors      Sensors_       plant -> controller, every step
 //   hehpa/status       rt/hehpa/status       Status_        plant -> controller, every step
 //   hehpa/diagnostics  rt/hehpa/diagnostics  Diagnostics_   plant -> controller, every 10 ms
@@ -17,6 +18,7 @@
 //                  replaces it, and nothing waits on a retransmission. Reliable in lockstep, where
 //                  the controller must see every sample (virtual time waits anyway), with a history
 //                  of kLockstepDepth so that a monitor that falls behind still sees every sample.
+//   Reference_     as Sensors_ (it belongs to the same sample).
 //   Status_        reliable (the run state must arrive): keep last 1 in realtime, kLockstepDepth in
 //                  lockstep, as Sensors_. The controller's reader keeps kLockstepDepth either way (it
 //                  reads before it knows the mode) and in realtime acts on the newest sample only.
@@ -34,7 +36,8 @@
 // range before they are written (the same numbers as on CAN: lockstep over DDS reproduces
 // `sim --bus-quantization`); every sample is validated on receipt (a repeated counter, a value that
 // is not finite or outside the schema's min..max, an unknown enum: rejected and counted, never
-// applied); a Sensors_ sample is paired with the Status_ of its step; in lockstep a Tick is held
+// applied); a Sensors_ sample (and the Reference_ when the Status_ announces one) is paired with the
+// Status_ of its step; in lockstep a Tick is held
 // back (up to kTickHoldMs) until the command sent before it has arrived, since DDS does not order
 // samples of different topics. Run DDS participants only under the loopback configuration (the
 // default) or inside a private network namespace.
@@ -74,6 +77,7 @@ class DdsPlantLink final : public PlantLink {
   ~DdsPlantLink() override;
   std::string name() const override;
   void SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y, emulator::ChannelMask dropped) override;
+  bool SendReference(std::uint32_t step, const emulator::ReferenceSample& r) override;
   void SendStatus(const PlantStatus& status) override;
   void SendDiagnostics(std::uint64_t overruns) override;
   PlantInbox Poll(std::chrono::microseconds timeout) override;
@@ -94,7 +98,7 @@ class DdsPlantLink final : public PlantLink {
   BusQuantizer quantizer_;
   std::unique_ptr<DdsEntities> dds_;
   RejectionCounts rejections_;
-  std::uint32_t sensors_counter_ = 0, status_counter_ = 0, diagnostics_counter_ = 0;
+  std::uint32_t sensors_counter_ = 0, reference_counter_ = 0, status_counter_ = 0, diagnostics_counter_ = 0;
   std::optional<std::uint32_t> last_command_counter_, last_tick_counter_, last_control_counter_,
       last_fault_command_counter_;
   bool fresh_command_ = false;  ///< a command arrived since the last tick was released
@@ -137,13 +141,14 @@ class DdsControllerLink final : public ControllerLink {
   std::optional<RunMode> mode_;
   RejectionCounts rejections_;
   std::uint32_t command_counter_ = 0, tick_counter_ = 0, control_counter_ = 0, fault_command_counter_ = 0;
-  std::optional<std::uint32_t> last_status_counter_, last_sensors_counter_;
+  std::optional<std::uint32_t> last_status_counter_, last_sensors_counter_, last_reference_counter_;
   struct PendingStatus {
     PlantStatus status;
     std::chrono::steady_clock::time_point since;
   };
   std::vector<PendingStatus> pending_;
   std::map<std::uint32_t, emulator::PlantMeasurement> readings_;  ///< the newest valid readings, by step
+  std::map<std::uint32_t, emulator::ReferenceSample> references_;  ///< the valid references, by step
   emulator::PlantMeasurement last_reading_;                       ///< what an incomplete sample carries
   RoundTripTimer round_trip_;
   bool plant_alive_ = false, plant_lost_ = false;

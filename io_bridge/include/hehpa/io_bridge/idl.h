@@ -2,8 +2,8 @@
 #pragma once
 // The bus contract as IDL for DDS (io_bridge/hehpa.idl = GenerateIdl(BusSchema::Builtin()), printed by
 // `hehpa-emu idl`; idlc compiles it to the C types the DDS transport uses). One struct per message,
-// the Sensors* messages merged into one Sensors_ sample that also carries the step (DDS keeps no order
-// between topics). Physical signals (scaled, or with a unit) are doubles holding the value the CAN
+// the Sensors* messages merged into one Sensors_ sample and the Reference* ones into one Reference_,
+// each also carrying the step (DDS keeps no order between topics). Physical signals (scaled, or with a unit) are doubles holding the value the CAN
 // signal would carry (its resolution and range), so a controller sees the same numbers on either
 // transport. Integer signals keep the narrowest IDL integer of their width; one-bit flags are booleans.
 // The CAN E2E header becomes a 32-bit `counter` (DDS checks integrity itself; the counter keeps the
@@ -24,7 +24,8 @@ std::string GenerateIdl(const BusSchema& schema);
 /// becomes `a_p`; the wire layout (field order and types) is the IDL's.
 std::vector<std::pair<std::string, std::string>> GenerateRos2Messages(const BusSchema& schema);
 
-/// The DDS struct name of a schema message ("Sensors_" for every Sensors* message).
+/// The DDS struct name of a schema message ("Sensors_" for every Sensors* message, "Reference_" for
+/// every Reference* one).
 std::string IdlStructName(const MessageSpec& message);
 
 /// True for a signal that is a physical quantity (carried as an IDL double).

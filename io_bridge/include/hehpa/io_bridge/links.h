@@ -40,6 +40,9 @@ class PlantLink {
   /// but for the `dropped` channels (a sensor dropout): no frame or sample carrying one goes out.
   virtual void SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y,
                                emulator::ChannelMask dropped) = 0;
+  /// The reference of control sample `step`, before its sensors; false if it could not be sent (NaN),
+  /// so that the Status does not announce it.
+  virtual bool SendReference(std::uint32_t step, const emulator::ReferenceSample& r) = 0;
   virtual void SendStatus(const PlantStatus& status) = 0;
   virtual void SendDiagnostics(std::uint64_t overruns) = 0;
   /// Waits up to `timeout` for anything from the controller; returns what arrived.
@@ -60,7 +63,9 @@ class PlantLink {
 struct ControllerSample {
   PlantStatus status;
   emulator::PlantMeasurement measurement;
-  bool complete = false;  ///< the readings belong to status.step and all arrived valid
+  /// The plant's reference for this sample, when its Status announced one and it arrived valid.
+  std::optional<emulator::ReferenceSample> reference;
+  bool complete = false;  ///< the readings (and the announced reference) belong to status.step and arrived valid
 };
 
 class ControllerLink {
@@ -93,6 +98,9 @@ class CanPlantLink final : public PlantLink {
   void SendMeasurement(std::uint32_t /*step*/, const emulator::PlantMeasurement& y,
                        emulator::ChannelMask dropped) override {
     endpoint_.SendMeasurement(y, dropped);
+  }
+  bool SendReference(std::uint32_t /*step*/, const emulator::ReferenceSample& r) override {
+    return endpoint_.SendReference(r);
   }
   void SendStatus(const PlantStatus& status) override { endpoint_.SendStatus(status); }
   void SendDiagnostics(std::uint64_t overruns) override { endpoint_.SendDiagnostics(overruns); }
@@ -135,6 +143,15 @@ class PlantLinkGroup final : public PlantLink {
   void SendMeasurement(std::uint32_t step, const emulator::PlantMeasurement& y,
                        emulator::ChannelMask dropped) override {
     for (PlantLink* l : links_) l->SendMeasurement(step, y, dropped);
+  }
+  /// Announced in the Status if the controller's link sent it.
+  bool SendReference(std::uint32_t step, const emulator::ReferenceSample& r) override {
+    bool sent = true;
+    for (std::size_t i = 0; i < links_.size(); ++i) {
+      const bool ok = links_[i]->SendReference(step, r);
+      if (i == 0) sent = ok;
+    }
+    return sent;
   }
   void SendStatus(const PlantStatus& status) override {
     for (PlantLink* l : links_) l->SendStatus(status);

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The HEHPA protocol over any CanController, both ends of it:
-//   plant -> controller: the sensor messages of step k, then Status(step = k) closing the sample;
+//   plant -> controller: every control period the Reference messages (the profile's targets), then
+//                        the sensor messages of step k, then Status(step = k) closing the sample;
 //                        Diagnostics (rejection counters) every 10 ms.
 //   controller -> plant: ValveCommand (applied from the plant's next step boundary, or in lockstep
 //                        from t_k), Tick(step = k) in lockstep, Control (start, stop, reset) on events.
@@ -42,6 +43,7 @@ struct PlantStatus {
   bool watchdog_tripped = false;
   bool overrun = false;
   bool fault_active = false;
+  bool reference_sent = false;  ///< the sample's Reference went out before its sensors
 };
 
 /// Round-trip measurement of a controller: Mark() just before sending a command, Arrived() on each
@@ -74,9 +76,11 @@ class BusQuantizer {
   explicit BusQuantizer(const BusSchema& schema = BusSchema::Builtin());
   emulator::PlantMeasurement Measurement(const emulator::PlantMeasurement& y) const;
   emulator::ValveInputs Command(const emulator::ValveInputs& u) const;
+  emulator::ReferenceSample Reference(const emulator::ReferenceSample& r) const;
 
  private:
   std::vector<std::pair<const SignalSpec*, double emulator::PlantMeasurement::*>> sensors_;
+  std::vector<std::pair<const SignalSpec*, double emulator::ReferenceSample::*>> reference_;
   std::vector<std::pair<const SignalSpec*, double emulator::ValveInputs::*>> commands_;
 };
 
@@ -89,6 +93,8 @@ class PlantBusEndpoint {
   /// The sensor messages of one sample, but those carrying a `dropped` channel (a sensor dropout). A
   /// value that cannot be encoded (NaN) leaves its frame unsent too.
   void SendMeasurement(const emulator::PlantMeasurement& y, emulator::ChannelMask dropped = 0);
+  /// The Reference messages of the coming control sample; false (nothing sent) if a target is NaN.
+  bool SendReference(const emulator::ReferenceSample& r);
   void SendStatus(const PlantStatus& status);
   void SendDiagnostics(std::uint64_t overruns);
 
@@ -117,6 +123,11 @@ class PlantBusEndpoint {
     emulator::ChannelMask channels = 0;  ///< the channels it carries
   };
   std::vector<SensorMessage> sensors_;
+  struct ReferenceMessage {
+    MessageSender sender;
+    std::vector<std::pair<int, double emulator::ReferenceSample::*>> fields;
+  };
+  std::vector<ReferenceMessage> references_;
   MessageSender status_, diagnostics_;
   const MessageSpec &command_, &tick_, &control_, &fault_command_;
   Received received_;
@@ -139,7 +150,9 @@ class ControllerBusEndpoint {
   struct Sample {
     PlantStatus status;
     emulator::PlantMeasurement measurement;
-    bool complete = false;  ///< every sensor message of the sample arrived valid
+    /// The sample's reference, when the Status announced one and all its messages arrived valid.
+    std::optional<emulator::ReferenceSample> reference;
+    bool complete = false;  ///< every sensor message (and the announced reference) arrived valid
   };
   /// Samples closed by a Status frame since the last call, oldest first.
   std::vector<Sample> TakeSamples();
@@ -167,10 +180,17 @@ class ControllerBusEndpoint {
     std::vector<std::pair<int, double emulator::PlantMeasurement::*>> fields;
   };
   std::vector<SensorMessage> sensors_;
+  struct ReferenceMessage {
+    const MessageSpec* spec;
+    std::vector<std::pair<int, double emulator::ReferenceSample::*>> fields;
+  };
+  std::vector<ReferenceMessage> references_;
   const MessageSpec& status_;
   MessageSender command_, tick_, control_, fault_command_;
   emulator::PlantMeasurement current_;
+  emulator::ReferenceSample current_reference_;
   std::uint32_t received_mask_ = 0;
+  std::uint32_t reference_mask_ = 0;
   std::vector<Sample> samples_;
   std::uint64_t send_drops_ = 0;
   std::uint64_t unsent_ = 0;
