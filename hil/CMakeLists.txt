@@ -13,6 +13,7 @@ add_library(hehpa_hil
   src/run_summary.cpp
   src/fault_binding.cpp
   src/bus_fault_gate.cpp
+  src/junit.cpp
   src/output_files.cpp)
 add_library(hehpa::hil ALIAS hehpa_hil)
 hehpa_cold_sources(src/parameter_set.cpp src/run_summary.cpp src/output_files.cpp)

@@ -9,6 +9,8 @@
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/apps/plots.h"
 #include "hehpa/campaign/campaign.h"
+#include "hehpa/emulator/errors.h"
+#include "hehpa/fault_injection/campaign_spec.h"
 
 namespace hehpa::apps {
 namespace {
@@ -40,7 +42,8 @@ class CampaignCommand final : public Subcommand {
     dds_.AddTo(*command_);
     command_->add_option("--controller-cmd", options_.controller.command,
                          "run each run against this controller on the bus: a /bin/sh command line started per run, "
-                         "with {iface} {step_us} {params} {profile} {controller} {run} {seed} {run_dir} replaced");
+                         "with {iface} {dds_domain} {step_us} {params} {profile} {controller} {run} {seed} {run_dir} "
+                         "{spec_dir} replaced (default: the spec's controller.command)");
     command_->add_flag("--controller-attach", options_.controller.attach,
                        "run against a controller that stays up on the one --can interface (hehpa-ctrl --serve, a "
                        "box): runs one after another, each started by its Control(start)");
@@ -48,16 +51,19 @@ class CampaignCommand final : public Subcommand {
         ->add_option("--can", options_.controller.can_interfaces,
                      "IFACE[,IFACE...]: with --controller-cmd, one CAN interface per worker")
         ->delimiter(',');
-    command_->add_option("--mode", mode_, "with --controller-cmd: lockstep (default; deterministic) or realtime")
-        ->check(CLI::IsMember({"lockstep", "realtime"}));
-    command_
-        ->add_option("--controller-timeout", options_.controller.timeout_s,
+    mode_option_ =
+        command_->add_option("--mode", mode_, "with --controller-cmd: lockstep (default; deterministic) or realtime")
+            ->check(CLI::IsMember({"lockstep", "realtime"}));
+    timeout_option_ =
+        command_
+            ->add_option("--controller-timeout", options_.controller.timeout_s,
                      "seconds the plant waits for the controller's start, and in lockstep for each tick, before "
                      "the run is controller_timeout (or controller_crashed if it ended)")
         ->check(CLI::PositiveNumber);
   }
 
   int Run(char** argv) override {
+    TakeTheSpecsController();
     if (dds_.enabled && !io_bridge::RegisteredDdsTransport().available()) cli::ContinueInDdsTwin(argv);
     PythonPlotter plotter;
     options_.plotter = no_plots_ ? nullptr : &plotter;
@@ -68,8 +74,30 @@ class CampaignCommand final : public Subcommand {
   }
 
  private:
+  // The spec's `controller: {command, transport, mode, timeout}`, where the command line gives none.
+  void TakeTheSpecsController() {
+    if (!options_.controller.command.empty() || options_.controller.attach) return;
+    const fault_injection::CampaignSpec spec = fault_injection::LoadCampaignSpec(options_.spec_path);
+    if (!spec.bus_controller) return;
+    const fault_injection::BusControllerSpec& bus = *spec.bus_controller;
+    options_.controller.command = bus.command;
+    if (bus.mode && mode_option_->count() == 0) mode_ = *bus.mode;
+    if (bus.timeout_s && timeout_option_->count() == 0) options_.controller.timeout_s = *bus.timeout_s;
+    if (bus.transport == "dds") {
+      if (!options_.controller.can_interfaces.empty()) {
+        throw emulator::ConfigError(spec.origin + ": controller.transport is dds, but --can was given");
+      }
+      dds_.enabled = true;
+    } else if (options_.controller.can_interfaces.empty() && !dds_.enabled) {
+      throw emulator::ConfigError(spec.origin +
+                                  ": controller.transport is can: give the workers' interfaces, --can IF[,IF...]");
+    }
+  }
+
   campaign::CampaignOptions options_;
   cli::DdsCliOptions dds_;
+  CLI::Option* mode_option_ = nullptr;
+  CLI::Option* timeout_option_ = nullptr;
   std::string mode_ = "lockstep";
   bool no_plots_ = false;
 };

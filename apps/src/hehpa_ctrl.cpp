@@ -102,8 +102,8 @@ int RunHehpaCtrl(int argc, char** argv) {
     options.measure_round_trip = round_trip;
     options.reference = reference == "bus" ? hil::ReferenceSource::kBus : hil::ReferenceSource::kProfile;
     const auto answered = [&options](const hil::ControllerNodeResult& r) {
-      std::string text = std::to_string(r.samples) + " samples answered, " + std::to_string(r.incomplete_samples) +
-                         " incomplete";
+      std::string text =
+          std::to_string(r.samples) + " samples answered, " + std::to_string(r.incomplete_samples) + " incomplete";
       if (options.reference == hil::ReferenceSource::kBus)
         text += ", " + std::to_string(r.samples_without_reference) + " without their reference";
       return text;

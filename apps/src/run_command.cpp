@@ -158,7 +158,14 @@ int RunCommand::RunBus() {
 
   hil::PlantBusNode node(link, node_options);
   const fs::path dir(run_.out_dir);
-  RunOutputs outputs = RunInto(run_, set, config, "bus", *profile, node, /*controller_internal_columns=*/false, dir);
+  std::optional<RunOutputs> ran;
+  try {
+    ran = RunInto(run_, set, config, "bus", *profile, node, /*controller_internal_columns=*/false, dir);
+  } catch (const hil::BusPeerError& e) {
+    WriteRunJUnitError(run_, "run", "controller_timeout", e.what());  // the controller never started the run
+    throw;
+  }
+  RunOutputs& outputs = *ran;
 
   json rejected;
   for (int r = 0; r < io_bridge::kRejectReasonCount; ++r) {
@@ -192,6 +199,11 @@ int RunCommand::RunBus() {
   hil::WriteJsonFile(dir / "summary.json", outputs.summary);
   outputs.bus_rejected = node.rejections().total();
   PrintSummary(std::cout, {{mode_, &outputs}});
+  if (node.lost_controller()) {
+    outputs.failed.insert(outputs.failed.begin(),
+                          "controller_timeout: " + outputs.summary.value("stop_reason", std::string("controller lost")));
+  }
+  WriteRunJUnit(run_, "run", {{mode_, &outputs}});
   if (run_.trace == "full") std::cout << "  trace " << (dir / "trace.csv").string() << "\n";
   if (node.lost_controller()) {
     std::cerr << "hehpa-emu: " << outputs.summary.value("stop_reason", std::string("the controller was lost")) << "\n";

@@ -10,6 +10,7 @@
 #include "hehpa/emulator/step_clock.h"
 #include "hehpa/hil/async_sink.h"
 #include "hehpa/hil/fault_binding.h"
+#include "hehpa/hil/junit.h"
 #include "hehpa/hil/metrics.h"
 #include "hehpa/hil/run_summary.h"
 #include "hehpa/hil/trace_csv.h"
@@ -52,6 +53,23 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
                                           {"seed", config.faults->scenario().seed},
                                           {"faults", config.faults->scenario().faults.size()}};
   }
+  // The verdict, by the campaign's evaluator: the scenario's criteria, or the default ones.
+  const std::optional<fault_injection::AcceptanceCriteria>& scenario_criteria =
+      config.faults != nullptr ? config.faults->scenario().acceptance : std::nullopt;
+  const fault_injection::AcceptanceCriteria criteria = scenario_criteria.value_or(fault_injection::AcceptanceCriteria{});
+  const hil::AcceptanceFigures acceptance = hil::ComputeAcceptanceFigures(metrics, result, criteria.settle_after_s);
+  outputs.failed = hil::FailedCriteria(criteria, acceptance, result);
+  if (result.overrun_halted) outputs.failed.emplace_back("a real-time deadline was missed (--on-overrun halt)");
+  outputs.judged = scenario_criteria.has_value();
+  if (outputs.judged) {
+    outputs.summary["acceptance"] = {{"verdict", outputs.failed.empty() ? "pass" : "fail"},
+                                     {"failed", outputs.failed},
+                                     {"a_error_max", acceptance.a_error_max},
+                                     {"a_error_rms", acceptance.a_error_rms},
+                                     {"p_B_max", acceptance.p_B_max},
+                                     {"p_S_min", acceptance.p_S_min},
+                                     {"p_S_max", acceptance.p_S_max}};
+  }
   const std::string trace_note = writer ? "the trace up to there is in " + (dir / "trace.csv").string() : "";
   if (result.realtime_environment && !result.realtime_environment->notice.empty()) {
     std::cerr << "hehpa-emu: real time: " << result.realtime_environment->notice << "\n";
@@ -68,8 +86,55 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
               << " s; halted (--on-overrun halt)" << (trace_note.empty() ? "" : "; " + trace_note) << "\n";
     outputs.exit_code = kExitRealtimeOverrun;
   }
+  if (outputs.exit_code == kExitSuccess && outputs.judged && !outputs.failed.empty()) {
+    std::cerr << "hehpa-emu: the scenario's acceptance criteria failed:";
+    for (const std::string& f : outputs.failed) std::cerr << " " << f << ";";
+    std::cerr << "\n";
+    outputs.exit_code = kExitCampaignFailures;
+  }
   outputs.summary["out_dir"] = dir.string();
   return outputs;
+}
+
+namespace {
+
+std::string JUnitCaseName(const RunOptions& options, const std::string& label) {
+  return label + ": profile=" + options.profile + ", disturbance=" + options.disturbance +
+         (options.scenario_file.empty() ? "" : ", scenario=" + options.scenario_file);
+}
+
+}  // namespace
+
+void WriteRunJUnit(const RunOptions& options, const std::string& command,
+                   const std::vector<std::pair<std::string, const RunOutputs*>>& runs) {
+  if (options.junit_path.empty()) return;
+  std::vector<hil::JUnitCase> cases;
+  for (const auto& [label, outputs] : runs) {
+    hil::JUnitCase c;
+    c.name = JUnitCaseName(options, label);
+    c.time_s = outputs->result.wall_time_s;
+    if (!outputs->failed.empty()) {
+      c.outcome = hil::JUnitCase::Outcome::kFailure;
+      c.type = "fail";
+      std::string criteria;
+      for (const std::string& f : outputs->failed) criteria += (criteria.empty() ? "" : ", ") + f;
+      c.message = "fail: failed " + criteria;
+      c.details = c.message + "\noutputs: " + outputs->summary.value("out_dir", std::string());
+    }
+    cases.push_back(std::move(c));
+  }
+  hil::WriteJUnitFile(options.junit_path, "hehpa-emu " + command, cases);
+}
+
+void WriteRunJUnitError(const RunOptions& options, const std::string& command, const std::string& type,
+                        const std::string& message) {
+  if (options.junit_path.empty()) return;
+  hil::JUnitCase c;
+  c.name = JUnitCaseName(options, command);
+  c.outcome = hil::JUnitCase::Outcome::kFailure;  // the controller under test did not run it
+  c.type = type;
+  c.message = type + ": " + message;
+  hil::WriteJUnitFile(options.junit_path, "hehpa-emu " + command, {c});
 }
 
 namespace {

@@ -26,11 +26,17 @@ using cli::json;
 // NOLINTNEXTLINE(bugprone-exception-escape): clang-tidy 14 misreads nlohmann::json's noexcept move
 struct RunOutputs {
   json summary;
-  int exit_code = 0;  ///< kExitSuccess, kExitSolverFailure or kExitRealtimeOverrun
+  /// kExitSuccess, kExitSolverFailure, kExitRealtimeOverrun, or kExitCampaignFailures (the scenario's
+  /// acceptance criteria failed)
+  int exit_code = 0;
   hil::RunDescription description;
   hil::RunFigures figures;
   hil::SessionResult result;
   std::optional<std::uint64_t> bus_rejected;  ///< a bus run's rejected frames or samples
+  /// The acceptance criteria the run failed: the scenario's, or without any only a solver failure and
+  /// a halting overrun. Empty: it passed.
+  std::vector<std::string> failed;
+  bool judged = false;  ///< the scenario carries acceptance criteria (summary.json's "acceptance")
 };
 
 /// Options of the outputs and of the run's shape that sim and run share.
@@ -40,6 +46,7 @@ struct RunOptions {
   std::string disturbance = "on";
   std::string out_dir;
   std::string scenario_file;
+  std::string junit_path;
   std::string trace = "full";
   std::string on_overrun = "halt";
   int spin_us = 30;
@@ -51,7 +58,10 @@ struct RunOptions {
         ->check(CLI::IsMember({"on", "off"}));
     command.add_option("--out", out_dir, "output directory (trace.csv, summary.json, plots/)")->required();
     command.add_option("--scenario", scenario_file,
-                       "fault scenario (YAML): disturbances, drifts, sensor and bus faults");
+                       "fault scenario (YAML): disturbances, drifts, sensor and bus faults, acceptance criteria");
+    command.add_option("--junit", junit_path,
+                       "also write the verdict as JUnit XML to this file (pass/fail by the scenario's acceptance "
+                       "criteria), for CI systems");
     command.add_option("--trace", trace, "full: write trace.csv; off: summary only (long real-time runs)")
         ->check(CLI::IsMember({"full", "off"}));
     command.add_option("--on-overrun", on_overrun, "real time: halt at the first missed deadline, or warn")
@@ -83,6 +93,13 @@ struct RunOptions {
 RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, const hil::SessionConfig& config,
                    const std::string& controller, const profiles::AccelerationProfile& profile,
                    hil::ValveSource& source, bool controller_internal_columns, const fs::path& dir);
+
+/// --junit: one testcase per run (label, outputs), failed by its failed criteria.
+void WriteRunJUnit(const RunOptions& options, const std::string& command,
+                   const std::vector<std::pair<std::string, const RunOutputs*>>& runs);
+/// --junit for a run that could not be judged: one testcase with an <error> of `type` and `message`.
+void WriteRunJUnitError(const RunOptions& options, const std::string& command, const std::string& type,
+                        const std::string& message);
 
 /// The readable summary on the terminal, one column per run (label, outputs).
 void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, const RunOutputs*>>& runs);

@@ -110,6 +110,7 @@ int SimCommand::Run(char** /*argv*/) {
   columns.reserve(runs.size());
   for (const auto& [label, outputs] : runs) columns.emplace_back(label, &outputs);
   PrintSummary(std::cout, columns);
+  WriteRunJUnit(run_, "sim", columns);
   for (const auto& [label, trace] : traces) std::cout << "  trace " << trace << "\n";
   if (plots_) {
     if (traces.empty()) throw emulator::ConfigError("--plots needs a trace: drop --trace off");

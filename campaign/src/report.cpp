@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "hehpa/emulator/number_format.h"
+#include "hehpa/hil/junit.h"
 #include "hehpa/hil/output_files.h"
 
 namespace hehpa::campaign {
@@ -125,76 +126,35 @@ std::string ReplayCommand(const fault_injection::CampaignSpec& spec, std::int64_
          (fs::path(out_dir) / ("replay-" + std::to_string(run))).string() + replay.flags;
 }
 
-namespace {
-
-// Text for an XML attribute or element.
-std::string XmlEscape(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      case '\n': out += "&#10;"; break;
-      default:
-        // XML 1.0 has no other control characters, even escaped.
-        if (static_cast<unsigned char>(c) >= 0x20 || c == '\t') out += c;
-    }
-  }
-  return out;
-}
-
-}  // namespace
-
 void WriteJUnit(const std::string& path, const std::string& suite_name, const std::vector<json>& lines, double wall_s,
                 const fault_injection::CampaignSpec* spec, const std::string& out_dir, const ReplaySetup& replay) {
-  std::size_t failures = 0, errors = 0;
-  std::ostringstream cases;
-  double total_s = 0;
+  std::vector<hil::JUnitCase> cases;
+  cases.reserve(lines.size());
   for (const json& l : lines) {
     const std::int64_t run = l.value("run", std::int64_t{-1});
     const std::string verdict = l.value("verdict", "?");
-    const double time_s = l.value("wall_ms", 0.0) / 1000;
-    total_s += time_s;
-    cases << "    <testcase classname=\"" << XmlEscape(suite_name) << "\" name=\""
-          << XmlEscape("run " + std::to_string(run) + ": " + ValuesText(l)) << "\" time=\"" << Short(time_s) << "\"";
-    if (verdict == "pass") {
-      cases << "/>\n";
-      continue;
+    hil::JUnitCase c;
+    c.name = "run " + std::to_string(run) + ": " + ValuesText(l);
+    c.time_s = l.value("wall_ms", 0.0) / 1000;
+    if (verdict != "pass") {
+      // The firmware's failures (criteria, crash, timeout) are failures; the emulator's are errors.
+      const bool error = verdict == "crashed" || verdict == "timeout" || verdict == "invalid";
+      c.outcome = error ? hil::JUnitCase::Outcome::kError : hil::JUnitCase::Outcome::kFailure;
+      c.type = verdict;
+      c.message = verdict;
+      if (l.contains("failed")) {
+        std::string criteria;
+        for (const json& f : l["failed"]) criteria += (criteria.empty() ? "" : ", ") + f.get<std::string>();
+        c.message += ": failed " + criteria;
+      }
+      if (l.contains("message")) c.message += ": " + l.value("message", "");
+      const std::string replay_command = spec != nullptr ? ReplayCommand(*spec, run, out_dir, replay) : "";
+      c.details = c.message + (replay_command.empty() ? "" : "\nreplay: " + replay_command);
+      if (l.contains("external_controller")) c.system_out = l["external_controller"].value("stderr_tail", "");
     }
-    cases << ">\n";
-    // The firmware's failures (criteria, crash, timeout) are failures; the emulator's are errors.
-    const bool error = verdict == "crashed" || verdict == "timeout" || verdict == "invalid";
-    (error ? errors : failures) += 1;
-    std::string message = verdict;
-    if (l.contains("failed")) {
-      std::string criteria;
-      for (const json& c : l["failed"]) criteria += (criteria.empty() ? "" : ", ") + c.get<std::string>();
-      message += ": failed " + criteria;
-    }
-    if (l.contains("message")) message += ": " + l.value("message", "");
-    const std::string replay_command = spec != nullptr ? ReplayCommand(*spec, run, out_dir, replay) : "";
-    cases << "      <" << (error ? "error" : "failure") << " type=\"" << XmlEscape(verdict) << "\" message=\""
-          << XmlEscape(message) << "\">"
-          << XmlEscape(message + (replay_command.empty() ? "" : "\nreplay: " + replay_command)) << "</"
-          << (error ? "error" : "failure") << ">\n";
-    if (l.contains("external_controller")) {
-      cases << "      <system-out>" << XmlEscape(l["external_controller"].value("stderr_tail", ""))
-            << "</system-out>\n";
-    }
-    cases << "    </testcase>\n";
+    cases.push_back(std::move(c));
   }
-  const std::string time = Short(wall_s > 0 ? wall_s : total_s);
-  std::ostringstream xml;
-  xml << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-      << "<testsuites tests=\"" << lines.size() << "\" failures=\"" << failures << "\" errors=\"" << errors
-      << "\" time=\"" << time << "\">\n"
-      << "  <testsuite name=\"" << XmlEscape(suite_name) << "\" tests=\"" << lines.size() << "\" failures=\""
-      << failures << "\" errors=\"" << errors << "\" skipped=\"0\" time=\"" << time << "\">\n"
-      << cases.str() << "  </testsuite>\n</testsuites>\n";
-  hil::WriteTextFile(path, xml.str());
+  hil::WriteJUnitFile(path, suite_name, cases, wall_s > 0 ? wall_s : -1);
 }
 
 bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec* spec, const std::vector<json>& lines,

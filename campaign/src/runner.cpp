@@ -263,7 +263,8 @@ std::string ExternalControllerCommand(const ExternalController& controller, cons
                                  {"controller", run.controller},
                                  {"run", std::to_string(run.index)},
                                  {"seed", std::to_string(run.seed)},
-                                 {"run_dir", run_dir}},
+                                 {"run_dir", run_dir},
+                                 {"spec_dir", fs::absolute(spec.base_dir.empty() ? "." : spec.base_dir).string()}},
                                 "--controller-cmd");
 }
 

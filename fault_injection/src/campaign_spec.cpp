@@ -133,7 +133,20 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   MapReader r(root, origin);
   spec.name = r.Has("name") ? r.Scalar("name") : "campaign";
   spec.profile = r.Has("profile") ? r.Scalar("profile") : "sine";
-  spec.controller = r.Choice("controller", "ftsmc", {"ftsmc", "smc"});
+  if (r.Has("controller") && r.Child("controller").IsMap()) {
+    MapReader c(r.Child("controller"), origin + ": controller");
+    BusControllerSpec bus;
+    bus.command = c.Scalar("command");
+    if (bus.command.find_first_not_of(" \t") == std::string::npos) c.Fail("'command' is empty");
+    bus.transport = c.Choice("transport", "", {"can", "dds"});
+    if (bus.transport.empty()) c.Fail("'transport' is required: can or dds");
+    if (c.Has("mode")) bus.mode = c.Choice("mode", "lockstep", {"lockstep", "realtime"});
+    if (c.Has("timeout")) bus.timeout_s = c.Quantity("timeout", "s", 0, 0, 3600, true);
+    c.RejectUnknownKeys();
+    spec.bus_controller = std::move(bus);
+  } else {
+    spec.controller = r.Choice("controller", "ftsmc", {"ftsmc", "smc"});
+  }
   spec.disturbance = r.Boolean("disturbance", false);
   if (r.Has("duration")) spec.duration_s = r.Quantity("duration", "s", 0, 0, 1e5, true);
   spec.step_us = static_cast<int>(r.Integer("step_us", 100, 1, 1000000));
@@ -148,7 +161,8 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   if (has_file) {
     const std::string file = Resolve(base_dir, r.Scalar("scenario"));
     spec.scenario_yaml = detail::ReadTextFile(file, "scenario");
-    ParseFaultScenario(spec.scenario_yaml, "scenario '" + file + "'");  // its own errors, named by its file
+    // Its own errors, named by its file; its criteria stand when the spec gives none.
+    spec.acceptance = ParseFaultScenario(spec.scenario_yaml, "scenario '" + file + "'").acceptance.value_or(spec.acceptance);
   } else {
     YAML::Node scenario;
     if (has_inline) scenario["faults"] = r.Child("faults");
@@ -173,20 +187,7 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
     vary.RejectUnknownKeys();
   }
   if (r.Has("acceptance")) {
-    MapReader a(r.Child("acceptance"), origin + ": acceptance");
-    AcceptanceCriteria& c = spec.acceptance;
-    c.settle_after_s = a.Quantity("settle_after", "s", 0.02, 0, 1e5);
-    const auto optional = [&](const char* key, const char* unit, double lo, double hi) -> std::optional<double> {
-      if (!a.Has(key)) return std::nullopt;
-      return a.Quantity(key, unit, 0, lo, hi);
-    };
-    c.a_error_max = optional("a_error_max", "m/s^2", 0, 1e6);
-    c.a_error_rms_max = optional("a_error_rms_max", "m/s^2", 0, 1e6);
-    c.p_B_max = optional("p_B_max", "Pa", -1e9, 1e10);
-    c.p_S_min = optional("p_S_min", "Pa", -1e9, 1e10);
-    c.p_S_max = optional("p_S_max", "Pa", -1e9, 1e10);
-    c.no_solver_failure = a.Boolean("no_solver_failure", true);
-    a.RejectUnknownKeys();
+    spec.acceptance = detail::ReadAcceptanceCriteria(r.Child("acceptance"), origin + ": acceptance");
   }
   r.RejectUnknownKeys();
 

@@ -136,4 +136,23 @@ class MapReader {
   std::set<std::string> known_;
 };
 
+/// The `acceptance` map of a scenario or a campaign spec.
+inline AcceptanceCriteria ReadAcceptanceCriteria(const YAML::Node& node, const std::string& where) {
+  MapReader a(node, where);
+  AcceptanceCriteria c;
+  c.settle_after_s = a.Quantity("settle_after", "s", 0.02, 0, 1e5);
+  const auto optional = [&](const char* key, const char* unit, double lo, double hi) -> std::optional<double> {
+    if (!a.Has(key)) return std::nullopt;
+    return a.Quantity(key, unit, 0, lo, hi);
+  };
+  c.a_error_max = optional("a_error_max", "m/s^2", 0, 1e6);
+  c.a_error_rms_max = optional("a_error_rms_max", "m/s^2", 0, 1e6);
+  c.p_B_max = optional("p_B_max", "Pa", -1e9, 1e10);
+  c.p_S_min = optional("p_S_min", "Pa", -1e9, 1e10);
+  c.p_S_max = optional("p_S_max", "Pa", -1e9, 1e10);
+  c.no_solver_failure = a.Boolean("no_solver_failure", true);
+  a.RejectUnknownKeys();
+  return c;
+}
+
 }  // namespace hehpa::fault_injection::detail

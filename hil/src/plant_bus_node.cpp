@@ -108,11 +108,9 @@ void PlantBusNode::Handle(const io_bridge::PlantInbox& received, std::int64_t k,
 }
 
 void PlantBusNode::Publish(const StepInput& step) {
-  const bool control_sample =
-      options_.reference_period_steps > 0 && step.k % options_.reference_period_steps == 0;
-  const bool reference_sent =
-      control_sample && step.reference != nullptr &&
-      link_.SendReference(static_cast<std::uint32_t>(step.k), *step.reference);
+  const bool control_sample = options_.reference_period_steps > 0 && step.k % options_.reference_period_steps == 0;
+  const bool reference_sent = control_sample && step.reference != nullptr &&
+                              link_.SendReference(static_cast<std::uint32_t>(step.k), *step.reference);
   // A sensor dropout: no frame (CAN) or sample (DDS) carrying a dropped channel goes out.
   link_.SendMeasurement(static_cast<std::uint32_t>(step.k), *step.measurement, step.dropped);
   io_bridge::PlantStatus status;

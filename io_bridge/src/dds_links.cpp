@@ -605,8 +605,7 @@ void DdsControllerLink::CreateModeEntities(RunMode mode) {
   mode_ = mode;
   const bool lockstep = mode == RunMode::kLockstep;
   d.sensors = d.Reader(d.sensors_topic, Qos(lockstep, lockstep ? kLockstepDepth : 1), kDataAvailable, "Sensors_");
-  d.reference =
-      d.Reader(d.reference_topic, Qos(lockstep, lockstep ? kLockstepDepth : 1), kDataAvailable, "Reference_");
+  d.reference = d.Reader(d.reference_topic, Qos(lockstep, lockstep ? kLockstepDepth : 1), kDataAvailable, "Reference_");
   Qos command_qos(true, 1);
   command_qos.Lease(options_.lease_s / 2);
   if (mode == RunMode::kRealtime) command_qos.Deadline(emulator::StepSeconds(step_ns_));
@@ -745,8 +744,7 @@ void DdsControllerLink::Emit(std::vector<ControllerSample>& out) {
     }
     const auto reference = references_.find(p.status.step);
     if (p.status.reference_sent && reference != references_.end()) sample.reference = reference->second;
-    const bool paired =
-        reading != readings_.end() && (!p.status.reference_sent || reference != references_.end());
+    const bool paired = reading != readings_.end() && (!p.status.reference_sent || reference != references_.end());
     const int hold_ms = p.status.mode == RunMode::kLockstep ? kLockstepStatusHoldMs : kStatusHoldMs;
     const bool given_up = (!readings_.empty() && readings_.rbegin()->first > p.status.step) ||
                           done + 1 < pending_.size() || now - p.since >= std::chrono::milliseconds(hold_ms);

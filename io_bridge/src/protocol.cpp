@@ -45,8 +45,7 @@ MessageLayout<T> Layout(const BusSchema& schema, const std::string& prefix, cons
         ++f;
       }
       if (!found) {
-        throw emulator::ConfigError("bus schema: " + m.name + "." + m.signals[i].name + " is no " + prefix +
-                                    " signal");
+        throw emulator::ConfigError("bus schema: " + m.name + "." + m.signals[i].name + " is no " + prefix + " signal");
       }
     }
     layout.emplace_back(&m, std::move(fields));
@@ -70,7 +69,7 @@ MessageLayout<emulator::PlantMeasurement> SensorLayout(const BusSchema& schema) 
 
 MessageLayout<emulator::ReferenceSample> ReferenceLayout(const BusSchema& schema) {
   std::vector<std::pair<std::string, double emulator::ReferenceSample::*>> table(std::begin(kReferenceSignals),
-                                                                                   std::end(kReferenceSignals));
+                                                                                 std::end(kReferenceSignals));
   return Layout<emulator::ReferenceSample>(schema, "Reference", table);
 }
 
@@ -134,7 +133,8 @@ PlantBusEndpoint::PlantBusEndpoint(CanController& can, const BusSchema& schema)
     }
     sensors_.push_back({MessageSender(*message), std::move(fields), channels});
   }
-  for (auto& [message, fields] : ReferenceLayout(schema)) references_.push_back({MessageSender(*message), std::move(fields)});
+  for (auto& [message, fields] : ReferenceLayout(schema))
+    references_.push_back({MessageSender(*message), std::move(fields)});
   can_.AddFrameHandler([this](const CanFrame& frame) { OnFrame(frame); });
 }
 

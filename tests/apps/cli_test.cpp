@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "junit_reader.h"
 #include "test_support.h"
 
 namespace hehpa {
@@ -137,6 +138,45 @@ TEST(CliTest, SolverFailureExitsWith3NamesFlagTimeAndStepAndKeepsTheTrace) {
   EXPECT_EQ(summary["status"], "solver_failure");
   EXPECT_EQ(summary["failure"]["flag"], "CV_TOO_MUCH_WORK");
   EXPECT_GT(summary["failure"]["step_size_s"].get<double>(), 0);
+}
+
+// A scenario that carries acceptance criteria: the paper's disturbance pulse, judged from 20 ms on.
+std::string JudgedScenario(const std::string& a_error_max) {
+  return "faults:\n  - {kind: disturbance, shape: trapezoid, start: 40 ms, duration: 20 ms, rise: 4 ms, amplitude: 300 N}\n"
+         "acceptance:\n  settle_after: 20 ms\n  a_error_max: " +
+         a_error_max + "\n";
+}
+
+TEST(CliTest, SimJudgesByTheScenariosAcceptanceCriteriaAndWritesJUnit) {
+  TempDir dir;
+  WriteFile(dir / "strict.yaml", JudgedScenario("0.01 m/s^2"));
+  WriteFile(dir / "loose.yaml", JudgedScenario("20 m/s^2"));
+  // Too strict for FTSMC and SMC alike: both fail, exit 6, a <failure> each naming the criterion.
+  const ProcessResult strict = RunHehpaEmu({"sim", "--compare", "--scenario", dir / "strict.yaml", "--disturbance",
+                                            "off", "--out", dir / "strict", "--junit", dir / "strict.xml"});
+  EXPECT_EQ(strict.exit_code, 6) << strict.err;
+  EXPECT_TRUE(Contains(strict.err, "acceptance criteria failed: a_error_max")) << strict.err;
+  testing::BackgroundProcess strict_reader("/usr/bin/python3", {"-c", testing::kJUnitReader, dir / "strict.xml"});
+  const ProcessResult read = strict_reader.Wait();
+  ASSERT_EQ(read.exit_code, 0) << read.err;
+  EXPECT_TRUE(Contains(read.out, "hehpa-emu sim 2 2 0\n")) << read.out;
+  EXPECT_TRUE(Contains(read.out, "ftsmc: profile=sine, disturbance=off, scenario=")) << read.out;
+  EXPECT_TRUE(Contains(read.out, "| fail | fail: failed a_error_max ")) << read.out;
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "strict/ftsmc/summary.json"));
+  EXPECT_EQ(summary["acceptance"]["verdict"], "fail");
+  EXPECT_GT(summary["acceptance"]["a_error_max"].get<double>(), 0.01);
+  // Within the loose limit: exit 0, a testcase that passed.
+  const ProcessResult loose = RunHehpaEmu({"sim", "--scenario", dir / "loose.yaml", "--disturbance", "off", "--out",
+                                           dir / "loose", "--junit", dir / "loose.xml"});
+  EXPECT_EQ(loose.exit_code, 0) << loose.err;
+  testing::BackgroundProcess loose_reader("/usr/bin/python3", {"-c", testing::kJUnitReader, dir / "loose.xml"});
+  EXPECT_TRUE(Contains(loose_reader.Wait().out, "hehpa-emu sim 1 0 0\n"));
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "loose/summary.json"))["acceptance"]["verdict"], "pass");
+  // A scenario without criteria: judged only by the solver; summary.json has no "acceptance".
+  const ProcessResult plain = RunHehpaEmu({"sim", "--out", dir / "plain", "--junit", dir / "plain.xml"});
+  EXPECT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_FALSE(nlohmann::json::parse(ReadFile(dir / "plain/summary.json")).contains("acceptance"));
+  EXPECT_TRUE(Contains(ReadFile(dir / "plain.xml"), "tests=\"1\" failures=\"0\" errors=\"0\""));
 }
 
 TEST(CliTest, ParamsJsonPrintsTheEffectiveSet) {

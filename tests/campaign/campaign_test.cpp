@@ -20,6 +20,7 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/fault_injection/campaign_spec.h"
 #include "hehpa/fault_injection/scenario.h"
+#include "junit_reader.h"
 #include "test_support.h"
 
 namespace hehpa {
@@ -89,6 +90,25 @@ vary:
     EXPECT_LE(amplitude, 500);
   }
   EXPECT_NE(fault_injection::MaterializeRun(a, 0).values, fault_injection::MaterializeRun(a, 1).values);
+}
+
+TEST(CampaignSpecTest, AControllerOnTheBusIsAMapWithItsCommandAndTransport) {
+  const fault_injection::CampaignSpec in_process = fault_injection::ParseCampaignSpec("controller: smc\n", "c", "");
+  EXPECT_EQ(in_process.controller, "smc");
+  EXPECT_FALSE(in_process.bus_controller);
+  const fault_injection::CampaignSpec on_bus = fault_injection::ParseCampaignSpec(
+      "controller: {command: 'fw --can {iface}', transport: can, mode: realtime, timeout: 500 ms}\n", "c", "");
+  ASSERT_TRUE(on_bus.bus_controller);
+  EXPECT_EQ(on_bus.bus_controller->command, "fw --can {iface}");
+  EXPECT_EQ(on_bus.bus_controller->transport, "can");
+  EXPECT_EQ(on_bus.bus_controller->mode, "realtime");
+  EXPECT_DOUBLE_EQ(*on_bus.bus_controller->timeout_s, 0.5);
+  EXPECT_EQ(on_bus.controller, "ftsmc");  // what {controller} becomes
+  EXPECT_THAT(ErrorOf("controller: {command: fw}\n"), HasSubstr("controller (line 1): 'transport' is required"));
+  EXPECT_THAT(ErrorOf("controller: {command: fw, transport: lin}\n"), HasSubstr("'transport' = 'lin' is not one of"));
+  EXPECT_THAT(ErrorOf("controller: {transport: can}\n"), HasSubstr("'command' is required"));
+  EXPECT_THAT(ErrorOf("controller: {command: fw, transport: can, mode: fast}\n"), HasSubstr("'mode' = 'fast'"));
+  EXPECT_THAT(ErrorOf("controller: {command: fw, transport: can, iface: vcan0}\n"), HasSubstr("unknown key 'iface'"));
 }
 
 TEST(CampaignSpecTest, RejectsBadSpecsNamingTheKeyAndValue) {
@@ -229,25 +249,6 @@ TEST_F(CampaignCliTest, ACrashingRunIsRecordedAsFailedAndTheRestCarryOn) {
   EXPECT_EQ(results.at(5)["figures"]["rows"], 1001);
 }
 
-// What a CI system reads of a JUnit file, as Python's own XML parser reads it (Jenkins and GitLab
-// take the testsuite's counts and each testcase's name, time, failure or error).
-const char* kJUnitReader = R"(
-import sys, xml.etree.ElementTree as ET
-root = ET.parse(sys.argv[1]).getroot()
-assert root.tag == "testsuites", root.tag
-for suite in root.findall("testsuite"):
-    cases = suite.findall("testcase")
-    failures = [c for c in cases if c.find("failure") is not None]
-    errors = [c for c in cases if c.find("error") is not None]
-    assert int(suite.get("tests")) == len(cases)
-    assert int(suite.get("failures")) == len(failures) and int(suite.get("errors")) == len(errors)
-    assert all(float(c.get("time")) >= 0 for c in cases) and float(suite.get("time")) > 0
-    print(suite.get("name"), len(cases), len(failures), len(errors))
-    for c in failures + errors:
-        f = c.find("failure") if c.find("failure") is not None else c.find("error")
-        print(c.get("name"), "|", f.get("type"), "|", f.get("message"), "|", f.text.splitlines()[-1])
-)";
-
 TEST_F(CampaignCliTest, JUnitFileHasATestcasePerRunWithTheFailuresAndErrorsCountedAsCiSystemsReadThem) {
   setenv("HEHPA_CAMPAIGN_CRASH_RUN", "4", 1);
   const auto r = testing::RunHehpaEmu(
@@ -258,7 +259,7 @@ TEST_F(CampaignCliTest, JUnitFileHasATestcasePerRunWithTheFailuresAndErrorsCount
   std::size_t failed = 0;
   for (const auto& [run, line] : results) failed += line["verdict"] == "fail";
   ASSERT_GT(failed, 0u) << "the grid has runs that fail their criteria";
-  testing::BackgroundProcess reader("/usr/bin/python3", {"-c", kJUnitReader, dir_ / "j.xml"});
+  testing::BackgroundProcess reader("/usr/bin/python3", {"-c", testing::kJUnitReader, dir_ / "j.xml"});
   const testing::ProcessResult read = reader.Wait();
   ASSERT_EQ(read.exit_code, 0) << read.err;
   EXPECT_THAT(read.out, HasSubstr("grid 18 " + std::to_string(failed) + " 1\n"));
@@ -271,7 +272,7 @@ TEST_F(CampaignCliTest, JUnitFileHasATestcasePerRunWithTheFailuresAndErrorsCount
   const auto m =
       testing::RunHehpaEmu({"merge", dir_ / "j", "--out", dir_ / "m", "--no-plots", "--junit", dir_ / "m.xml"});
   EXPECT_EQ(m.exit_code, 6) << m.err;
-  testing::BackgroundProcess merged_reader("/usr/bin/python3", {"-c", kJUnitReader, dir_ / "m.xml"});
+  testing::BackgroundProcess merged_reader("/usr/bin/python3", {"-c", testing::kJUnitReader, dir_ / "m.xml"});
   EXPECT_THAT(merged_reader.Wait().out, HasSubstr("grid 18 " + std::to_string(failed) + " 1\n"));
 }
 

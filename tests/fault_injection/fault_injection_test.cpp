@@ -145,6 +145,21 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
   EXPECT_THAT(error_of("fault: []\n"), HasSubstr("unknown key 'fault'"));
   EXPECT_THAT(error_of(header + "    amplitude: 1\n    bogus: 1\n"),
               HasSubstr("s.yaml: faults[0] (disturbance) (line 2)"));
+  EXPECT_THAT(error_of("acceptance: {a_error_max: 2 bar}\n"), HasSubstr("'a_error_max' = '2 bar'"));
+  EXPECT_THAT(error_of("acceptance: {a_eror_max: 2}\n"), HasSubstr("s.yaml: acceptance (line 1): unknown key"));
+}
+
+TEST(ScenarioTest, CarriesAcceptanceCriteriaWithUnits) {
+  const fault_injection::FaultScenario none = fault_injection::ParseFaultScenario("seed: 2\n", "s");
+  EXPECT_FALSE(none.acceptance);
+  const fault_injection::FaultScenario s =
+      fault_injection::ParseFaultScenario("acceptance: {settle_after: 30 ms, a_error_max: 2, p_S_min: 80 bar}\n", "s");
+  ASSERT_TRUE(s.acceptance);
+  EXPECT_DOUBLE_EQ(s.acceptance->settle_after_s, 0.03);
+  EXPECT_EQ(s.acceptance->a_error_max, 2.0);
+  EXPECT_DOUBLE_EQ(*s.acceptance->p_S_min, 8e6);
+  EXPECT_FALSE(s.acceptance->p_B_max);
+  EXPECT_TRUE(s.acceptance->no_solver_failure);
 }
 
 TEST(ScenarioTest, UnreadableFileIsNamed) {

@@ -10,6 +10,8 @@ inline constexpr int kExitUsageError = 2;        ///< a bad flag, parameter, pro
 inline constexpr int kExitSolverFailure = 3;     ///< CVODE failed; the outputs up to it are written
 inline constexpr int kExitRealtimeOverrun = 4;   ///< a step missed its deadline with --on-overrun halt
 inline constexpr int kExitBusPeer = 5;           ///< the bus peer never started the run or stopped answering
-inline constexpr int kExitCampaignFailures = 6;  ///< campaign, merge: some runs did not pass (or have no result)
+/// campaign, merge: some runs did not pass (or have no result); sim, run: the scenario's acceptance
+/// criteria failed
+inline constexpr int kExitCampaignFailures = 6;
 
 }  // namespace hehpa::apps

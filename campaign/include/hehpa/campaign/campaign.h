@@ -39,7 +39,7 @@ class Plotter {
 struct ExternalController {
   /// {iface} (CAN) {dds_domain} (DDS) {step_us} {params} (the run's parameter set, a JSON file)
   /// {profile} {controller} (the run's ftsmc/smc) {run} {seed} {run_dir} (where controller.stdout and
-  /// .stderr are kept)
+  /// .stderr are kept) {spec_dir} (the spec's folder, absolute)
   std::string command;
   std::vector<std::string> can_interfaces;  ///< one per worker
   bool dds = false;                         ///< on DDS instead: worker i in domain dds_options.domain_id + i

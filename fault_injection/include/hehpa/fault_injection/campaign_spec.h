@@ -42,18 +42,18 @@ struct CampaignAxis {
   bool integer = false;  ///< both ends written as integers: the values are whole numbers
 };
 
-struct AcceptanceCriteria {
-  double settle_after_s = 0.02;            ///< the error criteria look at t >= this
-  std::optional<double> a_error_max;       ///< max |a_P - a_T| [m/s^2]
-  std::optional<double> a_error_rms_max;   ///< RMS of a_P - a_T [m/s^2]
-  std::optional<double> p_B_max;           ///< brake pressure limit [Pa]
-  std::optional<double> p_S_min, p_S_max;  ///< supply pressure band [Pa]
-  bool no_solver_failure = true;
-};
-
 /// Checks parameter overrides ("section.key=value"), throwing ConfigError for a bad one. The parameter
 /// set is not this module's to know: the campaign runner passes hil's check.
 using OverrideCheck = std::function<void(const std::vector<std::string>& overrides)>;
+
+/// `controller: {command, transport, mode, timeout}`: the runs go against a controller on the bus
+/// (the command line's --controller-cmd, --mode and --controller-timeout take precedence).
+struct BusControllerSpec {
+  std::string command;                 ///< started per run (placeholders as for --controller-cmd)
+  std::string transport;               ///< "can" or "dds"
+  std::optional<std::string> mode;     ///< "lockstep" or "realtime"
+  std::optional<double> timeout_s;     ///< as --controller-timeout
+};
 
 struct CampaignSpec {
   std::string name;
@@ -62,6 +62,7 @@ struct CampaignSpec {
   std::string base_dir;  ///< relative files are found from here
   std::string profile = "sine";
   std::string controller = "ftsmc";
+  std::optional<BusControllerSpec> bus_controller;  ///< `controller` given as a map
   bool disturbance = false;  ///< the built-in composite disturbance (the scenario carries the faults)
   std::optional<double> duration_s;
   int step_us = 100;

@@ -21,6 +21,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <variant>
 #include <vector>
@@ -112,9 +113,20 @@ struct Fault {
   std::string Kind() const;
 };
 
+/// What a run must achieve to pass (a scenario's or a campaign spec's `acceptance`).
+struct AcceptanceCriteria {
+  double settle_after_s = 0.02;            ///< the error criteria look at t >= this
+  std::optional<double> a_error_max;       ///< max |a_P - a_T| [m/s^2]
+  std::optional<double> a_error_rms_max;   ///< RMS of a_P - a_T [m/s^2]
+  std::optional<double> p_B_max;           ///< brake pressure limit [Pa]
+  std::optional<double> p_S_min, p_S_max;  ///< supply pressure band [Pa]
+  bool no_solver_failure = true;
+};
+
 struct FaultScenario {
   std::uint64_t seed = 1;
   std::vector<Fault> faults;
+  std::optional<AcceptanceCriteria> acceptance;  ///< `acceptance:`, judged by sim and run (--junit)
   std::string origin;  ///< file name, for messages
   bool HasBusFaults() const;
 };

@@ -42,9 +42,9 @@ struct ControllerNodeResult {
   /// ReferenceSource::kBus: control samples computed on the last reference for want of their own
   /// (or, before the first, not computed: the command stays at zero).
   std::uint64_t samples_without_reference = 0;
-  bool plant_stopped = false;            ///< ended by the plant's Status(stopped)
-  bool plant_silent = false;             ///< ended by idle_timeout_s without a sample
-  std::string error;                     ///< why it ended otherwise
+  bool plant_stopped = false;  ///< ended by the plant's Status(stopped)
+  bool plant_silent = false;   ///< ended by idle_timeout_s without a sample
+  std::string error;           ///< why it ended otherwise
   io_bridge::RejectionCounts rejections;
   std::vector<double> round_trip_us;  ///< with measure_round_trip: command sent -> next sensor frame
 };

@@ -38,9 +38,9 @@ double DefaultWatchdogSeconds(std::int64_t step_ns);
 struct PlantBusNodeOptions {
   io_bridge::RunMode mode = io_bridge::RunMode::kLockstep;
   std::int64_t step_ns = 100'000;
-  double watchdog_s = 250e-6;      ///< 2.5 periods of ValveCommand by default
-  double start_timeout_s = 30;     ///< how long to wait for Control(start)
-  double lockstep_timeout_s = 10;  ///< how long to wait for a Tick before declaring the controller lost
+  double watchdog_s = 250e-6;               ///< 2.5 periods of ValveCommand by default
+  double start_timeout_s = 30;              ///< how long to wait for Control(start)
+  double lockstep_timeout_s = 10;           ///< how long to wait for a Tick before declaring the controller lost
   std::int64_t reference_period_steps = 1;  ///< the Reference goes out every this many steps (0: never)
 };
 

@@ -147,9 +147,9 @@ class DdsControllerLink final : public ControllerLink {
     std::chrono::steady_clock::time_point since;
   };
   std::vector<PendingStatus> pending_;
-  std::map<std::uint32_t, emulator::PlantMeasurement> readings_;  ///< the newest valid readings, by step
+  std::map<std::uint32_t, emulator::PlantMeasurement> readings_;   ///< the newest valid readings, by step
   std::map<std::uint32_t, emulator::ReferenceSample> references_;  ///< the valid references, by step
-  emulator::PlantMeasurement last_reading_;                       ///< what an incomplete sample carries
+  emulator::PlantMeasurement last_reading_;                        ///< what an incomplete sample carries
   RoundTripTimer round_trip_;
   bool plant_alive_ = false, plant_lost_ = false;
   std::uint64_t unsent_not_finite_ = 0, skipped_counters_ = 0;

@@ -1,13 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// The bus contract as IDL for DDS (io_bridge/hehpa.idl = GenerateIdl(BusSchema::Builtin()), printed by
-// `hehpa-emu idl`; idlc compiles it to the C types the DDS transport uses). One struct per message,
-// the Sensors* messages merged into one Sensors_ sample and the Reference* ones into one Reference_,
-// each also carrying the step (DDS keeps no order between topics). Physical signals (scaled, or with a unit) are doubles holding the value the CAN
-// signal would carry (its resolution and range), so a controller sees the same numbers on either
-// transport. Integer signals keep the narrowest IDL integer of their width; one-bit flags are booleans.
-// The CAN E2E header becomes a 32-bit `counter` (DDS checks integrity itself; the counter keeps the
-// repeated check). Module hehpa::msg::dds_ and names ending in '_' are what rmw_cyclonedds expects.
+// The bus contract as IDL for DDS (io_bridge/hehpa.idl = GenerateIdl(BusSchema::Builtin()), printed
+// by `hehpa-emu idl`; idlc compiles it to the C types the DDS transport uses). One struct per
+// message, the Sensors* messages merged into one Sensors_ sample and the Reference* ones into one
+// Reference_, each also carrying the step (DDS keeps no order between topics). Physical signals
+// (scaled, or with a unit) are doubles holding the value the CAN signal would carry (its resolution
+// and range), so a controller sees the same numbers on either transport. Integer signals keep the
+// narrowest IDL integer of their width; one-bit flags are booleans. The CAN E2E header becomes a
+// 32-bit `counter` (DDS checks integrity itself; the counter keeps the repeated check). Module
+// hehpa::msg::dds_ and names ending in '_' are what rmw_cyclonedds expects.
 
 #include <string>
 #include <utility>
