@@ -4,6 +4,6 @@
 # FTSMC against the conventional SMC, with a summary on the terminal and plots in out/demo/plots/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-"$root/scripts/setup.sh"
+"$root/scripts/setup.sh" --main
 "$root/scripts/build.sh" release
 "$root/build/release/apps/hehpa-emu" sim --compare --plots --out "$root/out/demo" "$@"

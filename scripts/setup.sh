@@ -1,22 +1,30 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
-# Installs the Debian packages HEHPA-HIL needs to build, test and plot. Idempotent: it checks each
-# package first and prints nothing when everything is already installed.
+# Installs the Debian packages HEHPA-HIL needs to build, test and plot (with --main: only to build,
+# run and plot). Idempotent: it checks each package first and prints nothing when everything is
+# already installed.
 set -euo pipefail
 
+# What the main job (scripts/demo.sh: build, one run, plots) needs; `setup.sh --main` installs only these.
 packages=(
   cmake ninja-build g++ pkg-config          # build
-  clang-format clang-tidy                   # the formatting and static-analysis checks (scripts/check-*.sh)
   libeigen3-dev libsundials-dev             # plant model and CVODE
   nlohmann-json3-dev libcli11-dev           # parameter files, command line
   libyaml-cpp-dev                           # fault scenarios and campaign specs
-  libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
-  python3 python3-matplotlib                # --plots
+  libgtest-dev libgmock-dev libbenchmark-dev  # the build configures the tests and benchmarks too
   cyclonedds-dev cyclonedds-tools           # DDS transport (C API, idlc, ddsperf)
-  iproute2 kmod can-utils user-mode-linux   # SocketCAN tests on vcan0 (in User Mode Linux if need be)
-  clang libfuzzer-14-dev libclang-rt-14-dev # libFuzzer targets with ASan + UBSan
-  slurm-wlm munge                           # a campaign through a private single-node Slurm (tests)
+  python3 python3-matplotlib                # --plots
 )
+# What the test suite (scripts/test.sh) needs besides.
+if [ "${1:-}" != "--main" ]; then
+  packages+=(
+    clang-format clang-tidy                   # the formatting and static-analysis checks (scripts/check-*.sh)
+    python3-can python3-canmatrix             # the example firmware (examples/firmware) and its test
+    iproute2 kmod can-utils user-mode-linux   # SocketCAN tests on vcan0 (in User Mode Linux if need be)
+    clang libfuzzer-14-dev libclang-rt-14-dev # libFuzzer targets with ASan + UBSan
+    slurm-wlm munge                           # a campaign through a private single-node Slurm (tests)
+  )
+fi
 
 missing=()
 for package in "${packages[@]}"; do

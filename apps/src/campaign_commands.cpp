@@ -57,9 +57,9 @@ class CampaignCommand final : public Subcommand {
     timeout_option_ =
         command_
             ->add_option("--controller-timeout", options_.controller.timeout_s,
-                     "seconds the plant waits for the controller's start, and in lockstep for each tick, before "
-                     "the run is controller_timeout (or controller_crashed if it ended)")
-        ->check(CLI::PositiveNumber);
+                         "seconds the plant waits for the controller's start, and in lockstep for each tick, before "
+                         "the run is controller_timeout (or controller_crashed if it ended)")
+            ->check(CLI::PositiveNumber);
   }
 
   int Run(char** argv) override {

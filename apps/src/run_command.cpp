@@ -2,6 +2,7 @@
 // hehpa-emu run: the plant as a bus node (CAN, DDS, or both) with a controller on the other end.
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <iostream>
@@ -159,10 +160,13 @@ int RunCommand::RunBus() {
   hil::PlantBusNode node(link, node_options);
   const fs::path dir(run_.out_dir);
   std::optional<RunOutputs> ran;
+  const auto began = std::chrono::steady_clock::now();
   try {
     ran = RunInto(run_, set, config, "bus", *profile, node, /*controller_internal_columns=*/false, dir);
   } catch (const hil::BusPeerError& e) {
-    WriteRunJUnitError(run_, "run", "controller_timeout", e.what());  // the controller never started the run
+    // The controller never started the run.
+    WriteRunJUnitError(run_, "run", "controller_timeout", e.what(),
+                       std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count());
     throw;
   }
   RunOutputs& outputs = *ran;
@@ -200,8 +204,9 @@ int RunCommand::RunBus() {
   outputs.bus_rejected = node.rejections().total();
   PrintSummary(std::cout, {{mode_, &outputs}});
   if (node.lost_controller()) {
-    outputs.failed.insert(outputs.failed.begin(),
-                          "controller_timeout: " + outputs.summary.value("stop_reason", std::string("controller lost")));
+    outputs.failed.insert(
+        outputs.failed.begin(),
+        "controller_timeout: " + outputs.summary.value("stop_reason", std::string("controller lost")));
   }
   WriteRunJUnit(run_, "run", {{mode_, &outputs}});
   if (run_.trace == "full") std::cout << "  trace " << (dir / "trace.csv").string() << "\n";

@@ -56,7 +56,8 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
   // The verdict, by the campaign's evaluator: the scenario's criteria, or the default ones.
   const std::optional<fault_injection::AcceptanceCriteria>& scenario_criteria =
       config.faults != nullptr ? config.faults->scenario().acceptance : std::nullopt;
-  const fault_injection::AcceptanceCriteria criteria = scenario_criteria.value_or(fault_injection::AcceptanceCriteria{});
+  const fault_injection::AcceptanceCriteria criteria =
+      scenario_criteria.value_or(fault_injection::AcceptanceCriteria{});
   const hil::AcceptanceFigures acceptance = hil::ComputeAcceptanceFigures(metrics, result, criteria.settle_after_s);
   outputs.failed = hil::FailedCriteria(criteria, acceptance, result);
   if (result.overrun_halted) outputs.failed.emplace_back("a real-time deadline was missed (--on-overrun halt)");
@@ -127,10 +128,11 @@ void WriteRunJUnit(const RunOptions& options, const std::string& command,
 }
 
 void WriteRunJUnitError(const RunOptions& options, const std::string& command, const std::string& type,
-                        const std::string& message) {
+                        const std::string& message, double time_s) {
   if (options.junit_path.empty()) return;
   hil::JUnitCase c;
   c.name = JUnitCaseName(options, command);
+  c.time_s = time_s;
   c.outcome = hil::JUnitCase::Outcome::kFailure;  // the controller under test did not run it
   c.type = type;
   c.message = type + ": " + message;

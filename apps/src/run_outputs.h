@@ -97,9 +97,10 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
 /// --junit: one testcase per run (label, outputs), failed by its failed criteria.
 void WriteRunJUnit(const RunOptions& options, const std::string& command,
                    const std::vector<std::pair<std::string, const RunOutputs*>>& runs);
-/// --junit for a run that could not be judged: one testcase with an <error> of `type` and `message`.
+/// --junit for a run the controller under test never started: one testcase failed with `type` and
+/// `message`, lasting `time_s`.
 void WriteRunJUnitError(const RunOptions& options, const std::string& command, const std::string& type,
-                        const std::string& message);
+                        const std::string& message, double time_s);
 
 /// The readable summary on the terminal, one column per run (label, outputs).
 void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, const RunOutputs*>>& runs);

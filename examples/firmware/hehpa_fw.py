@@ -106,9 +106,6 @@ class Tracker:
         self.u_pc = u_pc
         self.k_v, self.k_x = 40.0, 400.0  # 1/s, 1/s^2
         self.k_p, self.k_i = 0.05, 2.0  # V per m/s^2, V per m/s^2 per s
-        g = os.environ.get("HEHPA_FW_GAINS")
-        if g:
-            self.k_v, self.k_x, self.k_p, self.k_i = map(float, g.split(","))
         self.integral = 0.0
 
     def step(self, reference, y):

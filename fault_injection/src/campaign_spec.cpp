@@ -162,7 +162,8 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
     const std::string file = Resolve(base_dir, r.Scalar("scenario"));
     spec.scenario_yaml = detail::ReadTextFile(file, "scenario");
     // Its own errors, named by its file; its criteria stand when the spec gives none.
-    spec.acceptance = ParseFaultScenario(spec.scenario_yaml, "scenario '" + file + "'").acceptance.value_or(spec.acceptance);
+    spec.acceptance =
+        ParseFaultScenario(spec.scenario_yaml, "scenario '" + file + "'").acceptance.value_or(spec.acceptance);
   } else {
     YAML::Node scenario;
     if (has_inline) scenario["faults"] = r.Child("faults");

@@ -384,7 +384,8 @@ static FaultScenario ParseScenarioDocument(const std::string& yaml_text, const s
       scenario.faults.push_back(std::move(f));
     }
   }
-  if (top.Has("acceptance")) scenario.acceptance = detail::ReadAcceptanceCriteria(root["acceptance"], origin + ": acceptance");
+  if (top.Has("acceptance"))
+    scenario.acceptance = detail::ReadAcceptanceCriteria(root["acceptance"], origin + ": acceptance");
   top.RejectUnknownKeys();
   return scenario;
 }

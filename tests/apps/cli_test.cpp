@@ -142,7 +142,8 @@ TEST(CliTest, SolverFailureExitsWith3NamesFlagTimeAndStepAndKeepsTheTrace) {
 
 // A scenario that carries acceptance criteria: the paper's disturbance pulse, judged from 20 ms on.
 std::string JudgedScenario(const std::string& a_error_max) {
-  return "faults:\n  - {kind: disturbance, shape: trapezoid, start: 40 ms, duration: 20 ms, rise: 4 ms, amplitude: 300 N}\n"
+  return "faults:\n  - {kind: disturbance, shape: trapezoid, start: 40 ms, duration: 20 ms, rise: 4 ms, amplitude: 300 "
+         "N}\n"
          "acceptance:\n  settle_after: 20 ms\n  a_error_max: " +
          a_error_max + "\n";
 }

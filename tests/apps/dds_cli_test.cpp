@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "campaign_results.h"
+#include "junit_reader.h"
 #include "test_support.h"
 
 namespace hehpa {
@@ -163,6 +164,19 @@ TEST(DdsCliTest, NoControllerIsABusPeerErrorNamingTheTransport) {
       {"run", "--dds", "--dds-domain", Domain(4), "--mode", "lockstep", "--start-timeout", "0.5", "--out", dir / "x"});
   EXPECT_EQ(r.exit_code, 5);
   EXPECT_NE(r.err.find("dds:" + Domain(4)), std::string::npos) << r.err;
+}
+
+TEST(DdsCliTest, ARunWhoseControllerNeverStartsIsAJUnitFailureAndExitsFive) {
+  TempDir dir;
+  const ProcessResult r =
+      RunHehpaEmu({"run", "--dds", "--dds-domain", Domain(5), "--mode", "lockstep", "--start-timeout", "0.5",
+                   "--duration", "0.01", "--out", dir / "run", "--junit", dir / "run.xml"});
+  EXPECT_EQ(r.exit_code, 5) << r.err;
+  testing::BackgroundProcess reader("/usr/bin/python3", {"-c", testing::kJUnitReader, dir / "run.xml"});
+  const ProcessResult read = reader.Wait();
+  ASSERT_EQ(read.exit_code, 0) << read.err;
+  EXPECT_NE(read.out.find("hehpa-emu run 1 1 0\n"), std::string::npos) << read.out;
+  EXPECT_NE(read.out.find("| controller_timeout | controller_timeout: "), std::string::npos) << read.out;
 }
 
 }  // namespace

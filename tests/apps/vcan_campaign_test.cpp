@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <gmock/gmock.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -14,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "campaign_results.h"
+#include "junit_reader.h"
 #include "test_support.h"
 
 namespace hehpa {
@@ -208,6 +210,39 @@ TEST(VcanCampaignTest, AMissingInterfaceOrTooFewForTheWorkersIsASetupErrorBefore
       {"campaign", spec, "--controller-cmd", kHehpaCtrl, "--can", "vcan0,vcan1", "--jobs", "3", "--out", dir / "b"});
   EXPECT_EQ(too_few.exit_code, 2);
   EXPECT_THAT(too_few.err, HasSubstr("--jobs 3 needs as many CAN interfaces"));
+}
+
+// The example firmware of examples/firmware: Python on python3-can and python3-canmatrix, written
+// from the DBC and the README's E2E rule alone, started per run by the spec's own controller key,
+// tracking the Reference of two profiles it is never told.
+TEST(VcanCampaignTest, ThePythonExampleFirmwarePassesItsCampaignFromTheSpecsControllerKey) {
+  TempDir dir;
+  // The spec says `python3`: Debian's, where python3-can and python3-canmatrix are installed.
+  const std::string path = std::getenv("PATH") != nullptr ? std::getenv("PATH") : "";
+  setenv("PATH", ("/usr/bin:" + path).c_str(), 1);
+  const ProcessResult r =
+      RunHehpaEmu({"campaign", testing::SourcePath("examples/firmware/campaign.yaml"), "--can", "vcan0,vcan1",
+                   "--worst", "0", "--no-plots", "--out", dir / "fw", "--junit", dir / "fw/junit.xml"});
+  setenv("PATH", path.c_str(), 1);
+  EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
+  const auto results = CampaignResultsByRun(dir / "fw");
+  ASSERT_EQ(results.size(), 4u);
+  std::set<std::string> profiles, interfaces;
+  for (const auto& [run, line] : results) {
+    EXPECT_EQ(line["verdict"], "pass") << line.dump();
+    EXPECT_LT(line["figures"]["a_error_rms"].get<double>(), 1.0) << line.dump();
+    profiles.insert(line["profile"].get<std::string>());
+    interfaces.insert(line["external_controller"]["interface"].get<std::string>());
+    // Every sample answered with its reference, and not a frame of the plant's rejected by the firmware.
+    EXPECT_THAT(ReadFile(dir / ("fw/runs/run-" + std::to_string(run) + "/controller.stdout")),
+                HasSubstr("701 samples answered, 0 without their reference; rejected: counter=0 crc=0 length=0"));
+  }
+  EXPECT_EQ(profiles, (std::set<std::string>{"sine", "pulse"}));
+  EXPECT_EQ(interfaces, (std::set<std::string>{"vcan0", "vcan1"}));
+  testing::BackgroundProcess reader("/usr/bin/python3", {"-c", testing::kJUnitReader, dir / "fw/junit.xml"});
+  const ProcessResult read = reader.Wait();
+  ASSERT_EQ(read.exit_code, 0) << read.err;
+  EXPECT_THAT(read.out, HasSubstr("python-firmware 4 0 0\n"));
 }
 
 }  // namespace

@@ -49,10 +49,10 @@ using OverrideCheck = std::function<void(const std::vector<std::string>& overrid
 /// `controller: {command, transport, mode, timeout}`: the runs go against a controller on the bus
 /// (the command line's --controller-cmd, --mode and --controller-timeout take precedence).
 struct BusControllerSpec {
-  std::string command;                 ///< started per run (placeholders as for --controller-cmd)
-  std::string transport;               ///< "can" or "dds"
-  std::optional<std::string> mode;     ///< "lockstep" or "realtime"
-  std::optional<double> timeout_s;     ///< as --controller-timeout
+  std::string command;              ///< started per run (placeholders as for --controller-cmd)
+  std::string transport;            ///< "can" or "dds"
+  std::optional<std::string> mode;  ///< "lockstep" or "realtime"
+  std::optional<double> timeout_s;  ///< as --controller-timeout
 };
 
 struct CampaignSpec {

@@ -127,7 +127,7 @@ struct FaultScenario {
   std::uint64_t seed = 1;
   std::vector<Fault> faults;
   std::optional<AcceptanceCriteria> acceptance;  ///< `acceptance:`, judged by sim and run (--junit)
-  std::string origin;  ///< file name, for messages
+  std::string origin;                            ///< file name, for messages
   bool HasBusFaults() const;
 };
 
