@@ -60,7 +60,6 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
       scenario_criteria.value_or(fault_injection::AcceptanceCriteria{});
   const hil::AcceptanceFigures acceptance = hil::ComputeAcceptanceFigures(metrics, result, criteria.settle_after_s);
   outputs.failed = hil::FailedCriteria(criteria, acceptance, result);
-  if (result.overrun_halted) outputs.failed.emplace_back("a real-time deadline was missed (--on-overrun halt)");
   outputs.judged = scenario_criteria.has_value();
   if (outputs.judged) {
     outputs.summary["acceptance"] = {{"verdict", outputs.failed.empty() ? "pass" : "fail"},

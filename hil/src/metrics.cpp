@@ -111,6 +111,8 @@ std::vector<std::string> FailedCriteria(const fault_injection::AcceptanceCriteri
   if (a.no_solver_failure && result.solver_failed) {
     failed.push_back("solver failure: " + result.failure.FlagName() + " at t = " + Short(result.failure.t) + " s");
   }
+  // A late plant is a wrong plant: the figures of a run halted at a missed deadline do not count.
+  if (result.overrun_halted) failed.emplace_back("a real-time deadline was missed (the run halted there)");
   if (a.a_error_max)
     check(f.a_error_max <= *a.a_error_max,
           "a_error_max " + Short(f.a_error_max) + " > " + Short(*a.a_error_max) + " m/s^2");

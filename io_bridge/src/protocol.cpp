@@ -63,6 +63,7 @@ MessageLayout<T> Layout(const BusSchema& schema, const std::string& prefix, cons
 
 MessageLayout<emulator::PlantMeasurement> SensorLayout(const BusSchema& schema) {
   std::vector<std::pair<std::string, double emulator::PlantMeasurement::*>> table;
+  table.reserve(emulator::kSensorChannels.size());
   for (const emulator::SensorChannel& c : emulator::kSensorChannels) table.emplace_back(c.name, c.field);
   return Layout<emulator::PlantMeasurement>(schema, "Sensors", table);
 }

@@ -245,5 +245,36 @@ TEST(VcanCampaignTest, ThePythonExampleFirmwarePassesItsCampaignFromTheSpecsCont
   EXPECT_THAT(read.out, HasSubstr("python-firmware 4 0 0\n"));
 }
 
+// --mode realtime: each run paced by the wall clock against the controller, at 50 Hz (User Mode
+// Linux has one CPU and slow system calls; the pacing is what is tested, not the tracking).
+constexpr const char* kRealtimeSpec = R"(
+name: realtime
+duration: 200 ms
+step_us: 20000
+set: {controller.T_s: 0.02}
+vary:
+  axes:
+    - {path: controller, values: [ftsmc, smc]}
+)";
+
+TEST(VcanCampaignTest, RealtimeModePacesEveryRunByTheWallClockAndRecordsIt) {
+  TempDir dir;
+  testing::WriteFile(dir / "rt.yaml", kRealtimeSpec);
+  const ProcessResult r = RunHehpaEmu({"campaign", dir / "rt.yaml", "--controller-cmd", kHehpaCtrl, "--can", "vcan0",
+                                       "--mode", "realtime", "--worst", "0", "--no-plots", "--out", dir / "rt"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const auto results = CampaignResultsByRun(dir / "rt");
+  ASSERT_EQ(results.size(), 2u);
+  for (const auto& [run, line] : results) {
+    EXPECT_EQ(line["verdict"], "pass") << line.dump();
+    EXPECT_EQ(line["figures"]["rows"], 11) << line.dump();  // t = 0 .. 200 ms, none halted at a deadline
+  }
+  std::istringstream lines(ReadFile(dir / "rt/results.jsonl"));
+  for (std::string text; std::getline(lines, text);) {
+    EXPECT_GE(json::parse(text)["wall_ms"].get<double>(), 200.0) << "paced, not as fast as possible: " << text;
+  }
+  EXPECT_EQ(json::parse(ReadFile(dir / "rt/campaign.json"))["controller"]["mode"], "realtime");
+}
+
 }  // namespace
 }  // namespace hehpa

@@ -57,7 +57,8 @@ struct AcceptanceFigures {
 AcceptanceFigures ComputeAcceptanceFigures(const MetricsRecorder& metrics, const SessionResult& result,
                                            double settle_after_s);
 
-/// The criteria `figures` fail, each as a sentence with the figure and the limit; empty: it passes.
+/// The criteria `figures` fail, each as a sentence with the figure and the limit; empty: it passes. A
+/// run halted at a missed real-time deadline always fails.
 std::vector<std::string> FailedCriteria(const fault_injection::AcceptanceCriteria& criteria,
                                         const AcceptanceFigures& figures, const SessionResult& result);
 
