@@ -90,7 +90,7 @@ void BM_ClosedLoopScenario(benchmark::State& state) {
   SessionConfig config;
   long cvode_steps = 0;
   for (auto _ : state) {
-    ControllerSource controller(ControllerKind::kFtsmc, set, config.step_ns);
+    ControllerSource controller(ControllerKind::kFtsmc, set, config.io_ns());
     const SessionResult result = hil::RunSession(set, config, profile, controller, {});
     cvode_steps = result.solver.steps;
     if (result.solver_failed) state.SkipWithError("solver failure");

@@ -53,7 +53,7 @@ class BenchCommand final : public Subcommand {
     StepTimer timer;
     std::vector<double> scenario_ms;
     for (int r = 0; r < repeats_; ++r) {
-      hil::ControllerSource controller(controller_ref::ControllerKind::kFtsmc, set, config.step_ns);
+      hil::ControllerSource controller(controller_ref::ControllerKind::kFtsmc, set, config.io_ns());
       timer.Restart();
       const hil::SessionResult result = hil::RunSession(set, config, profile, controller, {&timer});
       if (result.solver_failed) throw emulator::SetupError("bench: the scenario failed: " + result.failure.FlagName());

@@ -22,6 +22,8 @@ class BusLoadCommand final : public Subcommand {
     command_ = app.add_subcommand("bus-load", "the bus contract's load at its cycle times, classic CAN and CAN FD");
     command_->add_option("--bitrate", bitrate_, "nominal bit rate [bit/s]")->required();
     command_->add_option("--data-bitrate", data_bitrate_, "CAN FD data-phase bit rate [bit/s]");
+    command_->add_option("--io-us", io_us_, "at this I/O cycle [us] (default: the schema's, 100)")
+        ->check(CLI::Range(1, 1000000));
     command_->add_flag("--json", as_json_, "as JSON");
   }
 
@@ -30,7 +32,7 @@ class BusLoadCommand final : public Subcommand {
       throw emulator::ConfigError("--bitrate and --data-bitrate must be positive");
     }
     const io_bridge::BusLoadReport load =
-        io_bridge::ComputeBusLoad(io_bridge::BusSchema::Builtin(), bitrate_, data_bitrate_);
+        io_bridge::ComputeBusLoad(io_bridge::BusSchema::Builtin(), bitrate_, data_bitrate_, io_us_);
     if (as_json_) {
       json messages = json::array();
       for (const auto& m : load.messages) {
@@ -44,6 +46,7 @@ class BusLoadCommand final : public Subcommand {
       }
       std::cout << json{{"bitrate", bitrate_},
                         {"data_bitrate", data_bitrate_},
+                        {"io_us", io_us_ > 0 ? io_us_ : io_bridge::BusSchema::Builtin().io_cycle_us()},
                         {"classic_load", load.classic_load},
                         {"fd_load", load.fd_load},
                         {"messages", messages}}
@@ -51,8 +54,9 @@ class BusLoadCommand final : public Subcommand {
                 << "\n";
       return kExitSuccess;
     }
-    std::printf("bus load at %s bit/s (CAN FD data phase %s bit/s), worst-case bit stuffing\n",
-                emulator::FormatNumber(bitrate_).c_str(), emulator::FormatNumber(data_bitrate_).c_str());
+    std::printf("bus load at %s bit/s (CAN FD data phase %s bit/s), I/O cycle %d us, worst-case bit stuffing\n",
+                emulator::FormatNumber(bitrate_).c_str(), emulator::FormatNumber(data_bitrate_).c_str(),
+                io_us_ > 0 ? io_us_ : io_bridge::BusSchema::Builtin().io_cycle_us());
     std::printf("  %-20s %5s %5s %10s %6s %10s %10s\n", "message", "id", "bytes", "cycle [us]", "bits", "classic",
                 "CAN FD");
     for (const auto& m : load.messages) {
@@ -68,6 +72,7 @@ class BusLoadCommand final : public Subcommand {
 
  private:
   double bitrate_ = 0, data_bitrate_ = 2e6;
+  int io_us_ = 0;
   bool as_json_ = false;
 };
 

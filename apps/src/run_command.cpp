@@ -69,7 +69,7 @@ class RunCommand final : public Subcommand {
 
  private:
   int RunBus();
-  void WarnAboutBusLoad() const;
+  void WarnAboutBusLoad(const hil::SessionConfig& config) const;
 
   RunOptions run_;
   cli::CanOptions can_;
@@ -83,15 +83,16 @@ class RunCommand final : public Subcommand {
   double data_bitrate_ = 2e6;
 };
 
-void RunCommand::WarnAboutBusLoad() const {
+void RunCommand::WarnAboutBusLoad(const hil::SessionConfig& config) const {
   if (bitrate_ <= 0 || can_.interface.empty()) return;  // vcan has no bit rate; a bench bus does
-  const io_bridge::BusLoadReport load =
-      io_bridge::ComputeBusLoad(io_bridge::BusSchema::Builtin(), bitrate_, data_bitrate_);
+  const io_bridge::BusLoadReport load = io_bridge::ComputeBusLoad(
+      io_bridge::BusSchema::Builtin(), bitrate_, data_bitrate_, static_cast<int>(config.io_ns() / 1000));
   const double used = can_.fd ? load.fd_load : load.classic_load;
   if (used > 0.7) {
     std::cerr << "hehpa-emu: warning: the schema's cyclic messages need "
               << emulator::FormatNumber(std::round(used * 1000) / 10) << "% of a " << emulator::FormatNumber(bitrate_)
-              << " bit/s bus" << (can_.fd ? " (CAN FD)" : "")
+              << " bit/s bus" << (can_.fd ? " (CAN FD)" : "") << " at an I/O cycle of "
+              << emulator::FormatNumber(static_cast<double>(config.io_ns()) / 1e3) << " us"
               << " (worst-case stuffing), above 70%; see hehpa-emu bus-load\n";
   }
 }
@@ -110,15 +111,14 @@ int RunCommand::RunBus() {
   const std::unique_ptr<profiles::AccelerationProfile> profile =
       profiles::MakeAccelerationProfile(run_.profile, set.scenario);
   const std::optional<fault_injection::FaultScenario> scenario = run_.LoadFaultScenario();
-  WarnAboutBusLoad();
-  hil::PlantBusNodeOptions node_options = hil::PlantBusNodeOptionsFor(
-      set, mode_ == "realtime" ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep,
-      run_.parameters.step_ns());
+  const io_bridge::RunMode mode = mode_ == "realtime" ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep;
+  hil::SessionConfig config = run_.Session(set, mode == io_bridge::RunMode::kRealtime);
+  WarnAboutBusLoad(config);
+  // The bus node lives on the I/O cycle: its step counter, watchdog and reference period count cycles.
+  hil::PlantBusNodeOptions node_options = hil::PlantBusNodeOptionsFor(set, mode, config.io_ns());
   if (watchdog_ms_ > 0) node_options.watchdog_s = watchdog_ms_ * 1e-3;
   node_options.start_timeout_s = start_timeout_s_;
   node_options.lockstep_timeout_s = lockstep_timeout_s_;
-
-  hil::SessionConfig config = run_.Session(set, node_options.mode == io_bridge::RunMode::kRealtime);
   // A scenario's bus faults act on the link that carries the controller: on CAN at the frame level
   // (under the protocol, so CRC and counters see them), on DDS at the sample level.
   std::optional<hil::ScenarioBinding> faults;

@@ -41,6 +41,7 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
                                   config.disturbance,
                                   config.duration_s,
                                   config.step_ns,
+                                  config.io_ns(),
                                   options.parameters.params_file,
                                   options.parameters.overrides};
   RunOutputs outputs;
@@ -64,11 +65,7 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
   if (outputs.judged) {
     outputs.summary["acceptance"] = {{"verdict", outputs.failed.empty() ? "pass" : "fail"},
                                      {"failed", outputs.failed},
-                                     {"a_error_max", acceptance.a_error_max},
-                                     {"a_error_rms", acceptance.a_error_rms},
-                                     {"p_B_max", acceptance.p_B_max},
-                                     {"p_S_min", acceptance.p_S_min},
-                                     {"p_S_max", acceptance.p_S_max}};
+                                     {"figures", hil::AcceptanceFiguresToJson(acceptance)}};
   }
   const std::string trace_note = writer ? "the trace up to there is in " + (dir / "trace.csv").string() : "";
   if (result.realtime_environment && !result.realtime_environment->notice.empty()) {

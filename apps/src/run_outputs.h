@@ -11,6 +11,9 @@
 #include <vector>
 
 #include "cli_common.h"
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
+#include "hehpa/emulator/step_clock.h"
 #include "hehpa/fault_injection/scenario.h"
 #include "hehpa/hil/run_summary.h"
 #include "hehpa/hil/session.h"
@@ -48,6 +51,7 @@ struct RunOptions {
   std::string scenario_file;
   std::string junit_path;
   std::string trace = "full";
+  int io_us = 0;  ///< 0: the step
   std::string on_overrun = "halt";
   int spin_us = 30;
 
@@ -62,6 +66,11 @@ struct RunOptions {
     command.add_option("--junit", junit_path,
                        "also write the verdict as JUnit XML to this file (pass/fail by the scenario's acceptance "
                        "criteria), for CI systems");
+    command
+        .add_option("--io-us", io_us,
+                    "I/O cycle [us]: sensors sampled, commands applied (and on a bus frames exchanged) every N us, "
+                    "a whole multiple of --step-us (default: the step)")
+        ->check(CLI::Range(1, 1000000));
     command.add_option("--trace", trace, "full: write trace.csv; off: summary only (long real-time runs)")
         ->check(CLI::IsMember({"full", "off"}));
     command.add_option("--on-overrun", on_overrun, "real time: halt at the first missed deadline, or warn")
@@ -76,9 +85,23 @@ struct RunOptions {
     return fault_injection::LoadFaultScenario(scenario_file);
   }
 
+  /// Throws ConfigError when --io-us is not a whole multiple of --step-us.
   hil::SessionConfig Session(const hil::ParameterSet& set, bool realtime) const {
     hil::SessionConfig config;
     config.step_ns = parameters.step_ns();
+    if (io_us > 0) {
+      const std::int64_t io_ns = static_cast<std::int64_t>(io_us) * 1000;
+      if (io_ns % config.step_ns != 0) {
+        throw emulator::ConfigError("--io-us " + std::to_string(io_us) + " is not a whole multiple of --step-us " +
+                                    std::to_string(parameters.step_us));
+      }
+      config.io_steps = io_ns / config.step_ns;
+      if (emulator::StepCount(set.scenario.t_end, config.step_ns) % config.io_steps != 0) {
+        throw emulator::ConfigError("--io-us " + std::to_string(io_us) + ": the duration " +
+                                    emulator::FormatNumber(set.scenario.t_end) +
+                                    " s is not a whole number of I/O cycles");
+      }
+    }
     config.duration_s = set.scenario.t_end;
     config.disturbance = disturbance == "on";
     config.realtime = realtime;

@@ -88,7 +88,7 @@ int SimCommand::Run(char** /*argv*/) {
     } else {
       source = std::make_unique<hil::ControllerSource>(
           controller == "ftsmc" ? controller_ref::ControllerKind::kFtsmc : controller_ref::ControllerKind::kSmc, set,
-          config.step_ns);
+          config.io_ns());
     }
     std::unique_ptr<hil::ValveSource> quantized;
     if (bus_quantization_) quantized = std::make_unique<hil::QuantizingSource>(*source);

@@ -257,13 +257,14 @@ std::string ExternalControllerCommand(const ExternalController& controller, cons
   return SubstitutePlaceholders(controller.command,
                                 {{"iface", controller.dds ? "" : controller.can_interfaces.at(slot)},
                                  {"dds_domain", controller.dds ? std::to_string(DdsDomainOf(controller, slot)) : ""},
-                                 {"step_us", std::to_string(spec.step_us)},
-                                 {"params", (fs::path(run_dir) / "params.json").string()},
+                                 {"step_us", std::to_string(spec.io_us > 0 ? spec.io_us : spec.step_us)},
+                                 // Absolute: the command runs in the run's folder, not the campaign's.
+                                 {"params", (fs::absolute(run_dir) / "params.json").string()},
                                  {"profile", ProfileName(spec, run)},
                                  {"controller", run.controller},
                                  {"run", std::to_string(run.index)},
                                  {"seed", std::to_string(run.seed)},
-                                 {"run_dir", run_dir},
+                                 {"run_dir", fs::absolute(run_dir).string()},
                                  {"spec_dir", fs::absolute(spec.base_dir.empty() ? "." : spec.base_dir).string()}},
                                 "--controller-cmd");
 }
@@ -282,6 +283,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
   }
   hil::SessionConfig config;
   config.step_ns = static_cast<std::int64_t>(spec.step_us) * 1000;
+  config.io_steps = spec.io_us > 0 ? spec.io_us / spec.step_us : 1;
   config.duration_s = set.scenario.t_end;
   config.disturbance = run.disturbance;
   const auto profile = profiles::MakeAccelerationProfile(ProfileName(spec, run), set.scenario);
@@ -302,7 +304,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
   if (external == nullptr) {
     hil::ControllerSource controller(
         run.controller == "smc" ? controller_ref::ControllerKind::kSmc : controller_ref::ControllerKind::kFtsmc, set,
-        config.step_ns);
+        config.io_ns());
     std::optional<hil::QuantizingSource> quantized;
     hil::ValveSource& source =
         environment.bus_quantization ? static_cast<hil::ValveSource&>(quantized.emplace(controller)) : controller;
@@ -316,7 +318,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
     hil::WriteJsonFile(fs::path(run_dir) / "params.json", hil::ParameterSetToJson(set));
     config.realtime = external->realtime;
     hil::PlantBusNodeOptions node_options = hil::PlantBusNodeOptionsFor(
-        set, external->realtime ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep, config.step_ns);
+        set, external->realtime ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep, config.io_ns());
     // The worker's bus. A scenario's bus faults act on CAN frames, or on DDS samples.
     std::unique_ptr<io_bridge::CanController> can;
     std::unique_ptr<io_bridge::PlantLink> link;
@@ -380,14 +382,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
   if (writer) writer->Close();
 
   const hil::AcceptanceFigures f = hil::ComputeAcceptanceFigures(metrics, result, spec.acceptance.settle_after_s);
-  const json figures = {{"a_error_max", f.a_error_max},
-                        {"a_error_rms", f.a_error_rms},
-                        {"p_B_max", f.p_B_max},
-                        {"p_S_min", f.p_S_min},
-                        {"p_S_max", f.p_S_max},
-                        {"solver_failed", f.solver_failed},
-                        {"safe_state_entries", f.safe_state_entries},
-                        {"rows", f.rows}};
+  const json figures = hil::AcceptanceFiguresToJson(f);
   const std::vector<std::string> failed = hil::FailedCriteria(spec.acceptance, f, result);
   if (controller_verdict) {
     line["verdict"] = *controller_verdict;

@@ -150,6 +150,11 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   spec.disturbance = r.Boolean("disturbance", false);
   if (r.Has("duration")) spec.duration_s = r.Quantity("duration", "s", 0, 0, 1e5, true);
   spec.step_us = static_cast<int>(r.Integer("step_us", 100, 1, 1000000));
+  spec.io_us = static_cast<int>(r.Integer("io_us", 0, 1, 1000000));
+  if (spec.io_us % spec.step_us != 0) {
+    r.Fail("'io_us' = " + std::to_string(spec.io_us) + " is not a whole multiple of step_us " +
+           std::to_string(spec.step_us));
+  }
   if (r.Has("params")) spec.params_file = Resolve(base_dir, r.Scalar("params"));
   if (r.Has("set")) {
     const YAML::Node set = r.Child("set");

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <nlohmann/json.hpp>
+
 namespace hehpa::hil {
 namespace {
 
@@ -100,6 +102,17 @@ AcceptanceFigures ComputeAcceptanceFigures(const MetricsRecorder& metrics, const
   for (const SessionEvent& e : result.events) f.safe_state_entries += e.what.find("safe state") != std::string::npos;
   f.rows = result.rows;
   return f;
+}
+
+nlohmann::ordered_json AcceptanceFiguresToJson(const AcceptanceFigures& f) {
+  return {{"a_error_max", f.a_error_max},
+          {"a_error_rms", f.a_error_rms},
+          {"p_B_max", f.p_B_max},
+          {"p_S_min", f.p_S_min},
+          {"p_S_max", f.p_S_max},
+          {"solver_failed", f.solver_failed},
+          {"safe_state_entries", f.safe_state_entries},
+          {"rows", f.rows}};
 }
 
 std::vector<std::string> FailedCriteria(const fault_injection::AcceptanceCriteria& a, const AcceptanceFigures& f,

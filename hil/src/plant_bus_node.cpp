@@ -15,7 +15,6 @@ using Clock = std::chrono::steady_clock;
 using std::chrono::duration;
 using std::chrono::microseconds;
 
-constexpr int kDiagnosticsEverySteps = 100;  // 10 ms at 100 us: the Diagnostics cycle time
 constexpr int kStoppedAnnouncements = 5;
 
 }  // namespace
@@ -36,7 +35,12 @@ PlantBusNodeOptions PlantBusNodeOptionsFor(const ParameterSet& parameters, io_br
 }
 
 PlantBusNode::PlantBusNode(io_bridge::PlantLink& link, const PlantBusNodeOptions& options)
-    : link_(link), options_(options) {}
+    : link_(link),
+      options_(options),
+      // Diagnostics at their cycle time (10 ms), in I/O cycles.
+      diagnostics_every_(std::max<std::int64_t>(
+          1, static_cast<std::int64_t>(io_bridge::BusSchema::Builtin().Message("Diagnostics").cycle_time_us) * 1000 /
+                 options.step_ns)) {}
 
 void PlantBusNode::BeforeRun(RunContext& context) {
   const auto deadline = Clock::now() + duration<double>(options_.start_timeout_s);
@@ -123,7 +127,7 @@ void PlantBusNode::Publish(const StepInput& step) {
   status.fault_active = step.active_faults != 0 || step.bus_faults_active;
   overruns_seen_ = step.overruns;
   link_.SendStatus(status);
-  if (step.k % kDiagnosticsEverySteps == 0) link_.SendDiagnostics(step.overruns);
+  if (step.k % diagnostics_every_ == 0) link_.SendDiagnostics(step.overruns);
 }
 
 StepOutput PlantBusNode::Step(const StepInput& step, RunContext& context) {

@@ -110,6 +110,7 @@ json SummarizeRun(const RunDescription& run, const RunFigures& figures, const Se
                 {"disturbance", run.disturbance},
                 {"duration_s", run.duration_s},
                 {"step_us", static_cast<double>(run.step_ns) / 1e3},
+                {"io_us", static_cast<double>(run.io_ns > 0 ? run.io_ns : run.step_ns) / 1e3},
                 {"rows", result.rows},
                 {"parameter_file", run.parameter_file.empty() ? json(nullptr) : json(run.parameter_file)},
                 {"overrides", run.overrides}};

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <memory>
 
+#include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
 #include "hehpa/emulator/sensors.h"
 #include "hehpa/emulator/step_clock.h"
 #include "hehpa/hil/fault_binding.h"
@@ -23,9 +25,9 @@ void RunContext::Stop(std::int64_t k, double t, const std::string& reason) {
 }
 
 ControllerSource::ControllerSource(controller_ref::ControllerKind kind, const ParameterSet& parameters,
-                                   std::int64_t step_ns)
+                                   std::int64_t io_ns)
     : controller_(kind, parameters.controller, parameters.plant),
-      steps_per_sample_(emulator::StepsPerPeriod(parameters.controller.T_s, step_ns, "controller.T_s")) {}
+      steps_per_sample_(emulator::StepsPerPeriod(parameters.controller.T_s, io_ns, "controller.T_s")) {}
 
 StepOutput ControllerSource::Step(const StepInput& step, RunContext& /*context*/) {
   if (step.k % steps_per_sample_ == 0) held_ = controller_.Step(*step.measurement, *step.reference);
@@ -62,6 +64,12 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
                                const profiles::AccelerationProfile& profile, ValveSource& source,
                                const std::vector<TraceSink*>& sinks) {
   const std::int64_t steps = emulator::StepCount(config.duration_s, config.step_ns);
+  const std::int64_t io_steps = config.io_steps;
+  if (io_steps < 1 || steps % io_steps != 0) {
+    throw emulator::ConfigError("the duration " + emulator::FormatNumber(config.duration_s) +
+                                " s is not a whole number of I/O cycles of " +
+                                emulator::FormatNumber(static_cast<double>(config.io_ns()) / 1e3) + " us (--io-us)");
+  }
   emulator::PlantRuntime runtime(
       parameters.plant, parameters.solver, config.step_ns,
       emulator::InitialState(parameters.plant, profiles::InitialConditionsOf(parameters.scenario)));
@@ -73,11 +81,12 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
   std::optional<emulator::RealtimePacer> pacer;
   if (config.realtime) {
     result.realtime_environment = emulator::PrepareRealtimeProcess(/*priority=*/80);
-    pacer.emplace(config.step_ns, config.spin_ns);
-    pacer->Reserve(static_cast<std::size_t>(steps) + 1);
+    pacer.emplace(config.io_ns(), config.spin_ns);
+    pacer->Reserve(static_cast<std::size_t>(steps / io_steps) + 1);
   }
 
   RunContext context;
+  context.io_steps_ = io_steps;
   // The fault binding's events first, then the source's: the order summary.json lists them in.
   const auto take_fault_events = [&] {
     for (SessionEvent& e : faults->TakeEvents()) result.events.push_back(std::move(e));
@@ -94,7 +103,9 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
   int overrun_events = 0;
   std::uint64_t overruns = 0;
   for (std::int64_t k = 0;; ++k) {
-    if (pacer) pacer->WaitForStep(k);
+    const bool io_instant = k % io_steps == 0;
+    const std::int64_t cycle = k / io_steps;
+    if (pacer && io_instant) pacer->WaitForStep(cycle);
     if (faults != nullptr) faults->BeginStep(k, runtime);
     row.k = k;
     row.t = runtime.time();
@@ -102,23 +113,29 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
     row.outputs = runtime.Outputs();  // a_P, flows: none of them depends on the valve voltages
     row.Phi_D = runtime.DisturbanceForceAt(row.t);
     row.reference = profile.At(row.t);
-    row.measurement = sensors.Read(k, emulator::IdealMeasurement(row.x, row.outputs));
-    StepInput input;
-    input.k = k;
-    input.t = row.t;
-    input.measurement = &row.measurement;
-    input.reference = &row.reference;
-    input.overruns = overruns;
-    if (faults != nullptr) {
-      input.dropped = faults->ApplySensorFaults(k, row.measurement);
-      row.faults = input.active_faults = faults->active_mask();
-      input.bus_faults_active = faults->bus_faults_active();
+    if (faults != nullptr && !io_instant) {
+      row.faults = faults->active_mask();
       take_fault_events();
     }
-    const StepOutput decided = source.Step(input, context);
-    row.valves = decided.valves;
-    row.targets = decided.targets;
-    runtime.SetValveInputs(row.valves);
+    if (io_instant) {
+      row.measurement = sensors.Read(cycle, emulator::IdealMeasurement(row.x, row.outputs));
+      StepInput input;
+      input.k = cycle;
+      input.t = row.t;
+      input.measurement = &row.measurement;
+      input.reference = &row.reference;
+      input.overruns = overruns;
+      if (faults != nullptr) {
+        input.dropped = faults->ApplySensorFaults(k, row.measurement);
+        row.faults = input.active_faults = faults->active_mask();
+        input.bus_faults_active = faults->bus_faults_active();
+        take_fault_events();
+      }
+      const StepOutput decided = source.Step(input, context);
+      row.valves = decided.valves;
+      row.targets = decided.targets;
+      runtime.SetValveInputs(row.valves);
+    }
     for (TraceSink* sink : sinks) sink->Append(row);
     ++result.rows;
     for (const io_bridge::FaultCommand& command : context.fault_commands_) {
@@ -134,18 +151,20 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
     context.fault_commands_.clear();
     take_source_events();
     result.stop_reason = context.stop_reason();
-    if (k == steps || !result.stop_reason.empty()) break;
+    if (k == steps || (io_instant && !result.stop_reason.empty())) break;
     const emulator::AdvanceStatus status = runtime.Step();
     if (!status.ok()) {
       result.solver_failed = true;
       result.failure = status;
       break;
     }
-    if (pacer && pacer->EndStep(k)) {
+    if (pacer && (k + 1) % io_steps == 0 && pacer->EndStep(cycle)) {
       ++overruns;
       if (++overrun_events <= kMaxOverrunEvents) {
         result.events.push_back(
-            {row.t, k, "real-time overrun: step " + std::to_string(k) + " finished after its deadline"});
+            {row.t, k,
+             io_steps == 1 ? "real-time overrun: step " + std::to_string(k) + " finished after its deadline"
+                           : "real-time overrun: I/O cycle " + std::to_string(cycle) + " finished after its deadline"});
       }
       if (config.on_overrun == OverrunPolicy::kHalt) {
         result.overrun_halted = true;
@@ -153,7 +172,7 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
       }
     }
   }
-  source.AfterRun(result.rows - 1, overruns, context);
+  source.AfterRun((result.rows - 1) / io_steps, overruns, context);
   take_source_events();
   result.solver = runtime.solver_statistics();
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -28,7 +28,7 @@ double FdFrameSecondsWorstCase(int bytes, double nominal_bitrate, double data_bi
   return nominal_bits / nominal_bitrate + data_bits / data_bitrate;
 }
 
-BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate) {
+BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate, int io_us) {
   BusLoadReport report;
   for (const MessageSpec& m : schema.messages()) {
     if (m.cycle_time_us <= 0) continue;
@@ -36,9 +36,9 @@ BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, do
     load.name = m.name;
     load.id = m.id;
     load.bytes = m.length;
-    load.cycle_time_us = m.cycle_time_us;
+    load.cycle_time_us = schema.CycleTimeUs(m, io_us);
     load.classic_bits = ClassicFrameBitsWorstCase(m.length);
-    const double per_second = 1e6 / m.cycle_time_us;
+    const double per_second = 1e6 / load.cycle_time_us;
     load.classic_load = load.classic_bits * per_second / nominal_bitrate;
     load.fd_load = FdFrameSecondsWorstCase(m.length, nominal_bitrate, data_bitrate) * per_second;
     report.classic_load += load.classic_load;

@@ -96,6 +96,8 @@ BusSchema BusSchema::Parse(std::string_view json_text) {
   try {
     schema.name_ = document.at("bus").at("name").get<std::string>();
     schema.nodes_ = document.at("bus").at("nodes").get<std::vector<std::string>>();
+    schema.io_cycle_us_ = document.at("bus").at("io_cycle_us").get<int>();
+    Require(schema.io_cycle_us_ > 0, "bus", "io_cycle_us must be positive");
     for (const auto& m : document.at("messages")) {
       MessageSpec message;
       message.name = m.at("name").get<std::string>();

@@ -252,12 +252,23 @@ std::string PolicyName(dds_qos_policy_id_t policy) {
   }
 }
 
-// Which field of Sensors_ carries which reading, and the schema signal that gives its range.
-struct SensorField {
-  double hehpa_msg_dds__Sensors_::*sample;
-  double emulator::PlantMeasurement::*measurement;
+// Which member of an IDL struct S carries which field of V, and the schema signal that gives its range.
+template <class S, class V>
+struct DdsField {
+  double S::*sample;
+  double V::*value;
   const SignalSpec* signal;
 };
+using SensorField = DdsField<hehpa_msg_dds__Sensors_, emulator::PlantMeasurement>;
+using ReferenceField = DdsField<hehpa_msg_dds__Reference_, emulator::ReferenceSample>;
+
+// The signal `name` of the schema's messages starting with `prefix`; throws ConfigError if none.
+const SignalSpec& GroupSignal(const char* prefix, const std::string& name) {
+  for (const MessageSpec& m : BusSchema::Builtin().messages()) {
+    if (m.name.rfind(prefix, 0) == 0 && m.SignalIndex(name) >= 0) return m.Signal(name);
+  }
+  throw emulator::ConfigError(std::string("bus schema: no ") + prefix + " signal " + name);
+}
 
 // Each channel of the table with the member of the IDL's Sensors_ that carries it, and its signal.
 const std::vector<SensorField>& SensorFields() {
@@ -273,25 +284,13 @@ const std::vector<SensorField>& SensorFields() {
       for (const auto& [name, member] : members) {
         if (std::string_view(name) == channel.name) sample = member;
       }
-      const SignalSpec* signal = nullptr;
-      for (const MessageSpec& m : BusSchema::Builtin().messages()) {
-        if (m.name.rfind("Sensors", 0) == 0 && m.SignalIndex(channel.name) >= 0) signal = &m.Signal(channel.name);
-      }
-      if (sample == nullptr || signal == nullptr)
-        throw emulator::ConfigError(std::string("bus schema: no sensor signal ") + channel.name);
-      out.push_back({sample, channel.field, signal});
+      if (sample == nullptr) throw emulator::ConfigError(std::string("Sensors_ has no member ") + channel.name);
+      out.push_back({sample, channel.field, &GroupSignal("Sensors", channel.name)});
     }
     return out;
   }();
   return fields;
 }
-
-// The fields of Reference_ with the schema signals that give their ranges.
-struct ReferenceField {
-  double hehpa_msg_dds__Reference_::*sample;
-  double emulator::ReferenceSample::*reference;
-  const SignalSpec* signal;
-};
 
 const std::vector<ReferenceField>& ReferenceFields() {
   static const std::vector<ReferenceField> fields = [] {
@@ -300,17 +299,32 @@ const std::vector<ReferenceField>& ReferenceFields() {
     const std::tuple<const char*, double S::*, double R::*> members[] = {
         {"a_T", &S::a_T, &R::a_T}, {"v_T", &S::v_T, &R::v_T}, {"x_T", &S::x_T, &R::x_T}};
     std::vector<ReferenceField> out;
-    for (const auto& [name, sample, reference] : members) {
-      const SignalSpec* signal = nullptr;
-      for (const MessageSpec& m : BusSchema::Builtin().messages()) {
-        if (m.name.rfind("Reference", 0) == 0 && m.SignalIndex(name) >= 0) signal = &m.Signal(name);
-      }
-      if (signal == nullptr) throw emulator::ConfigError(std::string("bus schema: no reference signal ") + name);
-      out.push_back({sample, reference, signal});
-    }
+    for (const auto& [name, sample, reference] : members)
+      out.push_back({sample, reference, &GroupSignal("Reference", name)});
     return out;
   }();
   return fields;
+}
+
+// Writes the (quantized) values into the sample; false, with nothing to send, if one is not finite:
+// the receiver sees the sample missing, never a made-up value.
+template <class S, class V>
+bool FillSample(const std::vector<DdsField<S, V>>& fields, const V& values, S& sample) {
+  for (const DdsField<S, V>& f : fields) {
+    if (!std::isfinite(values.*f.value)) return false;
+    sample.*f.sample = values.*f.value;
+  }
+  return true;
+}
+
+// Reads a received sample; false if a value is not finite or outside its signal's range.
+template <class S, class V>
+bool ReadSample(const std::vector<DdsField<S, V>>& fields, const S& sample, V& values) {
+  for (const DdsField<S, V>& f : fields) {
+    if (!InRange(*f.signal, sample.*f.sample)) return false;
+    values.*f.value = sample.*f.sample;
+  }
+  return true;
 }
 
 }  // namespace
@@ -380,12 +394,9 @@ void DdsPlantLink::SendMeasurement(std::uint32_t step, const emulator::PlantMeas
   const emulator::PlantMeasurement q = quantizer_.Measurement(y);
   hehpa_msg_dds__Sensors_ s{};
   s.step = step;
-  for (const SensorField& f : SensorFields()) {
-    if (!std::isfinite(q.*f.measurement)) {
-      ++counts_.unsent_not_finite;  // the controller sees the sample missing, never a made-up value
-      return;
-    }
-    s.*f.sample = q.*f.measurement;
+  if (!FillSample(SensorFields(), q, s)) {
+    ++counts_.unsent_not_finite;
+    return;
   }
   s.counter = sensors_counter_++;
   Emit(MessageClass::kSensors, dds_->sensors, s);
@@ -395,12 +406,9 @@ bool DdsPlantLink::SendReference(std::uint32_t step, const emulator::ReferenceSa
   const emulator::ReferenceSample q = quantizer_.Reference(r);
   hehpa_msg_dds__Reference_ s{};
   s.step = step;
-  for (const ReferenceField& f : ReferenceFields()) {
-    if (!std::isfinite(q.*f.reference)) {
-      ++counts_.unsent_not_finite;
-      return false;
-    }
-    s.*f.sample = q.*f.reference;
+  if (!FillSample(ReferenceFields(), q, s)) {
+    ++counts_.unsent_not_finite;
+    return false;
   }
   s.counter = reference_counter_++;
   Emit(MessageClass::kOther, dds_->reference, s);
@@ -554,9 +562,20 @@ PlantInbox DdsPlantLink::Poll(std::chrono::microseconds timeout) {
 
 bool DdsPlantLink::ReadyToStart() {
   const DdsEntities& d = *dds_;
-  return DdsEntities::Matched(d.sensors, true) && DdsEntities::Matched(d.status, true) &&
-         DdsEntities::Matched(d.command, false) && DdsEntities::Matched(d.control, false) &&
-         (mode_ != RunMode::kLockstep || DdsEntities::Matched(d.tick, false));
+  const bool core = DdsEntities::Matched(d.sensors, true) && DdsEntities::Matched(d.status, true) &&
+                    DdsEntities::Matched(d.command, false) && DdsEntities::Matched(d.control, false) &&
+                    (mode_ != RunMode::kLockstep || DdsEntities::Matched(d.tick, false));
+  if (!core) {
+    core_matched_since_.reset();
+    return false;
+  }
+  // Reference_ is optional for a controller: its reader, if it has one, is discovered with the rest
+  // (the first samples' references would be lost otherwise); one that has none starts kReferenceGraceMs
+  // later.
+  if (DdsEntities::Matched(d.reference, true)) return true;
+  const auto now = Clock::now();
+  if (!core_matched_since_) core_matched_since_ = now;
+  return now - *core_matched_since_ >= std::chrono::milliseconds(kReferenceGraceMs);
 }
 
 std::string DdsPlantLink::Problems() const {
@@ -691,10 +710,7 @@ void DdsControllerLink::Take() {
         return Reject(rejections_, RejectReason::kBadCounter);
       }
       emulator::PlantMeasurement y;
-      for (const SensorField& f : SensorFields()) {
-        if (!InRange(*f.signal, s.*f.sample)) return Reject(rejections_, RejectReason::kOutOfRange);
-        y.*f.measurement = s.*f.sample;
-      }
+      if (!ReadSample(SensorFields(), s, y)) return Reject(rejections_, RejectReason::kOutOfRange);
       readings_[s.step] = y;
       last_reading_ = y;
       while (readings_.size() > static_cast<std::size_t>(kLockstepDepth)) readings_.erase(readings_.begin());
@@ -705,10 +721,7 @@ void DdsControllerLink::Take() {
         return Reject(rejections_, RejectReason::kBadCounter);
       }
       emulator::ReferenceSample r;
-      for (const ReferenceField& f : ReferenceFields()) {
-        if (!InRange(*f.signal, s.*f.sample)) return Reject(rejections_, RejectReason::kOutOfRange);
-        r.*f.reference = s.*f.sample;
-      }
+      if (!ReadSample(ReferenceFields(), s, r)) return Reject(rejections_, RejectReason::kOutOfRange);
       references_[s.step] = r;
       while (references_.size() > static_cast<std::size_t>(kLockstepDepth)) references_.erase(references_.begin());
     });

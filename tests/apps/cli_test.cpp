@@ -108,6 +108,9 @@ TEST(CliTest, UsageAndConfigurationErrorsExitWith2AndNameTheCulprit) {
       {{"sim", "--out", out, "--step-us", "40"}, "controller.T_s"},
       {{"sim", "--out", out, "--duration", "0.00015"}, "whole number"},
       {{"sim", "--out", out, "--step-us", "70"}, "--step-us"},
+      {{"sim", "--out", out, "--io-us", "150"}, "--io-us 150 is not a whole multiple of --step-us 100"},
+      {{"sim", "--out", out, "--io-us", "500"}, "controller.T_s"},  // T_s = 100 us: faster than the I/O
+      {{"sim", "--out", out, "--io-us", "300", "--set", "controller.T_s=3e-4"}, "whole number of I/O cycles"},
       {{"sim", "--out", out, "--profile", "triangle"}, "triangle"},
       {{"sim", "--out", out, "--profile", dir / "missing.csv"}, "missing.csv"},
       {{"sim", "--out", out, "--valve-input", dir / "bad.json"}, "--controller none"},
@@ -123,6 +126,25 @@ TEST(CliTest, UsageAndConfigurationErrorsExitWith2AndNameTheCulprit) {
     EXPECT_TRUE(Contains(r.err, fragment)) << command << "\nstderr: " << r.err;
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "out/trace.csv"));  // rejected before anything ran
+}
+
+TEST(CliTest, AnIoCycleOfFiveStepsSamplesAndCommandsEveryFifthRow) {
+  TempDir dir;
+  const ProcessResult r =
+      RunHehpaEmu({"sim", "--io-us", "500", "--set", "controller.T_s=5e-4", "--bus-quantization", "--out", dir / "io"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto trace = ReadTrace(dir / "io/trace.csv");
+  ASSERT_EQ(trace.rows(), 1001u);  // the plant's 100 us steps
+  for (std::size_t k = 0; k + 1 < trace.rows(); ++k) {
+    if (k % 5 != 4) {  // within a cycle: the command and the reading held
+      EXPECT_EQ(trace["u_s"][k + 1], trace["u_s"][k]) << k;
+      EXPECT_EQ(trace["a_P_meas"][k + 1], trace["a_P_meas"][k]) << k;
+    }
+  }
+  EXPECT_NE(trace["a_P"][1], trace["a_P"][0]);  // the plant itself moves every step
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "io/summary.json"));
+  EXPECT_EQ(summary["run"]["io_us"], 500.0);
+  EXPECT_EQ(summary["run"]["step_us"], 100.0);
 }
 
 TEST(CliTest, SolverFailureExitsWith3NamesFlagTimeAndStepAndKeepsTheTrace) {
@@ -165,7 +187,7 @@ TEST(CliTest, SimJudgesByTheScenariosAcceptanceCriteriaAndWritesJUnit) {
   EXPECT_TRUE(Contains(read.out, "| fail | fail: failed a_error_max ")) << read.out;
   const auto summary = nlohmann::json::parse(ReadFile(dir / "strict/ftsmc/summary.json"));
   EXPECT_EQ(summary["acceptance"]["verdict"], "fail");
-  EXPECT_GT(summary["acceptance"]["a_error_max"].get<double>(), 0.01);
+  EXPECT_GT(summary["acceptance"]["figures"]["a_error_max"].get<double>(), 0.01);
   // Within the loose limit: exit 0, a testcase that passed.
   const ProcessResult loose = RunHehpaEmu({"sim", "--scenario", dir / "loose.yaml", "--disturbance", "off", "--out",
                                            dir / "loose", "--junit", dir / "loose.xml"});
@@ -252,6 +274,12 @@ TEST(CliTest, BusLoadCountsWorstCaseFrames) {
   for (const auto& m : load["messages"]) EXPECT_EQ(m["classic_bits"], 135);
   EXPECT_NEAR(load["classic_load"].get<double>(), 10 * 1.35 + 0.0135, 1e-9);
   EXPECT_LT(load["fd_load"].get<double>(), load["classic_load"].get<double>());
+  // At a 1 ms I/O cycle the ten go out every 1 ms, Diagnostics still every 10 ms: 10 * 0.135 + 0.0135.
+  const ProcessResult slow = RunHehpaEmu({"bus-load", "--bitrate", "1000000", "--io-us", "1000", "--json"});
+  ASSERT_EQ(slow.exit_code, 0) << slow.err;
+  const auto slow_load = nlohmann::json::parse(slow.out);
+  EXPECT_NEAR(slow_load["classic_load"].get<double>(), 10 * 0.135 + 0.0135, 1e-9);
+  EXPECT_EQ(slow_load["io_us"], 1000);
 }
 
 TEST(CliTest, DbcCommandPrintsTheShippedFile) {

@@ -51,6 +51,26 @@ TEST(DdsCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
   EXPECT_EQ(summary["bus"]["dds"]["config"], "built-in loopback configuration");
 }
 
+TEST(DdsCliTest, LockstepAtA500UsIoCycleIsIdenticalToSimWithBusQuantizationAtIt) {
+  TempDir dir;
+  const std::vector<std::string> rate = {"--io-us", "500", "--set", "controller.T_s=5e-4"};
+  std::vector<std::string> sim = {"sim", "--bus-quantization", "--duration", "0.03", "--out", dir / "sim"};
+  sim.insert(sim.end(), rate.begin(), rate.end());
+  const ProcessResult s = RunHehpaEmu(sim);
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  std::vector<std::string> plant = {"run",      "--dds",      "--dds-domain", Domain(6), "--mode",
+                                    "lockstep", "--duration", "0.03",         "--out",   dir / "dds"};
+  plant.insert(plant.end(), rate.begin(), rate.end());
+  BackgroundProcess plant_process(HEHPA_EMU_PATH, plant);
+  BackgroundProcess controller(HEHPA_CTRL_PATH, {"--dds", "--dds-domain", Domain(6), "--step-us", "500", "--set",
+                                                 "controller.T_s=5e-4", "--reference", "bus"});
+  const ProcessResult p = plant_process.Wait(), c = controller.Wait();
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_NE(c.out.find("61 samples answered, 0 incomplete, 0 without their reference"), std::string::npos) << c.out;
+  EXPECT_TRUE(testing::SameCommonColumns(dir / "sim/trace.csv", dir / "dds/trace.csv", 301, 20));
+}
+
 TEST(DdsCliTest, CampaignAgainstHehpaCtrlInADomainPerWorkerGivesTheInProcessVerdictsAndFigures) {
   TempDir dir;
   const std::string spec = testing::SourcePath("profiles/campaigns/paper-disturbance.yaml");
@@ -70,7 +90,9 @@ TEST(DdsCliTest, CampaignAgainstHehpaCtrlInADomainPerWorkerGivesTheInProcessVerd
   std::set<int> domains;
   for (const auto& [run, line] : expected) {
     EXPECT_EQ(got.at(run)["verdict"], line["verdict"]) << "run " << run << ": " << got.at(run).dump();
-    EXPECT_EQ(got.at(run)["figures"], line["figures"]) << "run " << run;
+    // On a difference, what the controller saw (samples incomplete or without their reference).
+    EXPECT_EQ(got.at(run)["figures"], line["figures"])
+        << "run " << run << ": " << ReadFile(dir / ("dds/runs/run-" + std::to_string(run) + "/controller.stdout"));
     domains.insert(got.at(run)["external_controller"]["dds_domain"].get<int>());
   }
   EXPECT_EQ(domains, (std::set<int>{std::stoi(Domain(10)), std::stoi(Domain(10)) + 1}));

@@ -63,7 +63,7 @@ TEST(ControllerTest, FtsmcRecoversFromTheDisturbanceFasterThanSmc) {
   // The paper: FTSMC back on the reference within ~1.3 ms of the disturbance, SMC not within 2 ms.
   const ParameterSet set = ReferenceParameters();
   const SinusoidProfile profile(set.scenario);
-  RunDescription description{"sine", "", true, set.scenario.t_end, 100'000, "", {}};
+  RunDescription description{"sine", "", true, set.scenario.t_end, 100'000, 100'000, "", {}};
   const auto recovery = [&](ControllerKind kind) {
     const ClosedLoopRun run = RunClosedLoop(kind, profile, true);
     return SummarizeRun(description, set, run.metrics, run.result)["disturbance"]["recovery_s"];

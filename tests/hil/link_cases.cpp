@@ -251,6 +251,47 @@ TEST_P(LinkProtocolTest, LockstepIsIdenticalToSimWithBusQuantization) {
   }
 }
 
+TEST_P(LinkProtocolTest, LockstepAtAnIoCycleOfFiveStepsIsIdenticalToSimWithBusQuantization) {
+  // The plant integrates at 100 us, the bus (and the controller, T_s = 500 us) runs at 500 us: the
+  // bus's step counter counts I/O cycles, the controller node is told the cycle as its step.
+  ParameterSet set = ReferenceParameters();
+  set.scenario.t_end = 0.03;
+  set.controller.T_s = 5e-4;
+  SessionConfig config;
+  config.duration_s = set.scenario.t_end;
+  config.io_steps = 5;
+  const SinusoidProfile profile(set.scenario);
+  ControllerSource in_process(ControllerKind::kFtsmc, set, config.io_ns());
+  QuantizingSource quantized(in_process);
+  Rows expected;
+  RunSession(set, config, profile, quantized, {&expected});
+
+  LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 1.25e-3);
+  ControllerNodeResult node;
+  std::thread controller([&] {
+    ControllerNodeOptions options{ControllerKind::kFtsmc, config.io_ns(), 10};
+    options.reference = ReferenceSource::kBus;
+    node = RunControllerNode(*links.controller, set, nullptr, options);
+  });
+  PlantBusNode plant(*links.plant, PlantBusNodeOptionsFor(set, io_bridge::RunMode::kLockstep, config.io_ns()));
+  Rows actual;
+  const SessionResult result = RunSession(set, config, profile, plant, {&actual});
+  controller.join();
+
+  EXPECT_TRUE(result.stop_reason.empty()) << result.stop_reason;
+  EXPECT_TRUE(node.plant_stopped) << node.error;
+  EXPECT_EQ(node.samples, 61u);  // I/O cycles 0 .. 60, not the 301 plant steps
+  EXPECT_EQ(node.incomplete_samples, 0u);
+  EXPECT_EQ(node.samples_without_reference, 0u);
+  EXPECT_EQ(plant.watchdog_trips(), 0u);
+  ASSERT_EQ(actual.rows.size(), 301u);
+  ASSERT_EQ(actual.rows.size(), expected.rows.size());
+  for (std::size_t k = 0; k < actual.rows.size(); ++k) {
+    ASSERT_EQ(actual.rows[k].x, expected.rows[k].x) << "state differs at row " << k;
+    ASSERT_EQ(actual.rows[k].valves.u_s, expected.rows[k].valves.u_s) << k;
+  }
+}
+
 TEST_P(LinkProtocolTest, WatchdogTripsAfterTwoAndAHalfPeriodsWithoutCommandAndOnlyResetClearsIt) {
   // Commands at every step except 10..14; a reset at step 20. Lockstep counts virtual time: the last
   // command came with step 9, so at step 12 it is 300 us old (> 250 us): safe state from step 12.

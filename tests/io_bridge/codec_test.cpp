@@ -159,7 +159,7 @@ TEST(CodecTest, SchemaParserRejectsBrokenContracts) {
     }
   };
   const std::string head =
-      R"({"bus": {"name": "B", "nodes": ["A", "C"]}, "messages": [{"name": "M", "id": 16, "length": 8,
+      R"({"bus": {"name": "B", "nodes": ["A", "C"], "io_cycle_us": 100}, "messages": [{"name": "M", "id": 16, "length": 8,
     "cycle_time_us": 100, "sender": "A", "data_id": 16, "signals": [
     {"name": "E2E_CRC", "start_bit": 0, "length": 8, "byte_order": "little_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 255, "unit": ""},
     {"name": "E2E_Counter", "start_bit": 8, "length": 4, "byte_order": "little_endian", "signed": false, "factor": 1, "offset": 0, "min": 0, "max": 14, "unit": ""})";

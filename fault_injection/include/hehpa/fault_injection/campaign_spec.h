@@ -66,6 +66,7 @@ struct CampaignSpec {
   bool disturbance = false;  ///< the built-in composite disturbance (the scenario carries the faults)
   std::optional<double> duration_s;
   int step_us = 100;
+  int io_us = 0;  ///< the I/O cycle [us], a whole multiple of step_us (0: the step)
   std::string params_file;
   std::vector<std::string> overrides;  ///< "section.key=value"
   std::string scenario_yaml;           ///< the base scenario, as YAML text

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "hehpa/fault_injection/campaign_spec.h"
 #include "hehpa/hil/session.h"
 
@@ -56,6 +58,9 @@ struct AcceptanceFigures {
 
 AcceptanceFigures ComputeAcceptanceFigures(const MetricsRecorder& metrics, const SessionResult& result,
                                            double settle_after_s);
+
+/// The figures as results.jsonl and summary.json carry them (key: the field's name).
+nlohmann::ordered_json AcceptanceFiguresToJson(const AcceptanceFigures& figures);
 
 /// The criteria `figures` fail, each as a sentence with the figure and the limit; empty: it passes. A
 /// run halted at a missed real-time deadline always fails.

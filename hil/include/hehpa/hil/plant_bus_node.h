@@ -37,7 +37,7 @@ double DefaultWatchdogSeconds(std::int64_t step_ns);
 
 struct PlantBusNodeOptions {
   io_bridge::RunMode mode = io_bridge::RunMode::kLockstep;
-  std::int64_t step_ns = 100'000;
+  std::int64_t step_ns = 100'000;           ///< the I/O cycle: the bus's step counter counts these
   double watchdog_s = 250e-6;               ///< 2.5 periods of ValveCommand by default
   double start_timeout_s = 30;              ///< how long to wait for Control(start)
   double lockstep_timeout_s = 10;           ///< how long to wait for a Tick before declaring the controller lost
@@ -78,6 +78,7 @@ class PlantBusNode final : public ValveSource {
   std::uint64_t watchdog_trips_ = 0;
   bool lost_controller_ = false;
   std::uint64_t overruns_seen_ = 0;  ///< deadlines missed as of the last Status
+  std::int64_t diagnostics_every_;   ///< I/O cycles between Diagnostics
 };
 
 /// The controller on the other side never started the run, or stopped answering in lockstep.

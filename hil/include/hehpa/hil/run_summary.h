@@ -22,6 +22,7 @@ struct RunDescription {
   bool disturbance = true;
   double duration_s = 0;
   std::int64_t step_ns = 0;
+  std::int64_t io_ns = 0;              ///< the I/O cycle (sensors sampled, commands applied)
   std::string parameter_file;          ///< empty: the reference set
   std::vector<std::string> overrides;  ///< --set arguments
 };

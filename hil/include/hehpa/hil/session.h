@@ -1,15 +1,20 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// One run of the plant from t = 0 (the HIL step loop). At each I/O step t_k:
+// One run of the plant from t = 0 (the HIL step loop). The plant integrates at its step; the I/O
+// cycle (sensors sampled, frames exchanged, commands applied) is a whole number of steps, the step
+// by default. At each step t_k:
 //
 //   1. the fault binding moves the scenario to step k (plant parameters, forces, bus-fault rules);
-//   2. the plant's state is measured, the sensor bank reads it, the injector applies the sensor
-//      faults (a dropped channel holds its last delivered reading and is flagged in the step's mask);
-//   3. the ValveSource (the in-process controller, a recorded schedule, or the plant's bus node,
-//      which publishes the step's sensors and takes the command from the bus) chooses the inputs held
-//      over [t_k, t_k+1);
-//   4. every TraceSink receives the row; fault commands the source received reach the binding;
-//   5. the runtime integrates the step (paced by the wall clock in real time).
+//   2. at an I/O instant the plant's state is measured, the sensor bank reads it, the injector applies
+//      the sensor faults (a dropped channel holds its last delivered reading and is flagged in the
+//      cycle's mask), and the ValveSource (the in-process controller, a recorded schedule, or the
+//      plant's bus node, which publishes the cycle's sensors and takes the command from the bus)
+//      chooses the inputs held over the cycle; between I/O instants readings and inputs are held;
+//   3. every TraceSink receives the row (one per plant step); fault commands the source received
+//      reach the binding;
+//   4. the runtime integrates the step. In real time the deadlines are the I/O instants: what the
+//      plant computes between two of them is seen by nobody before the next, so the steps of a cycle
+//      run back to back and the pacer holds the I/O exchange to the wall clock.
 //
 // See docs/architecture.md for the three data paths through it.
 
@@ -66,9 +71,9 @@ class TraceSink {
   virtual void Append(const TraceRow& row) = 0;
 };
 
-/// What a valve source sees of step k.
+/// What a valve source sees of I/O cycle k.
 struct StepInput {
-  std::int64_t k = 0;
+  std::int64_t k = 0;  ///< the I/O cycle (the plant's step, when the cycle is one step)
   double t = 0;
   const emulator::PlantMeasurement* measurement =
       nullptr;                        ///< the delivered readings (dropped channels hold their last)
@@ -89,8 +94,9 @@ struct StepOutput {
 /// commands it received (they start or stop the scenario's bus-triggered faults from the next step).
 class RunContext {
  public:
-  void Log(std::int64_t k, double t, std::string what) { events_.push_back({t, k, std::move(what)}); }
-  /// Ends the run after this step; the first reason stands (and is logged).
+  /// An event of I/O cycle k (logged at its plant step).
+  void Log(std::int64_t k, double t, std::string what) { events_.push_back({t, k * io_steps_, std::move(what)}); }
+  /// Ends the run after this cycle; the first reason stands (and is logged).
   void Stop(std::int64_t k, double t, const std::string& reason);
   void ReceivedFaultCommand(const io_bridge::FaultCommand& command) { fault_commands_.push_back(command); }
   const std::string& stop_reason() const { return stop_reason_; }
@@ -100,9 +106,10 @@ class RunContext {
   std::vector<SessionEvent> events_;
   std::vector<io_bridge::FaultCommand> fault_commands_;
   std::string stop_reason_;
+  std::int64_t io_steps_ = 1;
 };
 
-/// Chooses the valve inputs at each I/O step.
+/// Chooses the valve inputs at each I/O cycle.
 class ValveSource {
  public:
   virtual ~ValveSource() = default;
@@ -113,12 +120,12 @@ class ValveSource {
   virtual void AfterRun(std::int64_t /*last_step*/, std::uint64_t /*overruns*/, RunContext& /*context*/) {}
 };
 
-/// The reference controller in-process, sampled every T_s (a whole number of I/O steps) and held in
+/// The reference controller in-process, sampled every T_s (a whole number of I/O cycles) and held in
 /// between.
 class ControllerSource final : public ValveSource {
  public:
-  /// Throws ConfigError if T_s is not a whole multiple of the step.
-  ControllerSource(controller_ref::ControllerKind kind, const ParameterSet& parameters, std::int64_t step_ns);
+  /// `io_ns`: the I/O cycle. Throws ConfigError if T_s is not a whole multiple of it.
+  ControllerSource(controller_ref::ControllerKind kind, const ParameterSet& parameters, std::int64_t io_ns);
   StepOutput Step(const StepInput& step, RunContext& context) override;
 
  private:
@@ -158,7 +165,8 @@ enum class OverrunPolicy {
 class ScenarioBinding;
 
 struct SessionConfig {
-  std::int64_t step_ns = 100'000;
+  std::int64_t step_ns = 100'000;  ///< the plant's integration step
+  std::int64_t io_steps = 1;       ///< plant steps per I/O cycle (`--io-us` / `--step-us`)
   double duration_s = 0.1;
   bool disturbance = true;
   bool realtime = false;     ///< pace the steps by the wall clock
@@ -166,6 +174,7 @@ struct SessionConfig {
   OverrunPolicy on_overrun = OverrunPolicy::kHalt;
   ScenarioBinding* faults = nullptr;  ///< a fault scenario bound to this run, if any (must outlive it)
   double step_s() const { return emulator::StepSeconds(step_ns); }
+  std::int64_t io_ns() const { return step_ns * io_steps; }
 };
 
 struct SessionResult {
@@ -181,9 +190,9 @@ struct SessionResult {
   std::vector<SessionEvent> events;
 };
 
-/// Runs from t = 0, as fast as possible or paced by the wall clock. Throws SetupError before the
-/// first step; a solver failure, a halting overrun or the source's stop ends the run and is reported
-/// in the result (the rows up to it have reached every sink).
+/// Runs from t = 0, as fast as possible or paced by the wall clock. Throws ConfigError unless the
+/// duration is a whole number of I/O cycles, SetupError before the first step; a solver failure, a halting overrun or
+/// the source's stop ends the run and is reported in the result (the rows up to it have reached every sink).
 SessionResult RunSession(const ParameterSet& parameters, const SessionConfig& config,
                          const profiles::AccelerationProfile& profile, ValveSource& source,
                          const std::vector<TraceSink*>& sinks);

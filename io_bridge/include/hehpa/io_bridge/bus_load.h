@@ -35,6 +35,7 @@ struct BusLoadReport {
   double fd_load = 0;
 };
 
-BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate);
+/// At an I/O cycle of `io_us` (0: the schema's own): the messages of every I/O cycle go out at it.
+BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate, int io_us = 0);
 
 }  // namespace hehpa::io_bridge

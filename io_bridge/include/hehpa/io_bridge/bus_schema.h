@@ -53,6 +53,13 @@ class BusSchema {
 
   const std::string& name() const { return name_; }
   const std::vector<std::string>& nodes() const { return nodes_; }
+  /// The I/O cycle the cycle times are written for: a message with this cycle time goes out every
+  /// I/O cycle, whatever the run's (CycleTimeUs).
+  int io_cycle_us() const { return io_cycle_us_; }
+  /// The message's cycle time [us] at an I/O cycle of `io_us` (0: the schema's own).
+  int CycleTimeUs(const MessageSpec& message, int io_us = 0) const {
+    return io_us > 0 && message.cycle_time_us == io_cycle_us_ ? io_us : message.cycle_time_us;
+  }
   const std::vector<MessageSpec>& messages() const { return messages_; }
   /// Null for an id the schema does not define.
   const MessageSpec* FindById(std::uint32_t id) const;
@@ -62,6 +69,7 @@ class BusSchema {
  private:
   std::string name_;
   std::vector<std::string> nodes_;
+  int io_cycle_us_ = 0;
   std::vector<MessageSpec> messages_;
 };
 

@@ -56,6 +56,9 @@
 namespace hehpa::io_bridge {
 
 inline constexpr int kTickHoldMs = 50;
+/// How long the plant waits, once the rest has matched, for a Reference_ reader before it starts
+/// without one (a controller that does not subscribe the reference).
+inline constexpr int kReferenceGraceMs = 1000;
 inline constexpr int kLockstepDepth = 256;
 inline constexpr int kStatusHoldMs = 5;  ///< how long a Status waits for its Sensors_ sample
 /// The same in lockstep, where the plant waits for the answer: long enough for any scheduling delay
@@ -104,6 +107,7 @@ class DdsPlantLink final : public PlantLink {
   bool fresh_command_ = false;  ///< a command arrived since the last tick was released
   std::vector<std::pair<std::uint32_t, std::chrono::steady_clock::time_point>> held_ticks_;
   bool controller_alive_ = false;
+  std::optional<std::chrono::steady_clock::time_point> core_matched_since_;  ///< ReadyToStart's grace
   struct Counts {
     std::uint64_t written = 0, write_failures = 0, unsent_not_finite = 0, received = 0, skipped_counters = 0,
                   deadline_missed = 0, liveliness_lost = 0, incompatible_qos = 0, ticks_held = 0;

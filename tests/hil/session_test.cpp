@@ -1,0 +1,113 @@
+// SPDX-License-Identifier: Apache-2.0
+// The session's I/O cycle apart from the plant step: sensors are sampled and the source asked only at
+// I/O instants, what they give is held over the cycle, the plant still integrates (and the trace
+// still has a row) at every step, and real time paces the I/O instants.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "hehpa/hil/session.h"
+#include "test_support.h"
+
+namespace hehpa::testing {
+namespace {
+
+// Answers each I/O cycle with inputs that name it, and records what it saw.
+struct CycleSource final : ValveSource {
+  std::vector<std::int64_t> cycles;
+  std::vector<double> times, a_P_seen;
+  StepOutput Step(const StepInput& step, RunContext& /*context*/) override {
+    cycles.push_back(step.k);
+    times.push_back(step.t);
+    a_P_seen.push_back(step.measurement->a_P);
+    return {{0.01 * static_cast<double>(step.k), 5.0}, NoTargets()};
+  }
+};
+
+struct Rows final : TraceSink {
+  std::vector<TraceRow> rows;
+  void Append(const TraceRow& row) override { rows.push_back(row); }
+};
+
+TEST(SessionIoCycleTest, TheSourceIsAskedEveryIoCycleAndItsInputsHeldOverTheSteps) {
+  const ParameterSet set = ReferenceParameters();
+  const SinusoidProfile profile(set.scenario);
+  SessionConfig config;
+  config.duration_s = 0.01;
+  config.io_steps = 5;  // 500 us cycles of 100 us steps
+  CycleSource source;
+  Rows trace;
+  const SessionResult result = RunSession(set, config, profile, source, {&trace});
+  ASSERT_FALSE(result.solver_failed);
+  ASSERT_EQ(trace.rows.size(), 101u);  // a row per plant step, t = 0 .. 10 ms
+  ASSERT_EQ(source.cycles.size(), 21u);
+  for (std::size_t c = 0; c < source.cycles.size(); ++c) {
+    EXPECT_EQ(source.cycles[c], static_cast<std::int64_t>(c));
+    EXPECT_NEAR(source.times[c], 5e-4 * static_cast<double>(c), 1e-12);
+  }
+  for (std::size_t k = 0; k < trace.rows.size(); ++k) {
+    const std::size_t cycle = k / 5;
+    EXPECT_EQ(trace.rows[k].valves.u_s, 0.01 * static_cast<double>(cycle)) << k;  // held from the I/O instant
+    // The reading is the one taken at the cycle's instant (ideal sensors: the true a_P then).
+    EXPECT_EQ(trace.rows[k].measurement.a_P, source.a_P_seen[cycle]) << k;
+    EXPECT_EQ(trace.rows[k].measurement.a_P, trace.rows[cycle * 5].outputs.a_P) << k;
+  }
+  EXPECT_NE(trace.rows[3].outputs.a_P, trace.rows[0].outputs.a_P);  // the plant moved in between
+}
+
+TEST(SessionIoCycleTest, OneStepPerCycleIsTheSessionAsBefore) {
+  const ParameterSet set = ReferenceParameters();
+  const SinusoidProfile profile(set.scenario);
+  SessionConfig config;
+  config.duration_s = 0.01;
+  ControllerSource a(ControllerKind::kFtsmc, set, config.io_ns());
+  Rows default_trace;
+  RunSession(set, config, profile, a, {&default_trace});
+  config.io_steps = 1;
+  ControllerSource b(ControllerKind::kFtsmc, set, config.io_ns());
+  Rows explicit_trace;
+  RunSession(set, config, profile, b, {&explicit_trace});
+  ASSERT_EQ(default_trace.rows.size(), explicit_trace.rows.size());
+  for (std::size_t k = 0; k < default_trace.rows.size(); ++k) {
+    EXPECT_EQ(default_trace.rows[k].x, explicit_trace.rows[k].x) << k;
+  }
+}
+
+TEST(SessionIoCycleTest, ADurationThatIsNoWholeNumberOfCyclesAndAControllerFasterThanTheIoAreRefused) {
+  const ParameterSet set = ReferenceParameters();
+  const SinusoidProfile profile(set.scenario);
+  SessionConfig config;
+  config.duration_s = 0.0103;  // 103 steps: not a whole number of 5-step cycles
+  config.io_steps = 5;
+  CycleSource source;
+  try {
+    RunSession(set, config, profile, source, {});
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a whole number of I/O cycles of 500 us (--io-us)"), std::string::npos)
+        << e.what();
+  }
+  // T_s = 100 us cannot be sampled by a 500 us I/O cycle.
+  EXPECT_THROW(ControllerSource(ControllerKind::kFtsmc, set, config.io_ns()), ConfigError);
+}
+
+TEST(SessionIoCycleTest, RealTimePacesTheIoInstants) {
+  const ParameterSet set = ReferenceParameters();
+  const SinusoidProfile profile(set.scenario);
+  SessionConfig config;
+  config.duration_s = 0.02;
+  config.io_steps = 10;  // 1 ms cycles
+  config.realtime = true;
+  config.on_overrun = OverrunPolicy::kWarn;
+  CycleSource source;
+  Rows trace;
+  const SessionResult result = RunSession(set, config, profile, source, {&trace});
+  ASSERT_TRUE(result.realtime);
+  EXPECT_EQ(trace.rows.size(), 201u);
+  EXPECT_EQ(source.cycles.size(), 21u);
+  EXPECT_EQ(result.realtime->steps, 20);  // one deadline per I/O cycle
+  EXPECT_GE(result.wall_time_s, 0.019);   // 20 cycles of 1 ms, paced
+}
+
+}  // namespace
+}  // namespace hehpa::testing
