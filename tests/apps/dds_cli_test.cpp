@@ -98,6 +98,26 @@ TEST(DdsCliTest, CampaignAgainstHehpaCtrlInADomainPerWorkerGivesTheInProcessVerd
   EXPECT_EQ(domains, (std::set<int>{std::stoi(Domain(10)), std::stoi(Domain(10)) + 1}));
 }
 
+TEST(DdsCliTest, ACampaignWithARelativeOutGivesTheControllerPathsItCanOpenFromItsRunFolder) {
+  TempDir dir;
+  const std::string spec = testing::SourcePath("profiles/campaigns/paper-disturbance.yaml");
+  const std::string command = "cd " + dir.path().string() + " && exec " + HEHPA_EMU_PATH + " campaign " + spec +
+                              " --shard 0/42 --dds --dds-domain " + Domain(7) + " --worst 0 --no-plots --out rel" +
+                              " --controller-cmd '" + HEHPA_CTRL_PATH +
+                              " --dds --dds-domain {dds_domain} --params {params} --reference bus'";
+  BackgroundProcess campaign("/bin/sh", {"-c", command});
+  const ProcessResult r = campaign.Wait();
+  EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 6) << r.err;
+  const auto results = CampaignResultsByRun(dir / "rel");
+  ASSERT_EQ(results.size(), 1u);
+  const auto& line = results.begin()->second;
+  EXPECT_TRUE(line["verdict"] == "pass" || line["verdict"] == "fail") << line.dump();
+  EXPECT_NE(line["external_controller"]["command"].get<std::string>().find("--params " + dir.path().string() +
+                                                                           "/rel/runs/run-0/params.json"),
+            std::string::npos)
+      << line.dump();
+}
+
 TEST(DdsCliTest, RealtimeRunWithHehpaCtrlKeepsEveryStepWithoutAWatchdogTrip) {
   // 1 kHz, no spinning, and a watchdog of 50 ms: two processes and Cyclone's threads share two CPUs in
   // CI, where a process can be off the CPU for a few ms. The protocol is tested here, not the watchdog.
