@@ -26,7 +26,12 @@ void ParameterOptions::AddTo(CLI::App& command, bool with_duration) {
   command.add_option("--set", overrides, "override one parameter: key=value or section.key=value (repeatable)")
       ->allow_extra_args(false);
   if (with_duration) command.add_option("--duration", duration_text, "run duration [s] (default scenario.t_end)");
-  command.add_option("--step-us", step_us, "fixed I/O step [us]")->check(CLI::Range(1, 1000000));
+  // sim and run own the plant (with a duration); hehpa-ctrl only sees its bus.
+  command
+      .add_option("--step-us", step_us,
+                  with_duration ? "the plant's fixed integration step [us]"
+                                : "the plant's I/O cycle [us] (its --io-us, else its --step-us)")
+      ->check(CLI::Range(1, 1000000));
 }
 
 hil::ParameterSet ParameterOptions::Load() const {
