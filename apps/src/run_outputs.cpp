@@ -113,9 +113,7 @@ void WriteRunJUnit(const RunOptions& options, const std::string& command,
     if (!outputs->failed.empty()) {
       c.outcome = hil::JUnitCase::Outcome::kFailure;
       c.type = "fail";
-      std::string criteria;
-      for (const std::string& f : outputs->failed) criteria += (criteria.empty() ? "" : ", ") + f;
-      c.message = "fail: failed " + criteria;
+      c.message = hil::FailureMessage("fail", outputs->failed);
       c.details = c.message + "\noutputs: " + outputs->summary.value("out_dir", std::string());
     }
     cases.push_back(std::move(c));

@@ -141,12 +141,8 @@ void WriteJUnit(const std::string& path, const std::string& suite_name, const st
       const bool error = verdict == "crashed" || verdict == "timeout" || verdict == "invalid";
       c.outcome = error ? hil::JUnitCase::Outcome::kError : hil::JUnitCase::Outcome::kFailure;
       c.type = verdict;
-      c.message = verdict;
-      if (l.contains("failed")) {
-        std::string criteria;
-        for (const json& f : l["failed"]) criteria += (criteria.empty() ? "" : ", ") + f.get<std::string>();
-        c.message += ": failed " + criteria;
-      }
+      c.message = hil::FailureMessage(
+          verdict, l.contains("failed") ? l["failed"].get<std::vector<std::string>>() : std::vector<std::string>{});
       if (l.contains("message")) c.message += ": " + l.value("message", "");
       const std::string replay_command = spec != nullptr ? ReplayCommand(*spec, run, out_dir, replay) : "";
       c.details = c.message + (replay_command.empty() ? "" : "\nreplay: " + replay_command);

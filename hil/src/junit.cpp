@@ -35,6 +35,12 @@ std::string XmlEscape(const std::string& text) {
   return out;
 }
 
+std::string FailureMessage(const std::string& verdict, const std::vector<std::string>& failed_criteria) {
+  std::string criteria;
+  for (const std::string& f : failed_criteria) criteria += (criteria.empty() ? "" : ", ") + f;
+  return criteria.empty() ? verdict : verdict + ": failed " + criteria;
+}
+
 void WriteJUnitFile(const std::string& path, const std::string& suite_name, const std::vector<JUnitCase>& cases,
                     double time_s) {
   std::size_t failures = 0, errors = 0;

@@ -24,6 +24,10 @@ struct JUnitCase {
 /// Text for an XML attribute or element (XML 1.0: control characters but tab and newline dropped).
 std::string XmlEscape(const std::string& text);
 
+/// A failure's one-line message: "fail: failed a_error_max 3 > 2 m/s^2, ..." (the verdict alone when
+/// no criterion failed, as for a crash).
+std::string FailureMessage(const std::string& verdict, const std::vector<std::string>& failed_criteria);
+
 /// Writes the file whole (temporary name, then rename). `time_s` < 0: the sum of the cases' times.
 void WriteJUnitFile(const std::string& path, const std::string& suite_name, const std::vector<JUnitCase>& cases,
                     double time_s = -1);
