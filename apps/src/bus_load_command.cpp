@@ -24,6 +24,10 @@ class BusLoadCommand final : public Subcommand {
     command_->add_option("--data-bitrate", data_bitrate_, "CAN FD data-phase bit rate [bit/s]");
     command_->add_option("--io-us", io_us_, "at this I/O cycle [us] (default: the schema's, 100)")
         ->check(CLI::Range(1, 1000000));
+    command_
+        ->add_option("--valve-electronics", valve_electronics_,
+                     "on: the contract with spool setpoints (ValveSetpoint) instead of voltages (ValveCommand)")
+        ->check(CLI::IsMember({"on", "off"}));
     command_->add_flag("--json", as_json_, "as JSON");
   }
 
@@ -31,8 +35,8 @@ class BusLoadCommand final : public Subcommand {
     if (!(bitrate_ > 0) || !(data_bitrate_ > 0)) {
       throw emulator::ConfigError("--bitrate and --data-bitrate must be positive");
     }
-    const io_bridge::BusLoadReport load =
-        io_bridge::ComputeBusLoad(io_bridge::BusSchema::Builtin(), bitrate_, data_bitrate_, io_us_);
+    const io_bridge::BusLoadReport load = io_bridge::ComputeBusLoad(io_bridge::BusSchema::Builtin(), bitrate_,
+                                                                    data_bitrate_, io_us_, valve_electronics_ == "on");
     if (as_json_) {
       json messages = json::array();
       for (const auto& m : load.messages) {
@@ -47,6 +51,7 @@ class BusLoadCommand final : public Subcommand {
       std::cout << json{{"bitrate", bitrate_},
                         {"data_bitrate", data_bitrate_},
                         {"io_us", io_us_ > 0 ? io_us_ : io_bridge::BusSchema::Builtin().io_cycle_us()},
+                        {"valve_electronics", valve_electronics_ == "on"},
                         {"classic_load", load.classic_load},
                         {"fd_load", load.fd_load},
                         {"messages", messages}}
@@ -73,6 +78,7 @@ class BusLoadCommand final : public Subcommand {
  private:
   double bitrate_ = 0, data_bitrate_ = 2e6;
   int io_us_ = 0;
+  std::string valve_electronics_ = "off";
   bool as_json_ = false;
 };
 

@@ -21,11 +21,26 @@ class DbcCommand final : public Subcommand {
  public:
   void Register(CLI::App& app) override {
     command_ = app.add_subcommand("dbc", "print the bus contract as a DBC file (io_bridge/hehpa.dbc)");
+    command_
+        ->add_option("--io-us", io_us_,
+                     "the I/O cycle the cycle times are written for (GenMsgCycleTime, CycleTime_us); default the "
+                     "schema's bus.io_cycle_us (100)")
+        ->check(CLI::PositiveNumber);
   }
   int Run(char** /*argv*/) override {
-    std::cout << io_bridge::GenerateDbc(io_bridge::BusSchema::Builtin());
+    const io_bridge::BusSchema& schema = io_bridge::BusSchema::Builtin();
+    std::cout << io_bridge::GenerateDbc(schema, io_us_);
+    const int io_us = io_us_ > 0 ? io_us_ : schema.io_cycle_us();
+    if (io_us % 1000 != 0) {
+      std::cerr << "hehpa-emu dbc: note: GenMsgCycleTime counts whole milliseconds, so the messages sent every "
+                << io_us << " us carry their cycle in CycleTime_us only; for a bench DBC give the bench's cycle "
+                << "(--io-us 1000)\n";
+    }
     return kExitSuccess;
   }
+
+ private:
+  int io_us_ = 0;
 };
 
 class IdlCommand final : public Subcommand {

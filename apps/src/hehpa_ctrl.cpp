@@ -28,6 +28,7 @@ int RunHehpaCtrl(int argc, char** argv) {
   std::string controller = "ftsmc";
   std::string profile_name = "sine";
   std::string reference = "profile";
+  std::string valve_electronics = "off";
   double timeout_s = 30;
   bool round_trip = false;
   bool serve = false;
@@ -42,6 +43,10 @@ int RunHehpaCtrl(int argc, char** argv) {
                  "profile: track --profile; bus: track the Reference messages the plant sends (no --profile)")
       ->check(CLI::IsMember({"profile", "bus"}))
       ->excludes(profile_option);
+  app.add_option("--valve-electronics", valve_electronics,
+                 "on: the plant's valves close their own spool loops (its --valve-electronics on): run the outer "
+                 "loops only and send spool setpoints (ValveSetpoint) instead of voltages")
+      ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--timeout", timeout_s, "give up after this many seconds without a sample from the plant")
       ->check(CLI::PositiveNumber);
   app.add_flag("--round-trip", round_trip,
@@ -61,6 +66,9 @@ int RunHehpaCtrl(int argc, char** argv) {
     if (reference == "profile") profile = profiles::MakeAccelerationProfile(profile_name, set.scenario);
     if (can_options.interface.empty() == !dds_options.enabled) {
       throw emulator::ConfigError("give one transport for the controller: --can IFACE or --dds");
+    }
+    if (valve_electronics == "on" && dds_options.enabled) {
+      throw emulator::ConfigError("--valve-electronics on: ValveSetpoint is carried over CAN only so far");
     }
     std::unique_ptr<io_bridge::CanController> can;
     std::unique_ptr<io_bridge::ControllerLink> link;
@@ -100,6 +108,7 @@ int RunHehpaCtrl(int argc, char** argv) {
     options.step_ns = parameters.step_ns();
     options.idle_timeout_s = timeout_s;
     options.measure_round_trip = round_trip;
+    options.valve_electronics = valve_electronics == "on";
     options.reference = reference == "bus" ? hil::ReferenceSource::kBus : hil::ReferenceSource::kProfile;
     const auto answered = [&options](const hil::ControllerNodeResult& r) {
       std::string text =

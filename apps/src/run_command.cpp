@@ -85,8 +85,9 @@ class RunCommand final : public Subcommand {
 
 void RunCommand::WarnAboutBusLoad(const hil::SessionConfig& config) const {
   if (bitrate_ <= 0 || can_.interface.empty()) return;  // vcan has no bit rate; a bench bus does
-  const io_bridge::BusLoadReport load = io_bridge::ComputeBusLoad(
-      io_bridge::BusSchema::Builtin(), bitrate_, data_bitrate_, static_cast<int>(config.io_ns() / 1000));
+  const io_bridge::BusLoadReport load =
+      io_bridge::ComputeBusLoad(io_bridge::BusSchema::Builtin(), bitrate_, data_bitrate_,
+                                static_cast<int>(config.io_ns() / 1000), config.valve_electronics);
   const double used = can_.fd ? load.fd_load : load.classic_load;
   if (used > 0.7) {
     std::cerr << "hehpa-emu: warning: the schema's cyclic messages need "
@@ -116,6 +117,12 @@ int RunCommand::RunBus() {
   WarnAboutBusLoad(config);
   // The bus node lives on the I/O cycle: its step counter, watchdog and reference period count cycles.
   hil::PlantBusNodeOptions node_options = hil::PlantBusNodeOptionsFor(set, mode, config.io_ns());
+  node_options.valve_electronics = config.valve_electronics;
+  if (config.valve_electronics && controller_on == "dds") {
+    throw emulator::ConfigError(
+        "--valve-electronics on: ValveSetpoint is carried over CAN only so far (--controller-on "
+        "can); DDS carries voltages");
+  }
   if (watchdog_ms_ > 0) node_options.watchdog_s = watchdog_ms_ * 1e-3;
   node_options.start_timeout_s = start_timeout_s_;
   node_options.lockstep_timeout_s = lockstep_timeout_s_;

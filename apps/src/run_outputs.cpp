@@ -43,7 +43,8 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
                                   config.step_ns,
                                   config.io_ns(),
                                   options.parameters.params_file,
-                                  options.parameters.overrides};
+                                  options.parameters.overrides,
+                                  config.valve_electronics};
   RunOutputs outputs;
   outputs.description = description;
   outputs.figures = hil::ComputeRunFigures(description, set, metrics);

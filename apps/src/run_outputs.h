@@ -13,6 +13,7 @@
 #include "cli_common.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
+#include "hehpa/emulator/realtime.h"
 #include "hehpa/emulator/step_clock.h"
 #include "hehpa/fault_injection/scenario.h"
 #include "hehpa/hil/run_summary.h"
@@ -52,8 +53,10 @@ struct RunOptions {
   std::string junit_path;
   std::string trace = "full";
   int io_us = 0;  ///< 0: the step
+  std::string valve_electronics = "off";
   std::string on_overrun = "halt";
   int spin_us = 30;
+  int cpu = -1;
 
   void AddTo(CLI::App& command) {
     parameters.AddTo(command, true);
@@ -71,12 +74,23 @@ struct RunOptions {
                     "I/O cycle [us]: sensors sampled, commands applied (and on a bus frames exchanged) every N us, "
                     "a whole multiple of --step-us (default: the step)")
         ->check(CLI::Range(1, 1000000));
+    command
+        .add_option("--valve-electronics", valve_electronics,
+                    "on: the valves close their own spool position loops at the plant's step (the reference "
+                    "controller's spool FTSMC, as on-board electronics would) and the controller gives spool "
+                    "setpoints chi_SVT, chi_PCT (on a bus: ValveSetpoint) instead of voltages")
+        ->check(CLI::IsMember({"on", "off"}));
     command.add_option("--trace", trace, "full: write trace.csv; off: summary only (long real-time runs)")
         ->check(CLI::IsMember({"full", "off"}));
     command.add_option("--on-overrun", on_overrun, "real time: halt at the first missed deadline, or warn")
         ->check(CLI::IsMember({"halt", "warn"}));
     command.add_option("--spin-us", spin_us, "real time: sleep until this long before each deadline, then spin")
         ->check(CLI::Range(0, 1000000));
+    command
+        .add_option("--cpu", cpu,
+                    "real time: pin the plant's thread to this CPU (sched_setaffinity), e.g. one isolated with "
+                    "isolcpus; default: not pinned")
+        ->check(CLI::NonNegativeNumber);
   }
 
   /// The scenario of --scenario (validated up front), if any.
@@ -107,6 +121,12 @@ struct RunOptions {
     config.realtime = realtime;
     config.on_overrun = on_overrun == "halt" ? hil::OverrunPolicy::kHalt : hil::OverrunPolicy::kWarn;
     config.spin_ns = static_cast<std::int64_t>(spin_us) * 1000;
+    config.valve_electronics = valve_electronics == "on";
+    if (cpu >= 0) {
+      if (!realtime) throw emulator::ConfigError("--cpu " + std::to_string(cpu) + " is for real-time runs only");
+      emulator::CheckCpuAvailable(cpu, "--cpu");
+      config.cpu = cpu;
+    }
     return config;
   }
 };

@@ -84,11 +84,15 @@ int SimCommand::Run(char** /*argv*/) {
     if (scenario) config.faults = &faults.emplace(*scenario, set, config.step_ns);
     std::unique_ptr<hil::ValveSource> source;
     if (controller == "none") {
+      if (config.valve_electronics) {
+        throw emulator::ConfigError(
+            "--valve-electronics on needs a controller: --valve-input replays voltages, not spool setpoints");
+      }
       source = std::make_unique<hil::ScheduleSource>(schedule ? &*schedule : nullptr);
     } else {
       source = std::make_unique<hil::ControllerSource>(
           controller == "ftsmc" ? controller_ref::ControllerKind::kFtsmc : controller_ref::ControllerKind::kSmc, set,
-          config.io_ns());
+          config.io_ns(), config.valve_electronics);
     }
     std::unique_ptr<hil::ValveSource> quantized;
     if (bus_quantization_) quantized = std::make_unique<hil::QuantizingSource>(*source);

@@ -284,6 +284,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
   hil::SessionConfig config;
   config.step_ns = static_cast<std::int64_t>(spec.step_us) * 1000;
   config.io_steps = spec.io_us > 0 ? spec.io_us / spec.step_us : 1;
+  config.valve_electronics = spec.valve_electronics;
   config.duration_s = set.scenario.t_end;
   config.disturbance = run.disturbance;
   const auto profile = profiles::MakeAccelerationProfile(ProfileName(spec, run), set.scenario);
@@ -304,7 +305,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
   if (external == nullptr) {
     hil::ControllerSource controller(
         run.controller == "smc" ? controller_ref::ControllerKind::kSmc : controller_ref::ControllerKind::kFtsmc, set,
-        config.io_ns());
+        config.io_ns(), config.valve_electronics);
     std::optional<hil::QuantizingSource> quantized;
     hil::ValveSource& source =
         environment.bus_quantization ? static_cast<hil::ValveSource&>(quantized.emplace(controller)) : controller;
@@ -319,6 +320,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
     config.realtime = external->realtime;
     hil::PlantBusNodeOptions node_options = hil::PlantBusNodeOptionsFor(
         set, external->realtime ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep, config.io_ns());
+    node_options.valve_electronics = config.valve_electronics;
     // The worker's bus. A scenario's bus faults act on CAN frames, or on DDS samples.
     std::unique_ptr<io_bridge::CanController> can;
     std::unique_ptr<io_bridge::PlantLink> link;

@@ -4,6 +4,7 @@
 #include <numbers>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "hehpa/emulator/plant_model.h"
 
@@ -47,10 +48,9 @@ ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const C
   return d;
 }
 
-ControllerStepResult StepReferenceController(const ReferenceControllerDesign& design,
-                                             const ReferenceControllerState& state,
-                                             const emulator::PlantMeasurement& measurement,
-                                             const emulator::ReferenceSample& reference) {
+ControllerStepResult StepOuterLoops(const ReferenceControllerDesign& design, const ReferenceControllerState& state,
+                                    const emulator::PlantMeasurement& measurement,
+                                    const emulator::ReferenceSample& reference) {
   // The paper's symbols from here on.
   const ReferenceControllerDesign& d = design;
   const emulator::PlantMeasurement& y = measurement;
@@ -93,22 +93,7 @@ ControllerStepResult StepReferenceController(const ReferenceControllerDesign& de
   if (integral_action && targets.chi_SVT_cmd == chi_SVT_raw) next.brake_integral += brake_error * c.T_s;
   next.brake = next.brake.Advanced(p_BT, c.wf_B, c.T_s);
 
-  // Phase 1: servo spool FTSMC -> u_s, tracking the filtered chi_SVT.
-  if (first) next.spool = CommandFilter{targets.chi_SVT_cmd, 0.0};
-  const CommandFilter spool_target = next.spool;
-  targets.chi_SVT = spool_target.r;
-  const double w2 = m.omega_SV * m.omega_SV;
-  const double spool_phi =
-      -w2 * (y.x_SV + model.SpoolFlowForceDisplacement(y.x_SV, y.p_B, y.p_S)) - 2 * m.xi_SV * m.omega_SV * y.dx_SV;
-  const double spool_theta = w2 * m.K_U;
-  const double spool_delta = Ftsmc(d.spool, y.x_SV - spool_target.r, y.dx_SV - spool_target.dr,
-                                   spool_target.Acceleration(targets.chi_SVT_cmd, c.wf_SV), spool_phi)
-                                 .delta;
-  result.output.command.u_s = std::clamp(spool_delta / spool_theta, m.u_s_min, m.u_s_max);
-  next.spool = spool_target.Advanced(targets.chi_SVT_cmd, c.wf_SV, c.T_s);
-
-  // Supply loop: ISMC on p_S -> chi_PCT (dp_S/dt = phi + theta chi_PC while the valve is open), then
-  // the PC spool FTSMC -> u_PC.
+  // Supply loop: ISMC on p_S -> chi_PCT (dp_S/dt = phi + theta chi_PC while the valve is open).
   const double supply_error = y.p_S - m.p_ST;
   if (first) next.supply_integral = c.ismc_zero_init ? -supply_error / c.beta_iS : 0.0;
   const double supply_capacity = m.beta_E / m.V_S;
@@ -121,6 +106,45 @@ ControllerStepResult StepReferenceController(const ReferenceControllerDesign& de
   targets.chi_PCT_cmd = std::clamp(chi_PCT_raw, -m.chi_PC_max, kPcTargetMax);
   if (targets.chi_PCT_cmd == chi_PCT_raw) next.supply_integral += supply_error * c.T_s;
 
+  result.output.setpoints = {targets.chi_SVT_cmd, targets.chi_PCT_cmd};
+  // The filtered spool references are the spool loops' (StepSpoolLoops), wherever they run.
+  targets.chi_SVT = targets.chi_PCT = std::numeric_limits<double>::quiet_NaN();
+  return result;
+}
+
+SpoolLoopsResult StepSpoolLoops(const ReferenceControllerDesign& design, const SpoolLoopsState& state,
+                                const emulator::PlantMeasurement& measurement,
+                                const emulator::SpoolSetpoints& setpoints, double period_s) {
+  const ReferenceControllerDesign& d = design;
+  const emulator::PlantMeasurement& y = measurement;
+  const ControllerParameters& c = d.parameters;
+  const emulator::PlantModel& model = d.model;
+  const emulator::PlantParameters& m = model.parameters();
+  const bool first = !state.started;
+  SpoolLoopsResult result;
+  SpoolLoopsState& next = result.next_state;
+  next = state;
+  next.started = true;
+  ControllerTargets& targets = result.targets;
+  targets.chi_SVT_cmd = setpoints.chi_SVT;
+  targets.chi_PCT_cmd = setpoints.chi_PCT;
+  emulator::ValveInputs& command = result.command;
+
+  // Phase 1: servo spool FTSMC -> u_s, tracking the filtered chi_SVT.
+  if (first) next.spool = CommandFilter{targets.chi_SVT_cmd, 0.0};
+  const CommandFilter spool_target = next.spool;
+  targets.chi_SVT = spool_target.r;
+  const double w2 = m.omega_SV * m.omega_SV;
+  const double spool_phi =
+      -w2 * (y.x_SV + model.SpoolFlowForceDisplacement(y.x_SV, y.p_B, y.p_S)) - 2 * m.xi_SV * m.omega_SV * y.dx_SV;
+  const double spool_theta = w2 * m.K_U;
+  const double spool_delta = Ftsmc(d.spool, y.x_SV - spool_target.r, y.dx_SV - spool_target.dr,
+                                   spool_target.Acceleration(targets.chi_SVT_cmd, c.wf_SV), spool_phi)
+                                 .delta;
+  command.u_s = std::clamp(spool_delta / spool_theta, m.u_s_min, m.u_s_max);
+  next.spool = spool_target.Advanced(targets.chi_SVT_cmd, c.wf_SV, period_s);
+
+  // The PC spool FTSMC -> u_PC, tracking the filtered chi_PCT.
   if (first) next.pc_spool = CommandFilter{targets.chi_PCT_cmd, 0.0};
   const CommandFilter pc_target = next.pc_spool;
   targets.chi_PCT = pc_target.r;
@@ -131,8 +155,22 @@ ControllerStepResult StepReferenceController(const ReferenceControllerDesign& de
   const double pc_delta = Ftsmc(d.pc_spool, y.x_PC - pc_target.r, y.dx_PC - pc_target.dr,
                                 pc_target.Acceleration(targets.chi_PCT_cmd, c.wf_PC), pc_phi)
                               .delta;
-  result.output.command.u_PC = std::clamp(pc_delta / pc_theta, m.u_PC_min, m.u_PC_max);
-  next.pc_spool = pc_target.Advanced(targets.chi_PCT_cmd, c.wf_PC, c.T_s);
+  command.u_PC = std::clamp(pc_delta / pc_theta, m.u_PC_min, m.u_PC_max);
+  next.pc_spool = pc_target.Advanced(targets.chi_PCT_cmd, c.wf_PC, period_s);
+  return result;
+}
+
+ControllerStepResult StepReferenceController(const ReferenceControllerDesign& design,
+                                             const ReferenceControllerState& state,
+                                             const emulator::PlantMeasurement& measurement,
+                                             const emulator::ReferenceSample& reference) {
+  ControllerStepResult result = StepOuterLoops(design, state, measurement, reference);
+  const SpoolLoopsResult spools =
+      StepSpoolLoops(design, state.spools, measurement, result.output.setpoints, design.parameters.T_s);
+  result.next_state.spools = spools.next_state;
+  result.output.command = spools.command;
+  result.output.targets.chi_SVT = spools.targets.chi_SVT;
+  result.output.targets.chi_PCT = spools.targets.chi_PCT;
   return result;
 }
 

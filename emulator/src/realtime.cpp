@@ -10,6 +10,8 @@
 #include <cstring>
 #include <ctime>
 
+#include "hehpa/emulator/errors.h"
+
 namespace hehpa::emulator {
 namespace {
 
@@ -34,8 +36,33 @@ Percentiles ComputePercentiles(std::vector<double>& samples) {
   return {Rank(samples, 0.5), Rank(samples, 0.99), Rank(samples, 0.999), samples.empty() ? 0.0 : samples.back()};
 }
 
-RealtimeEnvironment PrepareRealtimeProcess(int priority) {
+void CheckCpuAvailable(int cpu, const std::string& option) {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) {
+    throw ConfigError(option + " " + std::to_string(cpu) + ": sched_getaffinity: " + std::strerror(errno));
+  }
+  if (cpu >= 0 && cpu < CPU_SETSIZE && CPU_ISSET(cpu, &allowed)) return;
+  std::string cpus;
+  for (int i = 0; i < CPU_SETSIZE; ++i) {
+    if (CPU_ISSET(i, &allowed)) cpus += (cpus.empty() ? "" : " ") + std::to_string(i);
+  }
+  throw ConfigError(option + " " + std::to_string(cpu) + ": not a CPU this process may run on (allowed: " + cpus + ")");
+}
+
+RealtimeEnvironment PrepareRealtimeProcess(int priority, int cpu) {
   RealtimeEnvironment env;
+  if (cpu >= 0) {
+    CheckCpuAvailable(cpu, "--cpu");
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(cpu, &one);
+    // pid 0: the calling thread only, so the trace writer and the bus threads stay free to move.
+    if (sched_setaffinity(0, sizeof one, &one) != 0) {
+      throw ConfigError("--cpu " + std::to_string(cpu) + ": sched_setaffinity: " + std::strerror(errno));
+    }
+    env.cpu = cpu;
+  }
   if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
     env.memory_locked = true;
   } else {

@@ -155,6 +155,10 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
     r.Fail("'io_us' = " + std::to_string(spec.io_us) + " is not a whole multiple of step_us " +
            std::to_string(spec.step_us));
   }
+  spec.valve_electronics = r.Boolean("valve_electronics", false);
+  if (spec.valve_electronics && spec.bus_controller && spec.bus_controller->transport == "dds") {
+    r.Fail("'valve_electronics' is carried over CAN only so far (ValveSetpoint); DDS carries voltages");
+  }
   if (r.Has("params")) spec.params_file = Resolve(base_dir, r.Scalar("params"));
   if (r.Has("set")) {
     const YAML::Node set = r.Child("set");

@@ -25,7 +25,10 @@ ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const Pa
       emulator::StepsPerPeriod(parameters.controller.T_s, options.step_ns, "controller.T_s");
   controller_ref::ReferenceController controller(options.kind, parameters.controller, parameters.plant);
   ControllerNodeResult result;
-  emulator::ValveInputs command;
+  controller_ref::ControllerOutput command;
+  const auto step_controller = [&](const emulator::PlantMeasurement& y, const emulator::ReferenceSample& r) {
+    command = options.valve_electronics ? controller.StepOuter(y, r) : controller.Step(y, r);
+  };
   std::optional<emulator::ReferenceSample> bus_target;  // the plant's newest reference
   auto last_sample = Clock::now();
   bool in_run = false;
@@ -51,17 +54,21 @@ ControllerNodeResult RunControllerNode(io_bridge::ControllerLink& link, const Pa
       if (sample.reference) bus_target = sample.reference;
       if (k % steps_per_sample == 0) {
         if (!bus_reference) {
-          command = controller.Step(sample.measurement, profile->At(emulator::TimeOfStep(k, options.step_ns))).command;
+          step_controller(sample.measurement, profile->At(emulator::TimeOfStep(k, options.step_ns)));
         } else {
           if (!sample.reference) ++result.samples_without_reference;
-          if (bus_target) command = controller.Step(sample.measurement, *bus_target).command;
+          if (bus_target) step_controller(sample.measurement, *bus_target);
         }
       }
       for (const auto& [step, fault_command] : options.fault_commands) {
         if (step == k) link.SendFaultCommand(fault_command);
       }
       if (options.measure_round_trip) link.MarkRoundTrip();
-      link.SendCommand(command);
+      if (options.valve_electronics) {
+        link.SendSetpoints(command.setpoints);
+      } else {
+        link.SendCommand(command.command);
+      }
       if (sample.status.mode == io_bridge::RunMode::kLockstep) link.SendTick(static_cast<std::uint32_t>(k));
       ++result.samples;
     }

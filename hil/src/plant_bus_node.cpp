@@ -80,8 +80,22 @@ void PlantBusNode::TripWatchdog(std::int64_t k, double t, const std::string& why
 
 void PlantBusNode::Handle(const io_bridge::PlantInbox& received, std::int64_t k, double t, RunContext& context) {
   for (const io_bridge::FaultCommand& f : received.faults) context.ReceivedFaultCommand(f);
-  if (received.command) {
-    command_ = *received.command;
+  // The contract the plant's valves take: voltages, or setpoints for their own electronics. The
+  // other one refreshes nothing (the watchdog sees no command) and is logged once.
+  const bool wrong_contract =
+      options_.valve_electronics ? received.command.has_value() : received.setpoints.has_value();
+  if (wrong_contract && !wrong_contract_logged_) {
+    wrong_contract_logged_ = true;
+    context.Log(k, t,
+                options_.valve_electronics
+                    ? "ValveCommand ignored: the plant's valves close their own spool loops and take ValveSetpoint "
+                      "(--valve-electronics on)"
+                    : "ValveSetpoint ignored: the plant's valves take voltages in ValveCommand (--valve-electronics "
+                      "off)");
+  }
+  if (options_.valve_electronics ? received.setpoints.has_value() : received.command.has_value()) {
+    if (received.command) command_ = *received.command;
+    if (received.setpoints) setpoints_ = *received.setpoints;
     last_command_wall_ = Clock::now();
     last_command_step_ = k;
   }
@@ -166,7 +180,11 @@ StepOutput PlantBusNode::Step(const StepInput& step, RunContext& context) {
                    context);
     }
   }
-  return {safe_ ? emulator::ValveInputs{} : command_, NoTargets()};
+  StepOutput out;
+  out.valves = safe_ || options_.valve_electronics ? emulator::ValveInputs{} : command_;
+  out.setpoints = setpoints_;
+  out.de_energised = safe_;
+  return out;
 }
 
 void PlantBusNode::AfterRun(std::int64_t last_step, std::uint64_t overruns, RunContext& /*context*/) {

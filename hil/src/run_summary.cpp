@@ -111,6 +111,7 @@ json SummarizeRun(const RunDescription& run, const RunFigures& figures, const Se
                 {"duration_s", run.duration_s},
                 {"step_us", static_cast<double>(run.step_ns) / 1e3},
                 {"io_us", static_cast<double>(run.io_ns > 0 ? run.io_ns : run.step_ns) / 1e3},
+                {"valve_electronics", run.valve_electronics},
                 {"rows", result.rows},
                 {"parameter_file", run.parameter_file.empty() ? json(nullptr) : json(run.parameter_file)},
                 {"overrides", run.overrides}};
@@ -165,6 +166,7 @@ json SummarizeRun(const RunDescription& run, const RunFigures& figures, const Se
     if (result.realtime_environment) {
       out["realtime"]["memory_locked"] = result.realtime_environment->memory_locked;
       out["realtime"]["sched_fifo_priority"] = result.realtime_environment->fifo_priority;
+      if (result.realtime_environment->cpu >= 0) out["realtime"]["cpu"] = result.realtime_environment->cpu;
       out["realtime"]["notice"] = result.realtime_environment->notice;
     }
   }

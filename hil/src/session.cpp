@@ -25,13 +25,21 @@ void RunContext::Stop(std::int64_t k, double t, const std::string& reason) {
 }
 
 ControllerSource::ControllerSource(controller_ref::ControllerKind kind, const ParameterSet& parameters,
-                                   std::int64_t io_ns)
+                                   std::int64_t io_ns, bool outer_loops_only)
     : controller_(kind, parameters.controller, parameters.plant),
-      steps_per_sample_(emulator::StepsPerPeriod(parameters.controller.T_s, io_ns, "controller.T_s")) {}
+      steps_per_sample_(emulator::StepsPerPeriod(parameters.controller.T_s, io_ns, "controller.T_s")),
+      outer_loops_only_(outer_loops_only) {}
 
 StepOutput ControllerSource::Step(const StepInput& step, RunContext& /*context*/) {
-  if (step.k % steps_per_sample_ == 0) held_ = controller_.Step(*step.measurement, *step.reference);
-  return {held_.command, held_.targets};
+  if (step.k % steps_per_sample_ == 0) {
+    held_ = outer_loops_only_ ? controller_.StepOuter(*step.measurement, *step.reference)
+                              : controller_.Step(*step.measurement, *step.reference);
+  }
+  StepOutput out;
+  out.valves = held_.command;
+  out.setpoints = held_.setpoints;
+  out.targets = held_.targets;
+  return out;
 }
 
 StepOutput ScheduleSource::Step(const StepInput& step, RunContext& /*context*/) {
@@ -49,6 +57,7 @@ StepOutput QuantizingSource::Step(const StepInput& step, RunContext& context) {
   }
   StepOutput out = inner_.Step(seen, context);
   out.valves = quantizer_.Command(out.valves);
+  out.setpoints = quantizer_.Setpoints(out.setpoints);
   return out;
 }
 
@@ -75,12 +84,14 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
       emulator::InitialState(parameters.plant, profiles::InitialConditionsOf(parameters.scenario)));
   if (config.disturbance) runtime.AddForce(std::make_shared<profiles::TrapezoidDisturbance>(parameters.scenario));
   emulator::SensorBank sensors(parameters.sensors);
+  std::optional<controller_ref::ValveElectronics> electronics;
+  if (config.valve_electronics) electronics.emplace(parameters.controller, parameters.plant, config.step_s());
   ScenarioBinding* faults = config.faults;
   if (faults != nullptr) faults->Attach(runtime);
   SessionResult result;
   std::optional<emulator::RealtimePacer> pacer;
   if (config.realtime) {
-    result.realtime_environment = emulator::PrepareRealtimeProcess(/*priority=*/80);
+    result.realtime_environment = emulator::PrepareRealtimeProcess(/*priority=*/80, config.cpu);
     pacer.emplace(config.io_ns(), config.spin_ns);
     pacer->Reserve(static_cast<std::size_t>(steps / io_steps) + 1);
   }
@@ -99,6 +110,7 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
   const auto started = std::chrono::steady_clock::now();
   if (pacer) pacer->Start();
   TraceRow row;
+  StepOutput decided;                    // held over the I/O cycle
   constexpr int kMaxOverrunEvents = 20;  // the count is in the statistics; the log keeps the first ones
   int overrun_events = 0;
   std::uint64_t overruns = 0;
@@ -131,9 +143,18 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
         input.bus_faults_active = faults->bus_faults_active();
         take_fault_events();
       }
-      const StepOutput decided = source.Step(input, context);
+      decided = source.Step(input, context);
       row.valves = decided.valves;
       row.targets = decided.targets;
+      if (!electronics) runtime.SetValveInputs(row.valves);
+    }
+    if (electronics) {
+      if (decided.de_energised) {
+        electronics->Reset();
+        row.valves = {};
+      } else {
+        row.valves = electronics->Step(emulator::IdealMeasurement(row.x, row.outputs), decided.setpoints, row.targets);
+      }
       runtime.SetValveInputs(row.valves);
     }
     for (TraceSink* sink : sinks) sink->Append(row);

@@ -28,10 +28,12 @@ double FdFrameSecondsWorstCase(int bytes, double nominal_bitrate, double data_bi
   return nominal_bits / nominal_bitrate + data_bits / data_bitrate;
 }
 
-BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate, int io_us) {
+BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate, int io_us,
+                             bool valve_electronics) {
   BusLoadReport report;
+  const std::string unused_command = valve_electronics ? "ValveCommand" : "ValveSetpoint";
   for (const MessageSpec& m : schema.messages()) {
-    if (m.cycle_time_us <= 0) continue;
+    if (m.cycle_time_us <= 0 || m.name == unused_command) continue;
     MessageLoad load;
     load.name = m.name;
     load.id = m.id;

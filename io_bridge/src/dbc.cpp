@@ -26,9 +26,24 @@ std::string Receivers(const BusSchema& schema, const MessageSpec& m) {
   return out.empty() ? "Vector__XXX" : out;
 }
 
+// Vector's value lists: a BA_ of an ENUM attribute gives the index into its list.
+constexpr const char* kSendTypes =
+    "\"Cyclic\",\"Spontaneous\",\"CyclicIfActive\",\"SpontaneousWithDelay\",\"CyclicAndSpontaneous\","
+    "\"CyclicAndSpontaneousWithDelay\",\"SpontaneousWithRepetition\",\"CyclicIfActiveAndSpontanWD\","
+    "\"CyclicIfActiveFast\",\"CyclicWithRepeatOnDemand\",\"none\"";
+constexpr int kSendTypeCyclic = 0;
+constexpr int kSendTypeSpontaneous = 1;
+constexpr const char* kFrameFormats =
+    "\"StandardCAN\",\"ExtendedCAN\",\"reserved\",\"J1939PG\",\"reserved\",\"reserved\",\"reserved\","
+    "\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\","
+    "\"StandardCAN_FD\",\"ExtendedCAN_FD\"";
+constexpr int kFrameFormatStandardCan = 0;
+
 }  // namespace
 
-std::string GenerateDbc(const BusSchema& schema) {
+std::string GenerateDbc(const BusSchema& schema, int io_us) {
+  if (io_us < 0)
+    throw emulator::ConfigError("DBC: the I/O cycle must be positive, not " + std::to_string(io_us) + " us");
   std::ostringstream out;
   out << "VERSION \"\"\n\n\nNS_ :\n\tCM_\n\tBA_DEF_\n\tBA_\n\tVAL_\n\tBA_DEF_DEF_\n\nBS_:\n\nBU_:";
   for (const auto& node : schema.nodes()) out << ' ' << node;
@@ -53,12 +68,33 @@ std::string GenerateDbc(const BusSchema& schema) {
       if (!s.comment.empty()) out << "CM_ SG_ " << m.id << ' ' << s.name << ' ' << Quoted(s.comment) << ";\n";
     }
   }
-  out << "BA_DEF_ BO_ \"CycleTime_us\" INT 0 100000000;\n"
+  // Vector's attributes (CANoe's interaction layer, SavvyCAN, canmatrix read them) and the exact
+  // cycle in microseconds, which GenMsgCycleTime (whole milliseconds) cannot always state.
+  out << "BA_DEF_  \"BusType\" STRING ;\n"
+      << "BA_DEF_  \"DBName\" STRING ;\n"
+      << "BA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 65535;\n"
+      << "BA_DEF_ BO_ \"GenMsgSendType\" ENUM " << kSendTypes << ";\n"
+      << "BA_DEF_ BO_ \"VFrameFormat\" ENUM " << kFrameFormats << ";\n"
+      << "BA_DEF_ BO_ \"CycleTime_us\" INT 0 100000000;\n"
       << "BA_DEF_ BO_ \"E2E_DataID\" INT 0 65535;\n"
+      << "BA_DEF_DEF_  \"BusType\" \"CAN\";\n"
+      << "BA_DEF_DEF_  \"DBName\" \"\";\n"
+      << "BA_DEF_DEF_ \"GenMsgCycleTime\" 0;\n"
+      << "BA_DEF_DEF_ \"GenMsgSendType\" \"Spontaneous\";\n"
+      << "BA_DEF_DEF_ \"VFrameFormat\" \"StandardCAN\";\n"
       << "BA_DEF_DEF_ \"CycleTime_us\" 0;\n"
-      << "BA_DEF_DEF_ \"E2E_DataID\" 0;\n";
+      << "BA_DEF_DEF_ \"E2E_DataID\" 0;\n"
+      << "BA_ \"BusType\" \"CAN\";\n"
+      << "BA_ \"DBName\" " << Quoted(schema.name()) << ";\n";
   for (const MessageSpec& m : schema.messages()) {
-    out << "BA_ \"CycleTime_us\" BO_ " << m.id << ' ' << m.cycle_time_us << ";\n";
+    const int cycle_us = schema.CycleTimeUs(m, io_us);
+    if (cycle_us > 0 && cycle_us % 1000 == 0) {
+      out << "BA_ \"GenMsgCycleTime\" BO_ " << m.id << ' ' << cycle_us / 1000 << ";\n";
+    }
+    out << "BA_ \"GenMsgSendType\" BO_ " << m.id << ' ' << (cycle_us > 0 ? kSendTypeCyclic : kSendTypeSpontaneous)
+        << ";\n";
+    out << "BA_ \"VFrameFormat\" BO_ " << m.id << ' ' << kFrameFormatStandardCan << ";\n";
+    out << "BA_ \"CycleTime_us\" BO_ " << m.id << ' ' << cycle_us << ";\n";
     out << "BA_ \"E2E_DataID\" BO_ " << m.id << ' ' << m.data_id << ";\n";
   }
   for (const MessageSpec& m : schema.messages()) {
@@ -183,6 +219,9 @@ std::vector<DbcMessage> ParseDbc(const std::string& text) {
       if (message == nullptr) return fail();
       if (attribute == "CycleTime_us") message->cycle_time_us = static_cast<int>(value);
       if (attribute == "E2E_DataID") message->data_id = static_cast<int>(value);
+      if (attribute == "GenMsgCycleTime") message->gen_msg_cycle_time_ms = static_cast<int>(value);
+      if (attribute == "GenMsgSendType") message->send_type = static_cast<int>(value);
+      if (attribute == "VFrameFormat") message->frame_format = static_cast<int>(value);
     }
   }
   return messages;

@@ -638,6 +638,10 @@ bool DdsControllerLink::Ready() {
          DdsEntities::Matched(d.reference, false) && DdsEntities::Matched(d.status, false);
 }
 
+void DdsControllerLink::SendSetpoints(const emulator::SpoolSetpoints& /*s*/) {
+  throw TransportError("ValveSetpoint is carried over CAN only so far; DDS carries voltages (ValveCommand_)");
+}
+
 void DdsControllerLink::SendCommand(const emulator::ValveInputs& u) {
   const emulator::ValveInputs q = quantizer_.Command(u);
   if (dds_->command <= 0 || !std::isfinite(q.u_s) || !std::isfinite(q.u_PC)) {

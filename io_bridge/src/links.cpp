@@ -8,6 +8,7 @@ PlantInbox CanPlantLink::Poll(std::chrono::microseconds timeout) {
   PlantBusEndpoint::Received r = endpoint_.Take();
   PlantInbox inbox;
   inbox.command = r.command;
+  inbox.setpoints = r.setpoints;
   inbox.ticks = std::move(r.ticks);
   inbox.controls = std::move(r.controls);
   inbox.faults = std::move(r.faults);

@@ -17,7 +17,7 @@ MessageClass ClassOfFrame(std::uint32_t id) {
       MessageClass c = MessageClass::kOther;
       if (spec.name.rfind("Sensor", 0) == 0) c = MessageClass::kSensors;
       if (spec.name == "Status" || spec.name == "Diagnostics") c = MessageClass::kStatus;
-      if (spec.name == "ValveCommand") c = MessageClass::kCommand;
+      if (spec.name == "ValveCommand" || spec.name == "ValveSetpoint") c = MessageClass::kCommand;
       m[spec.id] = c;
     }
     return m;

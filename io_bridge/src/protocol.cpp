@@ -11,6 +11,11 @@ constexpr std::pair<const char*, double emulator::ValveInputs::*> kCommandSignal
     {"u_PC", &emulator::ValveInputs::u_PC},
 };
 
+constexpr std::pair<const char*, double emulator::SpoolSetpoints::*> kSetpointSignals[] = {
+    {"chi_SVT", &emulator::SpoolSetpoints::chi_SVT},
+    {"chi_PCT", &emulator::SpoolSetpoints::chi_PCT},
+};
+
 bool IsE2e(const SignalSpec& s) { return s.name == "E2E_CRC" || s.name == "E2E_Counter"; }
 
 constexpr std::pair<const char*, double emulator::ReferenceSample::*> kReferenceSignals[] = {
@@ -96,6 +101,14 @@ BusQuantizer::BusQuantizer(const BusSchema& schema) {
   }
   const MessageSpec& command = schema.Message("ValveCommand");
   for (const auto& [name, field] : kCommandSignals) commands_.emplace_back(&command.Signal(name), field);
+  const MessageSpec& setpoint = schema.Message("ValveSetpoint");
+  for (const auto& [name, field] : kSetpointSignals) setpoints_.emplace_back(&setpoint.Signal(name), field);
+}
+
+emulator::SpoolSetpoints BusQuantizer::Setpoints(const emulator::SpoolSetpoints& s) const {
+  emulator::SpoolSetpoints q = s;
+  for (const auto& [signal, field] : setpoints_) q.*field = Quantize(*signal, s.*field);
+  return q;
 }
 
 emulator::ReferenceSample BusQuantizer::Reference(const emulator::ReferenceSample& r) const {
@@ -122,6 +135,7 @@ PlantBusEndpoint::PlantBusEndpoint(CanController& can, const BusSchema& schema)
       status_(schema.Message("Status")),
       diagnostics_(schema.Message("Diagnostics")),
       command_(schema.Message("ValveCommand")),
+      setpoint_(schema.Message("ValveSetpoint")),
       tick_(schema.Message("Tick")),
       control_(schema.Message("Control")),
       fault_command_(schema.Message("FaultCommand")) {
@@ -210,6 +224,10 @@ void PlantBusEndpoint::OnFrame(const CanFrame& frame) {
     emulator::ValveInputs u;
     for (const auto& [name, field] : kCommandSignals) u.*field = Value(command_, frame, name);
     received_.command = u;
+  } else if (r.message == &setpoint_) {
+    emulator::SpoolSetpoints s;
+    for (const auto& [name, field] : kSetpointSignals) s.*field = Value(setpoint_, frame, name);
+    received_.setpoints = s;
   } else if (r.message == &tick_) {
     received_.ticks.push_back(static_cast<std::uint32_t>(Value(tick_, frame, "step")));
   } else if (r.message == &control_) {
@@ -231,6 +249,7 @@ ControllerBusEndpoint::ControllerBusEndpoint(CanController& can, const BusSchema
       validator_(schema),
       status_(schema.Message("Status")),
       command_(schema.Message("ValveCommand")),
+      setpoint_(schema.Message("ValveSetpoint")),
       tick_(schema.Message("Tick")),
       control_(schema.Message("Control")),
       fault_command_(schema.Message("FaultCommand")) {
@@ -245,17 +264,24 @@ void ControllerBusEndpoint::Send(MessageSender& sender, CanFrame& frame) {
   if (can_.Send(frame) != SendStatus::kSent) ++send_drops_;
 }
 
-void ControllerBusEndpoint::SendCommand(const emulator::ValveInputs& u) {
-  CanFrame frame = command_.Begin();
+template <class T, class Table>
+void ControllerBusEndpoint::SendValues(MessageSender& sender, const T& values, const Table& table) {
+  CanFrame frame = sender.Begin();
   bool encodable = true;
-  for (const auto& [name, field] : kCommandSignals) {
-    encodable &= command_.Set(frame, command_.spec().SignalIndex(name), u.*field) != EncodeStatus::kNotFinite;
+  for (const auto& [name, field] : table) {
+    encodable &= sender.Set(frame, sender.spec().SignalIndex(name), values.*field) != EncodeStatus::kNotFinite;
   }
   if (!encodable) {
     ++unsent_;
     return;
   }
-  Send(command_, frame);
+  Send(sender, frame);
+}
+
+void ControllerBusEndpoint::SendCommand(const emulator::ValveInputs& u) { SendValues(command_, u, kCommandSignals); }
+
+void ControllerBusEndpoint::SendSetpoints(const emulator::SpoolSetpoints& s) {
+  SendValues(setpoint_, s, kSetpointSignals);
 }
 
 void ControllerBusEndpoint::SendTick(std::uint32_t step) {

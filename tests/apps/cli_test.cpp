@@ -2,6 +2,7 @@
 // hehpa-emu as a user runs it: outputs, exit codes, determinism, replay.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
@@ -264,6 +265,59 @@ TEST(CliTest, RealtimeSimReportsLatencyAndExecutionPercentiles) {
   EXPECT_EQ(ReadTrace(dir / "rt/trace.csv").rows(), 501u);  // written off the real-time thread, complete
 }
 
+TEST(CliTest, RealtimeCpuPinsThePlantsThreadOrNamesTheAllowedCpus) {
+  TempDir dir;
+  const ProcessResult pinned = RunHehpaEmu({"sim", "--mode", "realtime", "--on-overrun", "warn", "--duration", "0.01",
+                                            "--cpu", "0", "--trace", "off", "--out", dir / "pinned"});
+  ASSERT_EQ(pinned.exit_code, 0) << pinned.err;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "pinned/summary.json"))["realtime"]["cpu"], 0);
+  const ProcessResult absent =
+      RunHehpaEmu({"sim", "--mode", "realtime", "--cpu", "4000", "--duration", "0.01", "--out", dir / "absent"});
+  EXPECT_EQ(absent.exit_code, 2) << absent.err;
+  EXPECT_TRUE(Contains(absent.err, "--cpu 4000: not a CPU this process may run on (allowed: 0")) << absent.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "absent/summary.json"));
+  const ProcessResult free_run = RunHehpaEmu({"sim", "--cpu", "0", "--duration", "0.01", "--out", dir / "free"});
+  EXPECT_EQ(free_run.exit_code, 2) << free_run.err;
+  EXPECT_TRUE(Contains(free_run.err, "for real-time runs only")) << free_run.err;
+}
+
+TEST(CliTest, ValveElectronicsRunsTheOuterLoopsAtTheIoCycleAndRefusesWhatCannotCarryIt) {
+  TempDir dir;
+  const ProcessResult r = RunHehpaEmu(
+      {"sim", "--io-us", "500", "--set", "controller.T_s=5e-4", "--valve-electronics", "on", "--out", dir / "ve"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "ve/summary.json"));
+  EXPECT_EQ(summary["run"]["valve_electronics"], true);
+  EXPECT_EQ(summary["run"]["io_us"], 500);
+  // Spool loops at the plant step, the rest at 2 kHz: the acceleration holds where the integrated
+  // controller at 2 kHz bangs (docs/bench.md has the figures).
+  EXPECT_LT(summary["tracking"]["acceleration"]["rms"].get<double>(), 2.0);
+  const testing::Trace trace = ReadTrace(dir / "ve/trace.csv");
+  EXPECT_NE(trace["u_s"][1], trace["u_s"][2]);                  // a voltage every plant step, inside an I/O cycle
+  EXPECT_EQ(trace["chi_SVT_cmd"][1], trace["chi_SVT_cmd"][2]);  // the setpoint held over it
+  // The shipped bench configuration (500 Hz on a classic 1 Mbit/s bus, README): within twice the
+  // 10 kHz figure (0.58 m/s^2), where the paper's piston gains at that rate do not hold.
+  const ProcessResult bench = RunHehpaEmu({"sim", "--params", testing::SourcePath("params/bench-500hz.json"), "--io-us",
+                                           "2000", "--valve-electronics", "on", "--out", dir / "bench"});
+  ASSERT_EQ(bench.exit_code, 0) << bench.err;
+  const auto bench_summary = nlohmann::json::parse(ReadFile(dir / "bench/summary.json"));
+  EXPECT_LT(bench_summary["tracking"]["acceleration"]["rms"].get<double>(), 2 * 0.58);
+  const ProcessResult paper_gains = RunHehpaEmu(
+      {"sim", "--set", "controller.T_s=2e-3", "--io-us", "2000", "--valve-electronics", "on", "--out", dir / "paper"});
+  ASSERT_EQ(paper_gains.exit_code, 0) << paper_gains.err;
+  EXPECT_GT(
+      nlohmann::json::parse(ReadFile(dir / "paper/summary.json"))["tracking"]["acceleration"]["rms"].get<double>(),
+      10.0);
+  const ProcessResult open_loop =
+      RunHehpaEmu({"sim", "--controller", "none", "--valve-electronics", "on", "--out", dir / "none"});
+  EXPECT_EQ(open_loop.exit_code, 2);
+  EXPECT_TRUE(Contains(open_loop.err, "--valve-electronics on needs a controller")) << open_loop.err;
+  const ProcessResult over_dds =
+      RunHehpaEmu({"run", "--dds", "--valve-electronics", "on", "--mode", "lockstep", "--out", dir / "dds"});
+  EXPECT_EQ(over_dds.exit_code, 2);
+  EXPECT_TRUE(Contains(over_dds.err, "over CAN only")) << over_dds.err;
+}
+
 TEST(CliTest, BusLoadCountsWorstCaseFrames) {
   const ProcessResult r = RunHehpaEmu({"bus-load", "--bitrate", "1000000", "--data-bitrate", "5000000", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -280,12 +334,78 @@ TEST(CliTest, BusLoadCountsWorstCaseFrames) {
   const auto slow_load = nlohmann::json::parse(slow.out);
   EXPECT_NEAR(slow_load["classic_load"].get<double>(), 10 * 0.135 + 0.0135, 1e-9);
   EXPECT_EQ(slow_load["io_us"], 1000);
+  // One command either way: ValveCommand (voltages) or, with valve electronics, ValveSetpoint.
+  const auto names = [](const nlohmann::json& report) {
+    std::vector<std::string> out;
+    for (const auto& m : report["messages"]) out.push_back(m["name"]);
+    return out;
+  };
+  const std::vector<std::string> voltages = names(load);
+  EXPECT_NE(std::find(voltages.begin(), voltages.end(), "ValveCommand"), voltages.end());
+  EXPECT_EQ(std::find(voltages.begin(), voltages.end(), "ValveSetpoint"), voltages.end());
+  const ProcessResult ve = RunHehpaEmu({"bus-load", "--bitrate", "1000000", "--valve-electronics", "on", "--json"});
+  ASSERT_EQ(ve.exit_code, 0) << ve.err;
+  const auto ve_load = nlohmann::json::parse(ve.out);
+  const std::vector<std::string> setpoints = names(ve_load);
+  EXPECT_EQ(std::find(setpoints.begin(), setpoints.end(), "ValveCommand"), setpoints.end());
+  EXPECT_NE(std::find(setpoints.begin(), setpoints.end(), "ValveSetpoint"), setpoints.end());
+  EXPECT_NEAR(ve_load["classic_load"].get<double>(), 10 * 1.35 + 0.0135, 1e-9);
+  EXPECT_EQ(ve_load["valve_electronics"], true);
 }
 
 TEST(CliTest, DbcCommandPrintsTheShippedFile) {
   const ProcessResult r = RunHehpaEmu({"dbc"});
   ASSERT_EQ(r.exit_code, 0);
   EXPECT_EQ(r.out, ReadFile(testing::SourcePath("io_bridge/hehpa.dbc")));
+}
+
+// Debian's python3-canmatrix, a reader no one here wrote: every cyclic message has its cycle time at a
+// bench cycle of 1 ms (and the 10 ms Diagnostics at the default), events are spontaneous, all frames
+// classic CAN, the bus named.
+constexpr const char* kCanmatrixDbcReader = R"(
+import sys, canmatrix.formats
+db = canmatrix.formats.loadp_flat(sys.argv[1])
+print("bus", db.attribute("BusType"), db.attribute("DBName"))
+for f in sorted(db.frames, key=lambda f: f.arbitration_id.id):
+    print(f.name, f.cycle_time, f.attribute("GenMsgSendType", db), f.attribute("VFrameFormat", db), int(f.is_fd))
+)";
+
+TEST(CliTest, DbcAttributesReadByCanmatrix) {
+  TempDir dir;
+  const ProcessResult bench = RunHehpaEmu({"dbc", "--io-us", "1000"});
+  ASSERT_EQ(bench.exit_code, 0) << bench.err;
+  EXPECT_EQ(bench.err, "");
+  WriteFile(dir / "bench.dbc", bench.out);
+  testing::BackgroundProcess bench_reader("/usr/bin/python3", {"-c", kCanmatrixDbcReader, dir / "bench.dbc"});
+  const ProcessResult read = bench_reader.Wait();
+  ASSERT_EQ(read.exit_code, 0) << read.err;
+  EXPECT_EQ(read.out,
+            "bus CAN HEHPA\n"
+            "Control 0 Spontaneous StandardCAN 0\n"
+            "FaultCommand 0 Spontaneous StandardCAN 0\n"
+            "ValveCommand 1 Cyclic StandardCAN 0\n"
+            "ValveSetpoint 1 Cyclic StandardCAN 0\n"
+            "Tick 1 Cyclic StandardCAN 0\n"
+            "ReferencePiston 1 Cyclic StandardCAN 0\n"
+            "ReferenceAcceleration 1 Cyclic StandardCAN 0\n"
+            "SensorsPiston 1 Cyclic StandardCAN 0\n"
+            "SensorsPressure 1 Cyclic StandardCAN 0\n"
+            "SensorsServoSpool 1 Cyclic StandardCAN 0\n"
+            "SensorsPcSpool 1 Cyclic StandardCAN 0\n"
+            "SensorsAcceleration 1 Cyclic StandardCAN 0\n"
+            "Status 1 Cyclic StandardCAN 0\n"
+            "Diagnostics 10 Cyclic StandardCAN 0\n");
+  // At the default 100 us, GenMsgCycleTime (whole ms) cannot state the cycle: said on stderr.
+  const ProcessResult fast = RunHehpaEmu({"dbc"});
+  ASSERT_EQ(fast.exit_code, 0);
+  EXPECT_TRUE(Contains(fast.err, "CycleTime_us only")) << fast.err;
+  testing::BackgroundProcess fast_reader("/usr/bin/python3",
+                                         {"-c", kCanmatrixDbcReader, testing::SourcePath("io_bridge/hehpa.dbc")});
+  const ProcessResult fast_read = fast_reader.Wait();
+  ASSERT_EQ(fast_read.exit_code, 0) << fast_read.err;
+  EXPECT_TRUE(Contains(fast_read.out, "SensorsPiston 0 Cyclic StandardCAN 0\n")) << fast_read.out;
+  EXPECT_TRUE(Contains(fast_read.out, "Diagnostics 10 Cyclic StandardCAN 0\n")) << fast_read.out;
+  EXPECT_EQ(RunHehpaEmu({"dbc", "--io-us", "0"}).exit_code, 2);
 }
 
 TEST(CliTest, RunWithoutACanInterfaceIsAConfigurationError) {

@@ -57,6 +57,33 @@ TEST(VcanCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
   EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
 }
 
+TEST(VcanCliTest, ValveElectronicsAtOneMillisecondWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
+  // The bench contract: the plant's valves close their spool loops at 100 us, the bus carries spool
+  // setpoints (ValveSetpoint) every 1 ms, hehpa-ctrl runs the outer loops only.
+  TempDir dir;
+  const std::vector<std::string> shape = {"--set", "controller.T_s=1e-3", "--duration", "0.03"};
+  std::vector<std::string> sim_args = {"sim",   "--bus-quantization", "--io-us", "1000", "--valve-electronics", "on",
+                                       "--out", dir / "sim"};
+  sim_args.insert(sim_args.end(), shape.begin(), shape.end());
+  const ProcessResult sim = RunHehpaEmu(sim_args);
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  std::vector<std::string> plant_args = {"run",      "--can",   kInterface, "--mode",
+                                         "lockstep", "--io-us", "1000",     "--valve-electronics",
+                                         "on",       "--out",   dir / "bus"};
+  plant_args.insert(plant_args.end(), shape.begin(), shape.end());
+  std::vector<std::string> controller_args = {"--can",     kInterface, "--reference",         "bus",
+                                              "--step-us", "1000",     "--valve-electronics", "on"};
+  controller_args.insert(controller_args.end(), shape.begin(), shape.begin() + 2);
+  const BusPair run = RunPlantAndController(plant_args, controller_args);
+  ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
+  ASSERT_EQ(run.controller.exit_code, 0) << run.controller.err;
+  EXPECT_TRUE(testing::SameCommonColumns(dir / "sim/trace.csv", dir / "bus/trace.csv", 301, 20));
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "bus/summary.json"));
+  EXPECT_EQ(summary["bus"]["rejected_total"], 0);
+  EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
+  EXPECT_EQ(summary["run"]["valve_electronics"], true);
+}
+
 TEST(VcanCliTest, ScenarioBusFaultsHitTheFramesAndTheWatchdogCatchesTheCommandLoss) {
   // profiles/scenarios/bus-faults.yaml on vcan0, lockstep: corrupted sensor frames (bad CRC at the
   // controller), repeated Status frames (bad counter), 1 ms without commands (the watchdog trips),

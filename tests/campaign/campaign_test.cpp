@@ -111,6 +111,18 @@ TEST(CampaignSpecTest, AControllerOnTheBusIsAMapWithItsCommandAndTransport) {
   EXPECT_THAT(ErrorOf("controller: {command: fw, transport: can, iface: vcan0}\n"), HasSubstr("unknown key 'iface'"));
 }
 
+TEST(CampaignSpecTest, ValveElectronicsIsOnOrOffAndOverDdsRefused) {
+  EXPECT_FALSE(fault_injection::ParseCampaignSpec("controller: ftsmc\n", "c", "").valve_electronics);
+  EXPECT_TRUE(fault_injection::ParseCampaignSpec("valve_electronics: on\n", "c", "").valve_electronics);
+  EXPECT_TRUE(
+      fault_injection::ParseCampaignSpec(
+          "valve_electronics: on\ncontroller: {command: 'fw --valve-electronics on', transport: can}\n", "c", "")
+          .valve_electronics);
+  EXPECT_THAT(ErrorOf("valve_electronics: maybe\n"), HasSubstr("'valve_electronics' expects true or false"));
+  EXPECT_THAT(ErrorOf("valve_electronics: on\ncontroller: {command: fw, transport: dds}\n"),
+              HasSubstr("'valve_electronics' is carried over CAN only so far"));
+}
+
 TEST(CampaignSpecTest, RejectsBadSpecsNamingTheKeyAndValue) {
   EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: \"faults[0].mu_d\", values: [0.1]}\n"),
               HasSubstr("the scenario has no fault 0"));
@@ -182,6 +194,20 @@ TEST_F(CampaignCliTest, EveryRunOnceWithAReportThatReplaysTheFailures) {
   replayed.erase("wall_ms");
   EXPECT_EQ(replayed, results.at(0));
   EXPECT_EQ(testing::ReadTrace(dir_ / "replay/trace.csv").rows(), 1001u);
+}
+
+TEST_F(CampaignCliTest, AValveElectronicsCampaignRunIsTheSimWithValveElectronics) {
+  testing::WriteFile(dir_ / "ve.yaml",
+                     "controller: ftsmc\nio_us: 1000\nvalve_electronics: on\nduration: 30 ms\n"
+                     "set: {controller.T_s: 0.001}\n");
+  const auto replay =
+      testing::RunHehpaEmu({"campaign", dir_ / "ve.yaml", "--replay", "0", "--out", dir_ / "replay", "--no-plots"});
+  ASSERT_EQ(replay.exit_code, 0) << replay.err;
+  const auto sim =
+      testing::RunHehpaEmu({"sim", "--io-us", "1000", "--valve-electronics", "on", "--set", "controller.T_s=0.001",
+                            "--duration", "0.03", "--disturbance", "off", "--out", dir_ / "sim"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  EXPECT_TRUE(testing::SameCommonColumns(dir_ / "sim/trace.csv", dir_ / "replay/trace.csv", 301, 20));
 }
 
 TEST_F(CampaignCliTest, ShardsAddUpToTheWholeCampaignRunForRun) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <thread>
 
+#include "hehpa/hil/controller_node.h"
 #include "hehpa/io_bridge/codec.h"
 #include "link_cases.h"
 #include "test_support.h"
@@ -97,6 +98,79 @@ TEST(ProtocolTest, ANotFiniteCommandIsNotSent) {
   bool counted = false;
   for (const auto& [key, value] : links.controller->counters()) counted |= key == "unsent_frames" && value == 1;
   EXPECT_TRUE(counted);
+}
+
+// Valve electronics over CAN: the controller node sends ValveSetpoint, the plant's valves close the
+// spool loops at its step. Lockstep at a 1 ms I/O cycle (T_s = 1 ms) reproduces the in-process run
+// through the bus codec bit for bit.
+TEST(ProtocolTest, ValveElectronicsLockstepAtOneMillisecondIsIdenticalToSimWithBusQuantization) {
+  ParameterSet set = ReferenceParameters();
+  set.scenario.t_end = 0.03;
+  set.controller.T_s = 1e-3;
+  SessionConfig config;
+  config.duration_s = set.scenario.t_end;
+  config.io_steps = 10;
+  config.valve_electronics = true;
+  const SinusoidProfile profile(set.scenario);
+  ControllerSource in_process(ControllerKind::kFtsmc, set, config.io_ns(), /*outer_loops_only=*/true);
+  QuantizingSource quantized(in_process);
+  Rows expected;
+  ASSERT_FALSE(RunSession(set, config, profile, quantized, {&expected}).solver_failed);
+
+  LinkPair links = LoopbackCanLinks(io_bridge::RunMode::kLockstep, 2.5e-3);
+  ControllerNodeResult node;
+  std::thread controller([&] {
+    ControllerNodeOptions options{ControllerKind::kFtsmc, config.io_ns(), 10};
+    options.reference = ReferenceSource::kBus;
+    options.valve_electronics = true;
+    node = RunControllerNode(*links.controller, set, nullptr, options);
+  });
+  PlantBusNodeOptions plant_options = PlantBusNodeOptionsFor(set, io_bridge::RunMode::kLockstep, config.io_ns());
+  plant_options.valve_electronics = true;
+  PlantBusNode plant(*links.plant, plant_options);
+  Rows actual;
+  const SessionResult result = RunSession(set, config, profile, plant, {&actual});
+  controller.join();
+
+  EXPECT_TRUE(result.stop_reason.empty()) << result.stop_reason;
+  EXPECT_TRUE(node.plant_stopped) << node.error;
+  EXPECT_EQ(node.samples, 31u);
+  EXPECT_EQ(node.incomplete_samples, 0u);
+  EXPECT_EQ(plant.watchdog_trips(), 0u);
+  EXPECT_FALSE(HasEvent(result, "ignored"));
+  ASSERT_EQ(actual.rows.size(), expected.rows.size());
+  for (std::size_t k = 0; k < actual.rows.size(); ++k) {
+    ASSERT_EQ(actual.rows[k].x, expected.rows[k].x) << "state differs at row " << k;
+    ASSERT_EQ(actual.rows[k].valves.u_s, expected.rows[k].valves.u_s) << k;
+    ASSERT_EQ(actual.rows[k].targets.chi_SVT_cmd, expected.rows[k].targets.chi_SVT_cmd) << k;
+  }
+  EXPECT_NE(expected.rows[11].valves.u_s, expected.rows[12].valves.u_s);  // the valves' loops run every step
+}
+
+TEST(ProtocolTest, WithValveElectronicsAVoltageCommandIsIgnoredAndTheWatchdogSeesNoCommand) {
+  // A controller on the voltage contract against valves that take setpoints: the plant names the
+  // mismatch once, applies nothing, and the watchdog de-energises the valves after 2.5 cycles.
+  ParameterSet set = ReferenceParameters();
+  set.scenario.t_end = 0.002;
+  SessionConfig config;
+  config.duration_s = set.scenario.t_end;
+  config.valve_electronics = true;
+  const SinusoidProfile profile(set.scenario);
+  LinkPair links = LoopbackCanLinks(io_bridge::RunMode::kLockstep, 250e-6);
+  std::unique_ptr<io_bridge::ControllerLink> controller_link = std::move(links.controller);
+  std::thread controller([&] {
+    ScriptedController(*controller_link, [](std::uint32_t) -> std::optional<ValveInputs> { return ValveInputs{1, 5}; });
+  });
+  PlantBusNodeOptions options = Lockstep();
+  options.valve_electronics = true;
+  PlantBusNode plant(*links.plant, options);
+  Rows rows;
+  const SessionResult result = RunSession(set, config, profile, plant, {&rows});
+  controller.join();
+  EXPECT_TRUE(HasEvent(result, "ValveCommand ignored: the plant's valves close their own spool loops"));
+  EXPECT_EQ(plant.watchdog_trips(), 1u);
+  EXPECT_EQ(rows.rows.back().valves.u_s, 0.0);
+  EXPECT_EQ(rows.rows.back().valves.u_PC, 0.0);
 }
 
 }  // namespace

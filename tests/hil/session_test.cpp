@@ -109,5 +109,72 @@ TEST(SessionIoCycleTest, RealTimePacesTheIoInstants) {
   EXPECT_GE(result.wall_time_s, 0.019);   // 20 cycles of 1 ms, paced
 }
 
+// Valve electronics: the valves close their own spool loops at the plant's step.
+
+TEST(ValveElectronicsTest, AtTheControllersRateWithIdealSensorsItIsTheIntegratedControllerBitForBit) {
+  // With the I/O cycle at the plant step and ideal sensors, the valves' loops see what the controller's
+  // spool loops would, at the same instants and period: the split changes nothing.
+  ParameterSet set = ReferenceParameters();
+  set.scenario.t_end = 0.03;
+  const SinusoidProfile profile(set.scenario);
+  SessionConfig config;
+  config.duration_s = set.scenario.t_end;
+  ControllerSource integrated(controller_ref::ControllerKind::kFtsmc, set, config.io_ns());
+  Rows expected;
+  ASSERT_FALSE(RunSession(set, config, profile, integrated, {&expected}).solver_failed);
+  config.valve_electronics = true;
+  ControllerSource outer(controller_ref::ControllerKind::kFtsmc, set, config.io_ns(), /*outer_loops_only=*/true);
+  Rows actual;
+  ASSERT_FALSE(RunSession(set, config, profile, outer, {&actual}).solver_failed);
+  ASSERT_EQ(actual.rows.size(), expected.rows.size());
+  for (std::size_t k = 0; k < actual.rows.size(); ++k) {
+    ASSERT_EQ(actual.rows[k].x, expected.rows[k].x) << k;
+    ASSERT_EQ(actual.rows[k].valves.u_s, expected.rows[k].valves.u_s) << k;
+    ASSERT_EQ(actual.rows[k].targets.chi_SVT, expected.rows[k].targets.chi_SVT) << k;
+    ASSERT_EQ(actual.rows[k].targets.chi_PCT_cmd, expected.rows[k].targets.chi_PCT_cmd) << k;
+  }
+}
+
+// Holds constant spool setpoints, or de-energises the valves from cycle `off_from` on.
+struct SetpointSource final : ValveSource {
+  emulator::SpoolSetpoints setpoints;
+  std::int64_t off_from = -1;
+  std::vector<double> x_SV_seen;
+  StepOutput Step(const StepInput& step, RunContext& /*context*/) override {
+    x_SV_seen.push_back(step.measurement->x_SV);
+    StepOutput out;
+    out.valves = {9.0, 9.0};  // ignored: the valves take setpoints
+    out.setpoints = setpoints;
+    out.de_energised = off_from >= 0 && step.k >= off_from;
+    return out;
+  }
+};
+
+TEST(ValveElectronicsTest, TheSpoolsSettleOnTheirSetpointsBetweenSlowIoCyclesAndReturnWhenDeEnergised) {
+  const ParameterSet set = ReferenceParameters();
+  const SinusoidProfile profile(set.scenario);
+  SessionConfig config;
+  config.duration_s = 0.04;
+  config.io_steps = 20;  // 2 ms I/O cycles: the controller could not close a spool loop at that rate
+  config.valve_electronics = true;
+  SetpointSource source;
+  source.setpoints = {0.2e-3, -0.1e-3};
+  source.off_from = 10;  // de-energised from 20 ms on
+  Rows trace;
+  ASSERT_FALSE(RunSession(set, config, profile, source, {&trace}).solver_failed);
+  const TraceRow& settled = trace.rows[190];  // 19 ms
+  EXPECT_NEAR(settled.x[emulator::kServoSpoolPosition], 0.2e-3, 0.01e-3);
+  EXPECT_NEAR(settled.x[emulator::kPressureControlSpoolPosition], -0.1e-3, 0.01e-3);
+  EXPECT_EQ(settled.targets.chi_SVT_cmd, 0.2e-3);
+  EXPECT_NEAR(settled.targets.chi_SVT, 0.2e-3, 1e-9);                 // the command filter has caught up
+  EXPECT_NE(trace.rows[185].valves.u_s, trace.rows[186].valves.u_s);  // a new voltage every plant step
+  EXPECT_NE(trace.rows[5].valves.u_s, 9.0);
+  for (std::size_t k = 200; k < trace.rows.size(); ++k) {
+    EXPECT_EQ(trace.rows[k].valves.u_s, 0.0) << k;  // the safe state: electronics off, no voltage
+    EXPECT_EQ(trace.rows[k].valves.u_PC, 0.0) << k;
+  }
+  EXPECT_NEAR(trace.rows.back().x[emulator::kServoSpoolPosition], 0.0, 0.02e-3);  // back on its spring
+}
+
 }  // namespace
 }  // namespace hehpa::testing

@@ -2,6 +2,7 @@
 // The shipped DBC says what the bus schema says.
 #include <gtest/gtest.h>
 
+#include "hehpa/emulator/errors.h"
 #include "hehpa/io_bridge/dbc.h"
 #include "test_support.h"
 
@@ -26,6 +27,11 @@ TEST(DbcTest, ShippedFileReadsBackAsTheSchema) {
     EXPECT_EQ(d.sender, m.sender);
     EXPECT_EQ(d.cycle_time_us, m.cycle_time_us) << m.name;
     EXPECT_EQ(d.data_id, m.data_id) << m.name;
+    EXPECT_EQ(d.send_type, m.cycle_time_us > 0 ? 0 : 1) << m.name;  // Cyclic, Spontaneous
+    EXPECT_EQ(d.frame_format, 0) << m.name;                         // StandardCAN
+    // Whole milliseconds only: the 100 us messages have CycleTime_us alone.
+    EXPECT_EQ(d.gen_msg_cycle_time_ms, m.cycle_time_us > 0 && m.cycle_time_us % 1000 == 0 ? m.cycle_time_us / 1000 : -1)
+        << m.name;
     ASSERT_EQ(d.signals.size(), m.signals.size()) << m.name;
     for (std::size_t j = 0; j < d.signals.size(); ++j) {
       const SignalSpec& s = m.signals[j];
@@ -45,6 +51,20 @@ TEST(DbcTest, ShippedFileReadsBackAsTheSchema) {
       EXPECT_NE(g.receivers[0], m.sender) << where;
     }
   }
+}
+
+TEST(DbcTest, CycleTimesFollowTheIoCycle) {
+  const BusSchema& schema = BusSchema::Builtin();
+  const std::vector<DbcMessage> dbc = ParseDbc(GenerateDbc(schema, 2000));
+  ASSERT_EQ(dbc.size(), schema.messages().size());
+  for (std::size_t i = 0; i < dbc.size(); ++i) {
+    const MessageSpec& m = schema.messages()[i];
+    // Every-cycle messages go out every 2 ms; Diagnostics keeps its 10 ms; events stay 0.
+    const int expected_us = m.cycle_time_us == schema.io_cycle_us() ? 2000 : m.cycle_time_us;
+    EXPECT_EQ(dbc[i].cycle_time_us, expected_us) << m.name;
+    EXPECT_EQ(dbc[i].gen_msg_cycle_time_ms, expected_us > 0 ? expected_us / 1000 : -1) << m.name;
+  }
+  EXPECT_THROW(GenerateDbc(schema, -1), emulator::ConfigError);
 }
 
 }  // namespace

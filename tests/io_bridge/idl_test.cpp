@@ -19,9 +19,9 @@ TEST(IdlTest, ShippedIdlIsTheOneGeneratedFromTheSchema) {
 
 TEST(IdlTest, ShippedRos2MessagesAreTheOnesGeneratedFromTheSchema) {
   const auto files = GenerateRos2Messages(BusSchema::Builtin());
-  // Control, FaultCommand, ValveCommand, Tick, Reference (its two frames in one), Sensors (the five
+  // Control, FaultCommand, ValveCommand, ValveSetpoint, Tick, Reference (its two frames in one), Sensors (the five
   // sensor frames in one), Status, Diagnostics.
-  ASSERT_EQ(files.size(), 8u);
+  ASSERT_EQ(files.size(), 9u);
   const std::string package_cmake = testing::ReadFile(testing::SourcePath("io_bridge/ros2/hehpa/CMakeLists.txt"));
   for (const auto& [name, text] : files) {
     EXPECT_EQ(testing::ReadFile(testing::SourcePath("io_bridge/ros2/hehpa/msg/" + name)), text) << name;
@@ -61,7 +61,7 @@ std::map<std::string, std::vector<std::pair<std::string, std::string>>> ReadIdlS
 
 TEST(IdlTest, EverySchemaSignalIsAFieldOfItsStructWithAFittingType) {
   const auto structs = ReadIdlStructs(testing::ReadFile(testing::SourcePath("io_bridge/hehpa.idl")));
-  ASSERT_EQ(structs.size(), 8u);
+  ASSERT_EQ(structs.size(), 9u);
   const std::map<std::string, int> integer_bits = {
       {"boolean", 1},   {"octet", 8},          {"int8", 8},  {"unsigned short", 16},
       {"short", 16},    {"unsigned long", 32}, {"long", 32}, {"unsigned long long", 64},

@@ -5,5 +5,5 @@ project(hehpa)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
-  msg/Control.msg msg/FaultCommand.msg msg/ValveCommand.msg msg/Tick.msg msg/Reference.msg msg/Sensors.msg msg/Status.msg msg/Diagnostics.msg)
+  msg/Control.msg msg/FaultCommand.msg msg/ValveCommand.msg msg/ValveSetpoint.msg msg/Tick.msg msg/Reference.msg msg/Sensors.msg msg/Status.msg msg/Diagnostics.msg)
 ament_package()

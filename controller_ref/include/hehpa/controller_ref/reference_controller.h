@@ -11,7 +11,11 @@
 // The controller uses its own copy of the nominal plant parameters (its model); it knows the plant
 // only through the measurement, so a plant whose parameters drift is a real model mismatch.
 //
-// StepReferenceController is pure: (state, measurement, reference) -> (next state, output).
+// StepReferenceController is pure: (state, measurement, reference) -> (next state, output). It is
+// StepOuterLoops (phases 3 and 2 and the supply ISMC: the spool setpoints) then StepSpoolLoops (the
+// two spool FTSMC loops: the voltages), both at T_s. With valves that close their own spool loops
+// (--valve-electronics on) a controller runs StepOuterLoops only and sends the setpoints, and the
+// valves' electronics (ValveElectronics) run StepSpoolLoops at the plant's step.
 
 #include <string_view>
 
@@ -29,14 +33,20 @@ enum class ControllerKind {
 };
 std::string_view ToString(ControllerKind kind);
 
-/// Everything the controller carries from one sample to the next.
-struct ReferenceControllerState {
+/// What the two spool loops carry from one sample to the next.
+struct SpoolLoopsState {
   bool started = false;                  ///< false until the first sample
-  sliding_mode::CommandFilter brake;     ///< on p_BT (wf_B)
   sliding_mode::CommandFilter spool;     ///< on chi_SVT (wf_SV)
   sliding_mode::CommandFilter pc_spool;  ///< on chi_PCT (wf_PC)
-  double brake_integral = 0;             ///< ISMC integral of p_B - p_BT [Pa s]
-  double supply_integral = 0;            ///< ISMC integral of p_S - p_ST [Pa s]
+};
+
+/// Everything the controller carries from one sample to the next.
+struct ReferenceControllerState {
+  bool started = false;               ///< false until the first sample
+  sliding_mode::CommandFilter brake;  ///< on p_BT (wf_B)
+  double brake_integral = 0;          ///< ISMC integral of p_B - p_BT [Pa s]
+  double supply_integral = 0;         ///< ISMC integral of p_S - p_ST [Pa s]
+  SpoolLoopsState spools;             ///< unused when the valves close their own loops
 };
 
 /// The internal targets of one sample, for traces and plots.
@@ -50,7 +60,8 @@ struct ControllerTargets {
 };
 
 struct ControllerOutput {
-  emulator::ValveInputs command;
+  emulator::ValveInputs command;       ///< the voltages (StepReferenceController only)
+  emulator::SpoolSetpoints setpoints;  ///< the spool setpoints (chi_SVT_cmd, chi_PCT_cmd)
   ControllerTargets targets;
 };
 
@@ -73,7 +84,25 @@ struct ReferenceControllerDesign {
 ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const ControllerParameters& parameters,
                                                     const emulator::PlantParameters& model);
 
-/// One controller sample.
+/// The outer loops of one sample: targets and setpoints; the command is zero and the filtered spool
+/// references (targets.chi_SVT, chi_PCT) NaN.
+ControllerStepResult StepOuterLoops(const ReferenceControllerDesign& design, const ReferenceControllerState& state,
+                                    const emulator::PlantMeasurement& measurement,
+                                    const emulator::ReferenceSample& reference);
+
+struct SpoolLoopsResult {
+  SpoolLoopsState next_state;
+  emulator::ValveInputs command;
+  ControllerTargets targets;  ///< chi_SVT, chi_PCT (filtered) and chi_SVT_cmd, chi_PCT_cmd (the setpoints); the rest 0
+};
+
+/// The two spool FTSMC loops of one sample of `period_s`, tracking the setpoints through the command
+/// filters (wf_SV, wf_PC); `measurement` supplies x_SV, dx_SV, x_PC, dx_PC, p_B, p_S.
+SpoolLoopsResult StepSpoolLoops(const ReferenceControllerDesign& design, const SpoolLoopsState& state,
+                                const emulator::PlantMeasurement& measurement,
+                                const emulator::SpoolSetpoints& setpoints, double period_s);
+
+/// One controller sample: StepOuterLoops, then StepSpoolLoops at T_s.
 ControllerStepResult StepReferenceController(const ReferenceControllerDesign& design,
                                              const ReferenceControllerState& state,
                                              const emulator::PlantMeasurement& measurement,
@@ -90,6 +119,13 @@ class ReferenceController {
     state_ = result.next_state;
     return result.output;
   }
+  /// The outer loops only: the setpoints for valves with their own electronics.
+  ControllerOutput StepOuter(const emulator::PlantMeasurement& measurement,
+                             const emulator::ReferenceSample& reference) {
+    ControllerStepResult result = StepOuterLoops(design_, state_, measurement, reference);
+    state_ = result.next_state;
+    return result.output;
+  }
   const ReferenceControllerState& state() const { return state_; }
   const ReferenceControllerDesign& design() const { return design_; }
   double period_s() const { return design_.parameters.T_s; }
@@ -97,6 +133,33 @@ class ReferenceController {
  private:
   ReferenceControllerDesign design_;
   ReferenceControllerState state_;
+};
+
+/// A valve's on-board electronics: the reference controller's two spool FTSMC loops (the FTSMC gains
+/// *_SV and *_PC and the command filters wf_SV, wf_PC of the controller parameters, whatever the outer
+/// controller), closed every `period_s` (the plant's step) on the valves' own spool transducers.
+class ValveElectronics {
+ public:
+  ValveElectronics(const ControllerParameters& parameters, const emulator::PlantParameters& nominal, double period_s)
+      : design_(DesignReferenceController(ControllerKind::kFtsmc, parameters, nominal)), period_s_(period_s) {}
+  /// The voltages for the coming step; `targets` gets the filtered references and the setpoints.
+  emulator::ValveInputs Step(const emulator::PlantMeasurement& spools, const emulator::SpoolSetpoints& setpoints,
+                             ControllerTargets& targets) {
+    SpoolLoopsResult result = StepSpoolLoops(design_, state_, spools, setpoints, period_s_);
+    state_ = result.next_state;
+    targets.chi_SVT = result.targets.chi_SVT;
+    targets.chi_PCT = result.targets.chi_PCT;
+    targets.chi_SVT_cmd = setpoints.chi_SVT;
+    targets.chi_PCT_cmd = setpoints.chi_PCT;
+    return result.command;
+  }
+  /// De-energised (the plant's safe state): the filters start again from the next setpoint.
+  void Reset() { state_ = {}; }
+
+ private:
+  ReferenceControllerDesign design_;
+  SpoolLoopsState state_;
+  double period_s_;
 };
 
 }  // namespace hehpa::controller_ref

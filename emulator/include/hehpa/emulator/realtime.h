@@ -21,10 +21,16 @@ struct RealtimeEnvironment {
   bool memory_locked = false;
   bool fifo_scheduling = false;
   int fifo_priority = 0;
+  int cpu = -1;        ///< the CPU the calling thread is pinned to, -1 if not pinned
   std::string notice;  ///< empty when both were granted
 };
-/// Locks the process's memory and asks for SCHED_FIFO at `priority`; never fails, reports instead.
-RealtimeEnvironment PrepareRealtimeProcess(int priority);
+/// Locks the process's memory and asks for SCHED_FIFO at `priority` for the calling thread; never
+/// fails, reports instead. With `cpu` >= 0 it also pins the calling thread to that CPU
+/// (sched_setaffinity) and throws ConfigError if it cannot (see CheckCpuAvailable).
+RealtimeEnvironment PrepareRealtimeProcess(int priority, int cpu = -1);
+
+/// Throws ConfigError naming `option` and the CPUs this process may use unless it may run on `cpu`.
+void CheckCpuAvailable(int cpu, const std::string& option);
 
 class RealtimePacer {
  public:

@@ -11,6 +11,13 @@ struct ValveInputs {
   double u_PC = 0;  ///< pressure-control valve voltage [V]
 };
 
+/// Spool position setpoints for valves with on-board electronics, which close their own spool position
+/// loops (the CiA 408 split): what a controller sends instead of voltages with --valve-electronics on.
+struct SpoolSetpoints {
+  double chi_SVT = 0;  ///< servo valve spool position setpoint [m]
+  double chi_PCT = 0;  ///< pressure-control valve spool position setpoint [m]
+};
+
 /// What the rig's sensors report: accelerometer, velocity and position sensors, brake and supply
 /// pressure transducers, and the two valves' spool position/velocity feedback.
 struct PlantMeasurement {

@@ -4,7 +4,8 @@
 // Control(start), computes the controller on every sample the plant closes with Status(k) (every
 // T_s / step samples; the command is resent every sample in between, as a cyclic message) against
 // the reference of its own profile or the one the plant sends (ReferenceSource::kBus), sends
-// the ValveCommand and, in lockstep, Tick(k); it ends when the plant reports stopped. Over any
+// the ValveCommand (or, for valves with their own electronics, the outer loops' ValveSetpoint) and,
+// in lockstep, Tick(k); it ends when the plant reports stopped. Over any
 // ControllerLink: CAN frames or DDS samples.
 
 #include <cstdint>
@@ -30,6 +31,8 @@ struct ControllerNodeOptions {
   double idle_timeout_s = 30;       ///< give up after this long without a sample from the plant
   bool measure_round_trip = false;  ///< time each command to the plant's next sensor frame
   ReferenceSource reference = ReferenceSource::kProfile;
+  /// The plant's valves close their own spool loops: run the outer loops only and send ValveSetpoint.
+  bool valve_electronics = false;
   /// Serving run after run: a Status(stopped) before this run's first sample is the last run's.
   bool ignore_stops_before_start = false;
   /// FaultCommands to send, each on answering the sample of its step (a test bench's fault button).

@@ -13,9 +13,13 @@
 //             the run is the same.
 //   realtime: at each wall-clock deadline it applies the newest valid command received so far (one
 //             step of transport delay, as on a rig), then sends the sensors and Status(k).
+//   valve electronics: the command is ValveSetpoint (spool setpoints) instead of ValveCommand; the
+//             session's valve electronics close the spool loops at the plant's step.
 //   watchdog: no valid command for `watchdog_s` (wall clock in realtime, steps in lockstep), or a
 //             command deadline the transport saw missed (DDS), puts the plant in its safe state: both
-//             valves de-energised, flagged in Status, logged; only a Control(reset) leaves it.
+//             valves de-energised (with valve electronics: the electronics too, so both voltages are
+//             zero and the spools return to their spring positions, not to a setpoint), flagged in
+//             Status, logged; only a Control(reset) leaves it.
 //   lost:     the transport saw the controller go (DDS liveliness): safe state; in lockstep, where
 //             virtual time cannot go on without it, the run ends as with a missing Tick.
 //   stop:     Control(stop), or the duration's end, ends the run with Status(stopped).
@@ -42,6 +46,9 @@ struct PlantBusNodeOptions {
   double start_timeout_s = 30;              ///< how long to wait for Control(start)
   double lockstep_timeout_s = 10;           ///< how long to wait for a Tick before declaring the controller lost
   std::int64_t reference_period_steps = 1;  ///< the Reference goes out every this many steps (0: never)
+  /// The valves close their own spool loops: the command is ValveSetpoint (ValveCommand is ignored);
+  /// the safe state de-energises their electronics.
+  bool valve_electronics = false;
 };
 
 /// The options of a plant node for this parameter set: the watchdog's default, the reference every
@@ -70,7 +77,9 @@ class PlantBusNode final : public ValveSource {
 
   io_bridge::PlantLink& link_;
   PlantBusNodeOptions options_;
-  emulator::ValveInputs command_;  ///< last valid command; zero until the first arrives
+  emulator::ValveInputs command_;       ///< last valid command; zero until the first arrives
+  emulator::SpoolSetpoints setpoints_;  ///< last valid setpoints (valve electronics); zero until the first
+  bool wrong_contract_logged_ = false;
   std::chrono::steady_clock::time_point last_command_wall_;
   std::int64_t last_command_step_ = -1;  ///< lockstep: the step whose wait brought the last command
   bool safe_ = false;

@@ -25,6 +25,7 @@ struct RunDescription {
   std::int64_t io_ns = 0;              ///< the I/O cycle (sensors sampled, commands applied)
   std::string parameter_file;          ///< empty: the reference set
   std::vector<std::string> overrides;  ///< --set arguments
+  bool valve_electronics = false;      ///< the valves closed their own spool loops
 };
 
 /// One loop's tracking figures (an empty `error` when the run has no such loop, e.g. no controller).

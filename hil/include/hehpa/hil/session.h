@@ -12,7 +12,9 @@
 //      chooses the inputs held over the cycle; between I/O instants readings and inputs are held;
 //   3. every TraceSink receives the row (one per plant step); fault commands the source received
 //      reach the binding;
-//   4. the runtime integrates the step. In real time the deadlines are the I/O instants: what the
+//   4. with valve electronics, the valves' spool loops turn the held setpoints into the step's voltages
+//      (every plant step, on the valves' own transducers: the true spool states);
+//   5. the runtime integrates the step. In real time the deadlines are the I/O instants: what the
 //      plant computes between two of them is seen by nobody before the next, so the steps of a cycle
 //      run back to back and the pacer holds the I/O exchange to the wall clock.
 //
@@ -86,8 +88,12 @@ struct StepInput {
 
 /// The inputs a source chose, and the controller's internal targets (NoTargets() if it has none).
 struct StepOutput {
-  emulator::ValveInputs valves;
+  emulator::ValveInputs valves;  ///< the voltages, unless the valves close their own spool loops
   ControllerTargets targets = NoTargets();
+  /// With valve electronics (SessionConfig::valve_electronics): the spool setpoints the valves track.
+  emulator::SpoolSetpoints setpoints = {};
+  /// With valve electronics: the valves' electronics are off (the safe state), both voltages zero.
+  bool de_energised = false;
 };
 
 /// The session's side of a run, as a valve source sees it: the log, an early stop, and the fault
@@ -121,16 +127,18 @@ class ValveSource {
 };
 
 /// The reference controller in-process, sampled every T_s (a whole number of I/O cycles) and held in
-/// between.
+/// between; with `outer_loops_only`, for valves with their own electronics, it gives spool setpoints.
 class ControllerSource final : public ValveSource {
  public:
   /// `io_ns`: the I/O cycle. Throws ConfigError if T_s is not a whole multiple of it.
-  ControllerSource(controller_ref::ControllerKind kind, const ParameterSet& parameters, std::int64_t io_ns);
+  ControllerSource(controller_ref::ControllerKind kind, const ParameterSet& parameters, std::int64_t io_ns,
+                   bool outer_loops_only = false);
   StepOutput Step(const StepInput& step, RunContext& context) override;
 
  private:
   controller_ref::ReferenceController controller_;
   std::int64_t steps_per_sample_;
+  bool outer_loops_only_;
   controller_ref::ControllerOutput held_;
 };
 
@@ -171,6 +179,10 @@ struct SessionConfig {
   bool disturbance = true;
   bool realtime = false;     ///< pace the steps by the wall clock
   std::int64_t spin_ns = 0;  ///< realtime: spin this long before each deadline instead of sleeping
+  int cpu = -1;              ///< realtime: pin the plant's thread to this CPU (-1: wherever the kernel puts it)
+  /// The valves close their own spool position loops at the plant's step (controller_ref's
+  /// ValveElectronics on the true spool states): the source gives setpoints, not voltages.
+  bool valve_electronics = false;
   OverrunPolicy on_overrun = OverrunPolicy::kHalt;
   ScenarioBinding* faults = nullptr;  ///< a fault scenario bound to this run, if any (must outlive it)
   double step_s() const { return emulator::StepSeconds(step_ns); }

@@ -35,7 +35,9 @@ struct BusLoadReport {
   double fd_load = 0;
 };
 
-/// At an I/O cycle of `io_us` (0: the schema's own): the messages of every I/O cycle go out at it.
-BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate, int io_us = 0);
+/// At an I/O cycle of `io_us` (0: the schema's own): the messages of every I/O cycle go out at it. The
+/// command is ValveCommand (voltages), or with `valve_electronics` ValveSetpoint: one of the two.
+BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate, int io_us = 0,
+                             bool valve_electronics = false);
 
 }  // namespace hehpa::io_bridge

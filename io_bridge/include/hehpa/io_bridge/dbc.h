@@ -10,9 +10,12 @@
 
 namespace hehpa::io_bridge {
 
-/// The DBC text of a schema: nodes, messages with their signals (little-endian, sign, factor, offset,
-/// range, unit, receiver), comments, value tables, and the attributes CycleTime_us and E2E_DataID.
-std::string GenerateDbc(const BusSchema& schema);
+/// The DBC text of a schema at an I/O cycle (0: the schema's bus.io_cycle_us): nodes, messages with
+/// their signals (little-endian, sign, factor, offset, range, unit, receiver), comments, value tables,
+/// Vector's attributes BusType, DBName, GenMsgCycleTime, GenMsgSendType (Cyclic or Spontaneous) and
+/// VFrameFormat, and the project's CycleTime_us and E2E_DataID. GenMsgCycleTime is whole milliseconds:
+/// a message cycling faster than that, or not in whole milliseconds, has its cycle in CycleTime_us only.
+std::string GenerateDbc(const BusSchema& schema, int io_us = 0);
 
 /// What a DBC file says of its messages, read back by a parser independent of GenerateDbc.
 struct DbcSignal {
@@ -29,8 +32,11 @@ struct DbcMessage {
   int length = 0;
   std::string sender;
   std::vector<DbcSignal> signals;
-  int cycle_time_us = -1;  ///< from BA_ "CycleTime_us", -1 if absent
-  int data_id = -1;        ///< from BA_ "E2E_DataID"
+  int cycle_time_us = -1;          ///< from BA_ "CycleTime_us", -1 if absent
+  int data_id = -1;                ///< from BA_ "E2E_DataID"
+  int gen_msg_cycle_time_ms = -1;  ///< from BA_ "GenMsgCycleTime"
+  int send_type = -1;              ///< BA_ "GenMsgSendType": 0 Cyclic, 1 Spontaneous
+  int frame_format = -1;           ///< BA_ "VFrameFormat": 0 StandardCAN, 14 StandardCAN_FD
 };
 /// Parses the BO_, SG_ and BA_ lines of a DBC; throws ConfigError on a line it cannot read.
 std::vector<DbcMessage> ParseDbc(const std::string& text);

@@ -122,6 +122,8 @@ class DdsControllerLink final : public ControllerLink {
   ~DdsControllerLink() override;
   std::string name() const override;
   void SendCommand(const emulator::ValveInputs& u) override;
+  /// Not carried over DDS yet (the programs refuse --valve-electronics on with DDS): throws TransportError.
+  void SendSetpoints(const emulator::SpoolSetpoints& s) override;
   void SendTick(std::uint32_t step) override;
   void SendControl(ControlCommand command) override;
   void SendFaultCommand(const FaultCommand& command) override;

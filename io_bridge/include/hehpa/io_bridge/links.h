@@ -21,7 +21,8 @@ class MessageGate;
 
 /// What reached the plant since its last Poll.
 struct PlantInbox {
-  std::optional<emulator::ValveInputs> command;  ///< the latest valid command
+  std::optional<emulator::ValveInputs> command;       ///< the latest valid command (voltages)
+  std::optional<emulator::SpoolSetpoints> setpoints;  ///< the latest valid spool setpoints
   std::vector<std::uint32_t> ticks;
   std::vector<ControlCommand> controls;
   std::vector<FaultCommand> faults;   ///< fault commands (scenario faults with trigger: bus)
@@ -73,6 +74,8 @@ class ControllerLink {
   virtual ~ControllerLink() = default;
   virtual std::string name() const = 0;
   virtual void SendCommand(const emulator::ValveInputs& u) = 0;
+  /// Spool setpoints instead of voltages, for valves with their own electronics.
+  virtual void SendSetpoints(const emulator::SpoolSetpoints& s) = 0;
   virtual void SendTick(std::uint32_t step) = 0;
   virtual void SendControl(ControlCommand command) = 0;
   virtual void SendFaultCommand(const FaultCommand& command) = 0;
@@ -118,6 +121,7 @@ class CanControllerLink final : public ControllerLink {
   explicit CanControllerLink(CanController& can) : can_(can), endpoint_(can) {}
   std::string name() const override { return "can:" + can_.name(); }
   void SendCommand(const emulator::ValveInputs& u) override { endpoint_.SendCommand(u); }
+  void SendSetpoints(const emulator::SpoolSetpoints& s) override { endpoint_.SendSetpoints(s); }
   void SendTick(std::uint32_t step) override { endpoint_.SendTick(step); }
   void SendControl(ControlCommand command) override { endpoint_.SendControl(command); }
   void SendFaultCommand(const FaultCommand& command) override { endpoint_.SendFaultCommand(command); }

@@ -21,7 +21,7 @@ namespace hehpa::io_bridge {
 enum class MessageClass {
   kSensors,  ///< the plant's sensor frames or samples
   kStatus,   ///< Status and Diagnostics
-  kCommand,  ///< ValveCommand, as the plant receives it
+  kCommand,  ///< ValveCommand or ValveSetpoint, as the plant receives it
   kOther,    ///< Tick, Control, FaultCommand
 };
 

@@ -5,7 +5,8 @@
 //                        the sensor messages of step k, then Status(step = k) closing the sample;
 //                        Diagnostics (rejection counters) every 10 ms.
 //   controller -> plant: ValveCommand (applied from the plant's next step boundary, or in lockstep
-//                        from t_k), Tick(step = k) in lockstep, Control (start, stop, reset) on events.
+//                        from t_k), or ValveSetpoint instead for valves with their own electronics,
+//                        Tick(step = k) in lockstep, Control (start, stop, reset) on events.
 // Each signal's scaling comes from the bus schema; which field of the plant's data types a signal
 // carries is the one table in protocol.cpp.
 
@@ -77,8 +78,10 @@ class BusQuantizer {
   emulator::PlantMeasurement Measurement(const emulator::PlantMeasurement& y) const;
   emulator::ValveInputs Command(const emulator::ValveInputs& u) const;
   emulator::ReferenceSample Reference(const emulator::ReferenceSample& r) const;
+  emulator::SpoolSetpoints Setpoints(const emulator::SpoolSetpoints& s) const;
 
  private:
+  std::vector<std::pair<const SignalSpec*, double emulator::SpoolSetpoints::*>> setpoints_;
   std::vector<std::pair<const SignalSpec*, double emulator::PlantMeasurement::*>> sensors_;
   std::vector<std::pair<const SignalSpec*, double emulator::ReferenceSample::*>> reference_;
   std::vector<std::pair<const SignalSpec*, double emulator::ValveInputs::*>> commands_;
@@ -99,7 +102,8 @@ class PlantBusEndpoint {
   void SendDiagnostics(std::uint64_t overruns);
 
   struct Received {
-    std::optional<emulator::ValveInputs> command;  ///< the latest valid ValveCommand
+    std::optional<emulator::ValveInputs> command;       ///< the latest valid ValveCommand
+    std::optional<emulator::SpoolSetpoints> setpoints;  ///< the latest valid ValveSetpoint
     std::vector<std::uint32_t> ticks;
     std::vector<ControlCommand> controls;
     std::vector<FaultCommand> faults;
@@ -129,7 +133,7 @@ class PlantBusEndpoint {
   };
   std::vector<ReferenceMessage> references_;
   MessageSender status_, diagnostics_;
-  const MessageSpec &command_, &tick_, &control_, &fault_command_;
+  const MessageSpec &command_, &setpoint_, &tick_, &control_, &fault_command_;
   Received received_;
   std::uint64_t unsent_ = 0;
   std::uint64_t send_drops_ = 0;
@@ -143,6 +147,8 @@ class ControllerBusEndpoint {
 
   /// A command that cannot be encoded (NaN) is not sent: the plant's watchdog sees it missing.
   void SendCommand(const emulator::ValveInputs& u);
+  /// The same for valves with their own electronics.
+  void SendSetpoints(const emulator::SpoolSetpoints& s);
   void SendTick(std::uint32_t step);
   void SendControl(ControlCommand command);
   void SendFaultCommand(const FaultCommand& command);
@@ -171,6 +177,8 @@ class ControllerBusEndpoint {
  private:
   void OnFrame(const CanFrame& frame);
   void Send(MessageSender& sender, CanFrame& frame);
+  template <class T, class Table>
+  void SendValues(MessageSender& sender, const T& values, const Table& table);
 
   CanController& can_;
   FrameValidator validator_;
@@ -186,7 +194,7 @@ class ControllerBusEndpoint {
   };
   std::vector<ReferenceMessage> references_;
   const MessageSpec& status_;
-  MessageSender command_, tick_, control_, fault_command_;
+  MessageSender command_, setpoint_, tick_, control_, fault_command_;
   emulator::PlantMeasurement current_;
   emulator::ReferenceSample current_reference_;
   std::uint32_t received_mask_ = 0;
