@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
 # Builds the libFuzzer targets with clang, ASan and UBSan into build/fuzz and runs each for a bounded
-# time (FUZZ_SECONDS, default 30). A crash, leak or sanitizer finding fails the script.
+# time (FUZZ_SECONDS, default 30) each, side by side on the machine's cores. A crash, leak or sanitizer
+# finding fails the script.
 # Usage: scripts/fuzz.sh [seconds]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -9,8 +10,10 @@ seconds=${1:-${FUZZ_SECONDS:-30}}
 (cd "$root" && cmake --preset fuzz >/dev/null)
 fuzzers=(can_frame_fuzzer schema_fuzzer scenario_fuzzer)
 (cd "$root" && cmake --build --preset fuzz -j "$(nproc)" --target "${fuzzers[@]}")
-for fuzzer in "${fuzzers[@]}"; do
-  corpus="$root/build/fuzz/corpus/$fuzzer"
+# Each fuzzer is one process on one core: they run side by side, as many at once as there are cores.
+run_fuzzer() {
+  local fuzzer=$1
+  local corpus="$root/build/fuzz/corpus/$fuzzer"
   mkdir -p "$corpus"
   # The scenario fuzzer starts from the shipped scenarios and campaigns.
   if [ "$fuzzer" = scenario_fuzzer ]; then
@@ -18,13 +21,28 @@ for fuzzer in "${fuzzers[@]}"; do
       cp "$seed" "$corpus/seed-$(basename "$(dirname "$seed")")-$(basename "$seed")"
     done
   fi
+  (cd "$root/build/fuzz" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    "./tests/fuzz/$fuzzer" -max_total_time="$seconds" -max_len=4096 -timeout=30 -print_final_stats=1 "$corpus" \
+    >"$root/build/fuzz/$fuzzer.log" 2>&1) && echo 0 >"$root/build/fuzz/$fuzzer.rc" || echo 1 >"$root/build/fuzz/$fuzzer.rc"
+}
+jobs_at_once=$(nproc)
+for fuzzer in "${fuzzers[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs_at_once" ]; do sleep 1; done
   echo "== $fuzzer for ${seconds} s"
+  rm -f "$root/build/fuzz/$fuzzer.rc"
+  run_fuzzer "$fuzzer" &
+done
+wait
+status=0
+for fuzzer in "${fuzzers[@]}"; do
   log="$root/build/fuzz/$fuzzer.log"
-  if ! (cd "$root/build/fuzz" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-    "./tests/fuzz/$fuzzer" -max_total_time="$seconds" -max_len=4096 -timeout=30 -print_final_stats=1 "$corpus" >"$log" 2>&1); then
+  if [ "$(cat "$root/build/fuzz/$fuzzer.rc" 2>/dev/null)" != 0 ]; then
     grep -v '^#\|^"' "$log" | tail -n 60
     echo "fuzz: $fuzzer found a problem; the input is in build/fuzz/crash-* (or leak-*, timeout-*)" >&2
-    exit 1
+    status=1
+    continue
   fi
+  echo "== $fuzzer"
   tail -n 6 "$log"
 done
+exit "$status"

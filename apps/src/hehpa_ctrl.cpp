@@ -67,16 +67,15 @@ int RunHehpaCtrl(int argc, char** argv) {
     if (can_options.interface.empty() == !dds_options.enabled) {
       throw emulator::ConfigError("give one transport for the controller: --can IFACE or --dds");
     }
-    if (valve_electronics == "on" && dds_options.enabled) {
-      throw emulator::ConfigError("--valve-electronics on: ValveSetpoint is carried over CAN only so far");
-    }
     std::unique_ptr<io_bridge::CanController> can;
     std::unique_ptr<io_bridge::ControllerLink> link;
     try {
       if (dds_options.enabled) {
         if (!io_bridge::RegisteredDdsTransport().available())
           throw emulator::ConfigError("--dds: this build has no DDS transport");
-        link = io_bridge::RegisteredDdsTransport().make_controller_link(dds_options.Resolve(), parameters.step_ns());
+        io_bridge::DdsOptions resolved = dds_options.Resolve();
+        resolved.valve_electronics = valve_electronics == "on";
+        link = io_bridge::RegisteredDdsTransport().make_controller_link(resolved, parameters.step_ns());
       } else {
         can = can_options.Open();
         link = std::make_unique<io_bridge::CanControllerLink>(*can);

@@ -118,11 +118,6 @@ int RunCommand::RunBus() {
   // The bus node lives on the I/O cycle: its step counter, watchdog and reference period count cycles.
   hil::PlantBusNodeOptions node_options = hil::PlantBusNodeOptionsFor(set, mode, config.io_ns());
   node_options.valve_electronics = config.valve_electronics;
-  if (config.valve_electronics && controller_on == "dds") {
-    throw emulator::ConfigError(
-        "--valve-electronics on: ValveSetpoint is carried over CAN only so far (--controller-on "
-        "can); DDS carries voltages");
-  }
   if (watchdog_ms_ > 0) node_options.watchdog_s = watchdog_ms_ * 1e-3;
   node_options.start_timeout_s = start_timeout_s_;
   node_options.lockstep_timeout_s = lockstep_timeout_s_;
@@ -146,6 +141,7 @@ int RunCommand::RunBus() {
     }
     if (dds_.enabled) {
       dds_options = dds_.Resolve();
+      dds_options.valve_electronics = config.valve_electronics;
       dds_link =
           io_bridge::RegisteredDdsTransport().make_plant_link(dds_options, node_options.mode, node_options.watchdog_s);
     }

@@ -328,6 +328,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
     if (external->dds) {
       io_bridge::DdsOptions dds = external->dds_options;
       dds.domain_id = DdsDomainOf(*external, environment.slot);
+      dds.valve_electronics = config.valve_electronics;
       link = io_bridge::RegisteredDdsTransport().make_plant_link(dds, node_options.mode, node_options.watchdog_s);
       if (gate != nullptr) link->SetFaultGate(gate);
     } else {

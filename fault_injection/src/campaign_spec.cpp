@@ -156,9 +156,6 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
            std::to_string(spec.step_us));
   }
   spec.valve_electronics = r.Boolean("valve_electronics", false);
-  if (spec.valve_electronics && spec.bus_controller && spec.bus_controller->transport == "dds") {
-    r.Fail("'valve_electronics' is carried over CAN only so far (ValveSetpoint); DDS carries voltages");
-  }
   if (r.Has("params")) spec.params_file = Resolve(base_dir, r.Scalar("params"));
   if (r.Has("set")) {
     const YAML::Node set = r.Child("set");

@@ -228,12 +228,16 @@ class DdsEntities {
 
 namespace {
 
-void CreateTopics(DdsEntities& dds) {
+// The command's topic: voltages, or the spool setpoints of valves with their own electronics.
+const char* CommandTopicName(bool valve_electronics) { return valve_electronics ? "ValveSetpoint_" : "ValveCommand_"; }
+
+void CreateTopics(DdsEntities& dds, bool valve_electronics) {
   dds.sensors_topic = dds.Topic(hehpa_msg_dds__Sensors__desc, "Sensors_");
   dds.reference_topic = dds.Topic(hehpa_msg_dds__Reference__desc, "Reference_");
   dds.status_topic = dds.Topic(hehpa_msg_dds__Status__desc, "Status_");
   dds.diagnostics_topic = dds.Topic(hehpa_msg_dds__Diagnostics__desc, "Diagnostics_");
-  dds.command_topic = dds.Topic(hehpa_msg_dds__ValveCommand__desc, "ValveCommand_");
+  dds.command_topic = valve_electronics ? dds.Topic(hehpa_msg_dds__ValveSetpoint__desc, "ValveSetpoint_")
+                                        : dds.Topic(hehpa_msg_dds__ValveCommand__desc, "ValveCommand_");
   dds.tick_topic = dds.Topic(hehpa_msg_dds__Tick__desc, "Tick_");
   dds.control_topic = dds.Topic(hehpa_msg_dds__Control__desc, "Control_");
   dds.fault_command_topic = dds.Topic(hehpa_msg_dds__FaultCommand__desc, "FaultCommand_");
@@ -336,7 +340,7 @@ DdsPlantLink::DdsPlantLink(const DdsOptions& options, RunMode mode, double comma
   if (!(options.lease_s > 0))
     throw emulator::ConfigError("DDS lease " + emulator::FormatNumber(options.lease_s) + " s must be positive");
   DdsEntities& d = *dds_;
-  CreateTopics(d);
+  CreateTopics(d, options.valve_electronics);
   const bool lockstep = mode == RunMode::kLockstep;
   const std::int32_t depth = lockstep ? kLockstepDepth : 1;
   d.sensors = d.Writer(d.sensors_topic, Qos(lockstep, depth), "Sensors_");
@@ -349,7 +353,7 @@ DdsPlantLink::DdsPlantLink(const DdsOptions& options, RunMode mode, double comma
   d.command = d.Reader(d.command_topic, command_qos,
                        kDataAvailable | DDS_LIVELINESS_CHANGED_STATUS | DDS_REQUESTED_DEADLINE_MISSED_STATUS |
                            DDS_REQUESTED_INCOMPATIBLE_QOS_STATUS,
-                       "ValveCommand_");
+                       CommandTopicName(options.valve_electronics));
   d.tick = d.Reader(d.tick_topic, Qos(true, kEventDepth), kDataAvailable, "Tick_");
   d.control = d.Reader(d.control_topic, Qos(true, kEventDepth), kDataAvailable, "Control_");
   d.fault_command = d.Reader(d.fault_command_topic, Qos(true, kEventDepth), kDataAvailable, "FaultCommand_");
@@ -368,6 +372,7 @@ void Corrupt(hehpa_msg_dds__Reference_& s) { s.a_T = std::nan(""); }
 void Corrupt(hehpa_msg_dds__Status_& s) { s.mode = 0xFF; }
 void Corrupt(hehpa_msg_dds__Diagnostics_& s) { s.counter = s.counter - 1; }
 void Corrupt(hehpa_msg_dds__ValveCommand_& s) { s.u_s = std::nan(""); }
+void Corrupt(hehpa_msg_dds__ValveSetpoint_& s) { s.chi_SVT = std::nan(""); }
 }  // namespace
 
 template <class T>
@@ -449,6 +454,8 @@ void DdsPlantLink::Take(PlantInbox& inbox) {
   DdsEntities& d = *dds_;
   const auto now = Clock::now();
 
+  static const SignalSpec& chi_SVT = schema.Message("ValveSetpoint").Signal("chi_SVT");
+  static const SignalSpec& chi_PCT = schema.Message("ValveSetpoint").Signal("chi_PCT");
   const auto accept_command = [this](const hehpa_msg_dds__ValveCommand_& s) {
     if (!CounterAccepted(last_command_counter_, s.counter, counts_.skipped_counters)) {
       return Reject(rejections_, RejectReason::kBadCounter);
@@ -457,21 +464,43 @@ void DdsPlantLink::Take(PlantInbox& inbox) {
     gated_command_ = emulator::ValveInputs{s.u_s, s.u_PC};
     fresh_command_ = true;
   };
+  const auto accept_setpoints = [this](const hehpa_msg_dds__ValveSetpoint_& s) {
+    if (!CounterAccepted(last_command_counter_, s.counter, counts_.skipped_counters)) {
+      return Reject(rejections_, RejectReason::kBadCounter);
+    }
+    if (!InRange(chi_SVT, s.chi_SVT) || !InRange(chi_PCT, s.chi_PCT)) {
+      return Reject(rejections_, RejectReason::kOutOfRange);
+    }
+    gated_setpoints_ = emulator::SpoolSetpoints{s.chi_SVT, s.chi_PCT};
+    fresh_command_ = true;
+  };
+  // Either contract's command through the fault gate, as the plant receives it.
+  const auto take_commands = [&]<class Sample>(const auto& accept) {
+    d.TakeAll<Sample>(d.command, [&](const Sample& s) {
+      ++counts_.received;
+      if (gate_ == nullptr) return accept(s);
+      gate_->Submit(
+          MessageClass::kCommand, [accept, s] { accept(s); },
+          [accept, s] {
+            Sample damaged = s;
+            Corrupt(damaged);
+            accept(damaged);
+          });
+    });
+  };
   if (gate_ != nullptr) gate_->Flush();
-  d.TakeAll<hehpa_msg_dds__ValveCommand_>(d.command, [&](const hehpa_msg_dds__ValveCommand_& s) {
-    ++counts_.received;
-    if (gate_ == nullptr) return accept_command(s);
-    gate_->Submit(
-        MessageClass::kCommand, [accept_command, s] { accept_command(s); },
-        [accept_command, s] {
-          hehpa_msg_dds__ValveCommand_ damaged = s;
-          Corrupt(damaged);
-          accept_command(damaged);
-        });
-  });
+  if (options_.valve_electronics) {
+    take_commands.operator()<hehpa_msg_dds__ValveSetpoint_>(accept_setpoints);
+  } else {
+    take_commands.operator()<hehpa_msg_dds__ValveCommand_>(accept_command);
+  }
   if (gated_command_) {
     inbox.command = gated_command_;
     gated_command_.reset();
+  }
+  if (gated_setpoints_) {
+    inbox.setpoints = gated_setpoints_;
+    gated_setpoints_.reset();
   }
   d.TakeAll<hehpa_msg_dds__Control_>(d.control, [&](const hehpa_msg_dds__Control_& s) {
     ++counts_.received;
@@ -579,8 +608,20 @@ bool DdsPlantLink::ReadyToStart() {
 }
 
 std::string DdsPlantLink::Problems() const {
-  if (counts_.incompatible_qos == 0) return {};
-  return "a ValveCommand_ writer offers QoS incompatible with the plant's reader (" + incompatible_policy_ +
+  if (counts_.incompatible_qos == 0) {
+    // The controller is there (its Control_ came) but its command is not: most likely the other contract.
+    if (DdsEntities::Matched(dds_->control, false) && !DdsEntities::Matched(dds_->command, false)) {
+      return options_.valve_electronics
+                 ? "no ValveSetpoint_ writer matched: the plant's valves take spool setpoints (--valve-electronics "
+                   "on); "
+                   "a controller that writes voltages (ValveCommand_) never connects"
+                 : "no ValveCommand_ writer matched: the plant's valves take voltages; a controller that writes spool "
+                   "setpoints (ValveSetpoint_) needs the plant's --valve-electronics on";
+    }
+    return {};
+  }
+  return std::string("a ") + CommandTopicName(options_.valve_electronics) +
+         " writer offers QoS incompatible with the plant's reader (" + incompatible_policy_ +
          (incompatible_policy_ == "deadline" ? ": the controller's sample period is longer than the watchdog" : "") +
          ")";
 }
@@ -604,7 +645,7 @@ DdsControllerLink::DdsControllerLink(const DdsOptions& options, std::int64_t ste
   if (!(options.lease_s > 0))
     throw emulator::ConfigError("DDS lease " + emulator::FormatNumber(options.lease_s) + " s must be positive");
   DdsEntities& d = *dds_;
-  CreateTopics(d);
+  CreateTopics(d, options.valve_electronics);
   // Deep enough for lockstep (see dds_links.h); in realtime only the newest running sample is kept.
   d.status = d.Reader(d.status_topic, Qos(true, kLockstepDepth).Lease(options.lease_s),
                       kDataAvailable | DDS_LIVELINESS_CHANGED_STATUS, "Status_");
@@ -628,7 +669,7 @@ void DdsControllerLink::CreateModeEntities(RunMode mode) {
   Qos command_qos(true, 1);
   command_qos.Lease(options_.lease_s / 2);
   if (mode == RunMode::kRealtime) command_qos.Deadline(emulator::StepSeconds(step_ns_));
-  d.command = d.Writer(d.command_topic, command_qos, "ValveCommand_");
+  d.command = d.Writer(d.command_topic, command_qos, CommandTopicName(options_.valve_electronics));
 }
 
 bool DdsControllerLink::Ready() {
@@ -638,11 +679,27 @@ bool DdsControllerLink::Ready() {
          DdsEntities::Matched(d.reference, false) && DdsEntities::Matched(d.status, false);
 }
 
-void DdsControllerLink::SendSetpoints(const emulator::SpoolSetpoints& /*s*/) {
-  throw TransportError("ValveSetpoint is carried over CAN only so far; DDS carries voltages (ValveCommand_)");
+void DdsControllerLink::SendSetpoints(const emulator::SpoolSetpoints& setpoints) {
+  if (!options_.valve_electronics) {
+    throw TransportError(
+        "this DDS link carries voltages (ValveCommand_): open it with valve electronics for setpoints");
+  }
+  const emulator::SpoolSetpoints q = quantizer_.Setpoints(setpoints);
+  if (dds_->command <= 0 || !std::isfinite(q.chi_SVT) || !std::isfinite(q.chi_PCT)) {
+    ++unsent_not_finite_;
+    return;
+  }
+  hehpa_msg_dds__ValveSetpoint_ s{};
+  s.counter = command_counter_++;
+  s.chi_SVT = q.chi_SVT;
+  s.chi_PCT = q.chi_PCT;
+  dds_->Write(dds_->command, s);
 }
 
 void DdsControllerLink::SendCommand(const emulator::ValveInputs& u) {
+  if (options_.valve_electronics) {
+    throw TransportError("this DDS link carries spool setpoints (ValveSetpoint_): open it without valve electronics");
+  }
   const emulator::ValveInputs q = quantizer_.Command(u);
   if (dds_->command <= 0 || !std::isfinite(q.u_s) || !std::isfinite(q.u_PC)) {
     ++unsent_not_finite_;
@@ -791,7 +848,7 @@ std::vector<ControllerSample> DdsControllerLink::Poll(std::chrono::microseconds 
 DdsRawControllerWriter::DdsRawControllerWriter(const DdsOptions& options)
     : dds_(std::make_unique<DdsEntities>(options)) {
   DdsEntities& d = *dds_;
-  CreateTopics(d);
+  CreateTopics(d, /*valve_electronics=*/false);
   d.command = d.Writer(d.command_topic, Qos(true, 1).Lease(options.lease_s / 2), "ValveCommand_");
   d.tick = d.Writer(d.tick_topic, Qos(true, kEventDepth), "Tick_");
   d.control = d.Writer(d.control_topic, Qos(true, kEventDepth), "Control_");

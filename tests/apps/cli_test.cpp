@@ -281,7 +281,7 @@ TEST(CliTest, RealtimeCpuPinsThePlantsThreadOrNamesTheAllowedCpus) {
   EXPECT_TRUE(Contains(free_run.err, "for real-time runs only")) << free_run.err;
 }
 
-TEST(CliTest, ValveElectronicsRunsTheOuterLoopsAtTheIoCycleAndRefusesWhatCannotCarryIt) {
+TEST(CliTest, ValveElectronicsRunsTheOuterLoopsAtTheIoCycleAndNeedsAController) {
   TempDir dir;
   const ProcessResult r = RunHehpaEmu(
       {"sim", "--io-us", "500", "--set", "controller.T_s=5e-4", "--valve-electronics", "on", "--out", dir / "ve"});
@@ -312,10 +312,6 @@ TEST(CliTest, ValveElectronicsRunsTheOuterLoopsAtTheIoCycleAndRefusesWhatCannotC
       RunHehpaEmu({"sim", "--controller", "none", "--valve-electronics", "on", "--out", dir / "none"});
   EXPECT_EQ(open_loop.exit_code, 2);
   EXPECT_TRUE(Contains(open_loop.err, "--valve-electronics on needs a controller")) << open_loop.err;
-  const ProcessResult over_dds =
-      RunHehpaEmu({"run", "--dds", "--valve-electronics", "on", "--mode", "lockstep", "--out", dir / "dds"});
-  EXPECT_EQ(over_dds.exit_code, 2);
-  EXPECT_TRUE(Contains(over_dds.err, "over CAN only")) << over_dds.err;
 }
 
 TEST(CliTest, BusLoadCountsWorstCaseFrames) {

@@ -71,6 +71,43 @@ TEST(DdsCliTest, LockstepAtA500UsIoCycleIsIdenticalToSimWithBusQuantizationAtIt)
   EXPECT_TRUE(testing::SameCommonColumns(dir / "sim/trace.csv", dir / "dds/trace.csv", 301, 20));
 }
 
+TEST(DdsCliTest, ValveElectronicsAtOneMillisecondIsIdenticalToSimWithBusQuantizationAndAVoltageControllerNeverMatches) {
+  TempDir dir;
+  const std::vector<std::string> shape = {
+      "--io-us", "1000", "--set", "controller.T_s=1e-3", "--valve-electronics", "on", "--duration", "0.03"};
+  std::vector<std::string> sim = {"sim", "--bus-quantization", "--out", dir / "sim"};
+  sim.insert(sim.end(), shape.begin(), shape.end());
+  const ProcessResult s = RunHehpaEmu(sim);
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  std::vector<std::string> plant = {"run",    "--dds",    "--dds-domain", Domain(8),
+                                    "--mode", "lockstep", "--out",        dir / "dds"};
+  plant.insert(plant.end(), shape.begin(), shape.end());
+  BackgroundProcess plant_process(HEHPA_EMU_PATH, plant);
+  BackgroundProcess controller(HEHPA_CTRL_PATH,
+                               {"--dds", "--dds-domain", Domain(8), "--step-us", "1000", "--set", "controller.T_s=1e-3",
+                                "--reference", "bus", "--valve-electronics", "on"});
+  const ProcessResult p = plant_process.Wait(), c = controller.Wait();
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_NE(c.out.find("31 samples answered, 0 incomplete, 0 without their reference"), std::string::npos) << c.out;
+  EXPECT_TRUE(testing::SameCommonColumns(dir / "sim/trace.csv", dir / "dds/trace.csv", 301, 20));
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "dds/summary.json"));
+  EXPECT_EQ(summary["bus"]["watchdog_trips"], 0);
+  // A controller on the voltage contract writes ValveCommand_, which a plant with valve electronics
+  // does not read: the two never connect, and the plant says so instead of running unfed.
+  plant = {"run", "--dds", "--dds-domain",  Domain(9), "--mode", "lockstep", "--start-timeout",
+           "3",   "--out", dir / "mismatch"};
+  plant.insert(plant.end(), shape.begin(), shape.end());
+  BackgroundProcess mismatched_plant(HEHPA_EMU_PATH, plant);
+  BackgroundProcess voltage_controller(
+      HEHPA_CTRL_PATH, {"--dds", "--dds-domain", Domain(9), "--step-us", "1000", "--set", "controller.T_s=1e-3",
+                        "--reference", "bus", "--timeout", "5"});
+  const ProcessResult mp = mismatched_plant.Wait();
+  voltage_controller.Wait();
+  EXPECT_EQ(mp.exit_code, 5) << mp.err;
+  EXPECT_NE(mp.err.find("no ValveSetpoint_ writer matched"), std::string::npos) << mp.err;
+}
+
 TEST(DdsCliTest, CampaignAgainstHehpaCtrlInADomainPerWorkerGivesTheInProcessVerdictsAndFigures) {
   TempDir dir;
   const std::string spec = testing::SourcePath("profiles/campaigns/paper-disturbance.yaml");

@@ -111,7 +111,7 @@ TEST(CampaignSpecTest, AControllerOnTheBusIsAMapWithItsCommandAndTransport) {
   EXPECT_THAT(ErrorOf("controller: {command: fw, transport: can, iface: vcan0}\n"), HasSubstr("unknown key 'iface'"));
 }
 
-TEST(CampaignSpecTest, ValveElectronicsIsOnOrOffAndOverDdsRefused) {
+TEST(CampaignSpecTest, ValveElectronicsIsOnOrOff) {
   EXPECT_FALSE(fault_injection::ParseCampaignSpec("controller: ftsmc\n", "c", "").valve_electronics);
   EXPECT_TRUE(fault_injection::ParseCampaignSpec("valve_electronics: on\n", "c", "").valve_electronics);
   EXPECT_TRUE(
@@ -119,8 +119,6 @@ TEST(CampaignSpecTest, ValveElectronicsIsOnOrOffAndOverDdsRefused) {
           "valve_electronics: on\ncontroller: {command: 'fw --valve-electronics on', transport: can}\n", "c", "")
           .valve_electronics);
   EXPECT_THAT(ErrorOf("valve_electronics: maybe\n"), HasSubstr("'valve_electronics' expects true or false"));
-  EXPECT_THAT(ErrorOf("valve_electronics: on\ncontroller: {command: fw, transport: dds}\n"),
-              HasSubstr("'valve_electronics' is carried over CAN only so far"));
 }
 
 TEST(CampaignSpecTest, RejectsBadSpecsNamingTheKeyAndValue) {

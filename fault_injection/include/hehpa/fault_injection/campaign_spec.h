@@ -68,7 +68,7 @@ struct CampaignSpec {
   int step_us = 100;
   int io_us = 0;  ///< the I/O cycle [us], a whole multiple of step_us (0: the step)
   /// The valves close their own spool loops: controllers give spool setpoints (a bus controller sends
-  /// ValveSetpoint, over CAN; pass it --valve-electronics on in its command).
+  /// ValveSetpoint; pass it --valve-electronics on in its command).
   bool valve_electronics = false;
   std::string params_file;
   std::vector<std::string> overrides;  ///< "section.key=value"

@@ -9,6 +9,7 @@
 //   hehpa/status       rt/hehpa/status       Status_        plant -> controller, every step
 //   hehpa/diagnostics  rt/hehpa/diagnostics  Diagnostics_   plant -> controller, every 10 ms
 //   hehpa/valve_command ...                  ValveCommand_  controller -> plant, every sample
+//   hehpa/valve_setpoint                     ValveSetpoint_ instead, with valve electronics (same QoS)
 //   hehpa/tick, hehpa/control                Tick_, Control_  controller -> plant
 // Type names are hehpa::<Name> (hehpa::Sensors), or with ros2_names hehpa::msg::dds_::<Name>_, the
 // names rmw_cyclonedds gives the ROS 2 message hehpa/msg/<Name>.
@@ -95,7 +96,8 @@ class DdsPlantLink final : public PlantLink {
   template <class T>
   void Emit(MessageClass kind, std::int32_t writer, const T& sample);  // writer: a dds_entity_t
   MessageGate* gate_ = nullptr;
-  std::optional<emulator::ValveInputs> gated_command_;  ///< a command the fault gate let through
+  std::optional<emulator::ValveInputs> gated_command_;       ///< a command the fault gate let through
+  std::optional<emulator::SpoolSetpoints> gated_setpoints_;  ///< the same, with valve electronics
   DdsOptions options_;
   RunMode mode_;
   BusQuantizer quantizer_;
@@ -122,7 +124,8 @@ class DdsControllerLink final : public ControllerLink {
   ~DdsControllerLink() override;
   std::string name() const override;
   void SendCommand(const emulator::ValveInputs& u) override;
-  /// Not carried over DDS yet (the programs refuse --valve-electronics on with DDS): throws TransportError.
+  /// ValveSetpoint_ when the options say valve_electronics, else throws TransportError (and SendCommand
+  /// the other way round): a DDS link carries one contract.
   void SendSetpoints(const emulator::SpoolSetpoints& s) override;
   void SendTick(std::uint32_t step) override;
   void SendControl(ControlCommand command) override;

@@ -25,6 +25,9 @@ struct DdsOptions {
   std::string config_source = "built-in loopback configuration";  ///< for messages and summaries
   bool ros2_names = false;                                        ///< topics under rt/, types hehpa::msg::dds_::<Name>_
   double lease_s = 1.0;  ///< the liveliness lease the plant requests of the controller (and back)
+  /// The command is ValveSetpoint_ (spool setpoints, valves with their own electronics) instead of
+  /// ValveCommand_ (voltages), with the same QoS; both ends must agree (a mismatch never matches).
+  bool valve_electronics = false;
 };
 
 /// The DDS topic and type name of an IDL struct ("Sensors_").
