@@ -21,6 +21,7 @@ function(hehpa_add_test name)
   add_executable(${name} ${TEST_SOURCES})
   target_link_libraries(${name} PRIVATE hehpa_test_support GTest::gmock_main ${TEST_LIBRARIES})
   hehpa_cold_code(${name})
+  hehpa_unity(${name})  # a binary's test files share GoogleTest's headers: parsed once
   add_dependencies(${name} hehpa-emu hehpa-emu-dds hehpa-ctrl)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${TEST_LABELS}")
 endfunction()
