@@ -48,7 +48,9 @@ hil::ParameterSet ParameterOptions::Load() const {
 void CanOptions::AddTo(CLI::App& command, bool required) {
   auto* option = command.add_option("--can", interface, "SocketCAN interface (vcan0, can0)");
   if (required) option->required();
-  command.add_flag("--can-fd", fd, "send CAN FD frames with bit-rate switch (the interface must carry CAN FD)");
+  command.add_flag("--can-fd", fd,
+                   "CAN FD (the interface must carry it): frames with bit-rate switch, the sensors and the reference "
+                   "packed in one frame each (SensorsFd, ReferenceFd); both ends must be given it");
   command.add_option("--can-log", log_path, "write every frame sent and received in candump -L format");
 }
 

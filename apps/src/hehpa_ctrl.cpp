@@ -78,7 +78,7 @@ int RunHehpaCtrl(int argc, char** argv) {
         link = io_bridge::RegisteredDdsTransport().make_controller_link(resolved, parameters.step_ns());
       } else {
         can = can_options.Open();
-        link = std::make_unique<io_bridge::CanControllerLink>(*can);
+        link = std::make_unique<io_bridge::CanControllerLink>(*can, /*fd_packing=*/can_options.fd);
       }
     } catch (const io_bridge::TransportError& e) {
       throw emulator::ConfigError(e.what());

@@ -137,7 +137,7 @@ int RunCommand::RunBus() {
     if (with_can) {
       can = can_.Open();
       if (fault_gate && controller_on == "can") can = io_bridge::WithMessageGate(std::move(can), *fault_gate);
-      can_link = std::make_unique<io_bridge::CanPlantLink>(*can);
+      can_link = std::make_unique<io_bridge::CanPlantLink>(*can, /*fd_packing=*/can_.fd);
     }
     if (dds_.enabled) {
       dds_options = dds_.Resolve();

@@ -2,6 +2,8 @@
 #include "hehpa/io_bridge/bus_load.h"
 
 #include <cmath>
+#include <set>
+#include <string>
 
 namespace hehpa::io_bridge {
 
@@ -32,17 +34,24 @@ BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, do
                              bool valve_electronics) {
   BusLoadReport report;
   const std::string unused_command = valve_electronics ? "ValveCommand" : "ValveSetpoint";
+  std::set<std::string> replaced_on_fd;  // classic messages a CAN FD frame carries instead
+  for (const MessageSpec& m : schema.messages()) replaced_on_fd.insert(m.replaces.begin(), m.replaces.end());
   for (const MessageSpec& m : schema.messages()) {
     if (m.cycle_time_us <= 0 || m.name == unused_command) continue;
     MessageLoad load;
     load.name = m.name;
     load.id = m.id;
     load.bytes = m.length;
+    load.fd = m.fd;
     load.cycle_time_us = schema.CycleTimeUs(m, io_us);
-    load.classic_bits = ClassicFrameBitsWorstCase(m.length);
     const double per_second = 1e6 / load.cycle_time_us;
-    load.classic_load = load.classic_bits * per_second / nominal_bitrate;
-    load.fd_load = FdFrameSecondsWorstCase(m.length, nominal_bitrate, data_bitrate) * per_second;
+    if (!m.fd) {  // on a classic bus
+      load.classic_bits = ClassicFrameBitsWorstCase(m.length);
+      load.classic_load = load.classic_bits * per_second / nominal_bitrate;
+    }
+    if (!replaced_on_fd.contains(m.name)) {  // on a CAN FD bus (--can-fd)
+      load.fd_load = FdFrameSecondsWorstCase(m.length, nominal_bitrate, data_bitrate) * per_second;
+    }
     report.classic_load += load.classic_load;
     report.fd_load += load.fd_load;
     report.messages.push_back(load);

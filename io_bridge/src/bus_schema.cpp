@@ -108,8 +108,18 @@ BusSchema BusSchema::Parse(std::string_view json_text) {
       message.sender = m.at("sender").get<std::string>();
       message.data_id = m.at("data_id").get<std::uint16_t>();
       message.comment = m.value("comment", "");
+      message.fd = m.value("fd", false);
+      if (m.contains("replaces")) message.replaces = m.at("replaces").get<std::vector<std::string>>();
       Require(message.id <= 0x7FF, where, "id above the 11-bit range");
-      Require(message.length >= 1 && message.length <= 8, where, "length outside 1..8 (classic CAN)");
+      if (message.fd) {
+        constexpr int kFdLengths[] = {8, 12, 16, 20, 24, 32, 48, 64};
+        Require(
+            std::find(std::begin(kFdLengths), std::end(kFdLengths), message.length) != std::end(kFdLengths), where,
+            "length " + std::to_string(message.length) + " is no CAN FD frame size (8, 12, 16, 20, 24, 32, 48, 64)");
+      } else {
+        Require(message.length >= 1 && message.length <= 8, where, "length outside 1..8 (classic CAN)");
+        Require(message.replaces.empty(), where, "only a CAN FD message replaces others");
+      }
       Require(std::find(schema.nodes_.begin(), schema.nodes_.end(), message.sender) != schema.nodes_.end(), where,
               "sender '" + message.sender + "' is not a node");
       for (const auto& s : m.at("signals")) message.signals.push_back(ParseSignal(s, where));
@@ -131,6 +141,25 @@ BusSchema BusSchema::Parse(std::string_view json_text) {
       for (const auto& other : schema.messages_) {
         Require(other.id != message.id, where, "id " + std::to_string(message.id) + " also used by " + other.name);
         Require(other.name != message.name, where, "name used twice");
+      }
+      // What it replaces: classic messages defined before it, of its sender, whose every signal it
+      // carries with the same length and scaling (so a run quantizes the same either way).
+      for (const std::string& replaced_name : message.replaces) {
+        const MessageSpec* replaced = nullptr;
+        for (const auto& other : schema.messages_) {
+          if (other.name == replaced_name) replaced = &other;
+        }
+        Require(replaced != nullptr && !replaced->fd && replaced->sender == message.sender, where,
+                "replaces '" + replaced_name + "', which is no classic message of " + message.sender + " before it");
+        for (std::size_t i = 2; i < replaced->signals.size(); ++i) {
+          const SignalSpec& r = replaced->signals[i];
+          const int j = message.SignalIndex(r.name);
+          Require(j >= 0, where, "does not carry " + replaced_name + "." + r.name);
+          const SignalSpec& s = message.signals[static_cast<std::size_t>(j)];
+          Require(s.length == r.length && s.is_signed == r.is_signed && s.factor == r.factor && s.offset == r.offset &&
+                      s.min == r.min && s.max == r.max,
+                  where, "carries " + r.name + " with another length or scaling than " + replaced_name);
+        }
       }
       schema.messages_.push_back(std::move(message));
     }

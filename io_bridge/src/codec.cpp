@@ -91,6 +91,8 @@ CanFrame MessageSender::Begin() const {
   CanFrame frame;
   frame.id = message_->id;
   frame.length = static_cast<std::uint8_t>(message_->length);
+  frame.fd = message_->fd;  // a transport sends it as CAN FD (with bit-rate switch) whatever its own setting
+  frame.bit_rate_switch = message_->fd;
   return frame;
 }
 

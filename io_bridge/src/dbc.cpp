@@ -38,6 +38,7 @@ constexpr const char* kFrameFormats =
     "\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\","
     "\"StandardCAN_FD\",\"ExtendedCAN_FD\"";
 constexpr int kFrameFormatStandardCan = 0;
+constexpr int kFrameFormatStandardCanFd = 14;
 
 }  // namespace
 
@@ -69,7 +70,10 @@ std::string GenerateDbc(const BusSchema& schema, int io_us) {
     }
   }
   // Vector's attributes (CANoe's interaction layer, SavvyCAN, canmatrix read them) and the exact
-  // cycle in microseconds, which GenMsgCycleTime (whole milliseconds) cannot always state.
+  // cycle in microseconds, which GenMsgCycleTime (whole milliseconds) cannot always state. A contract
+  // with CAN FD frames is a CAN FD bus (which carries the classic frames too).
+  bool has_fd = false;
+  for (const MessageSpec& m : schema.messages()) has_fd |= m.fd;
   out << "BA_DEF_  \"BusType\" STRING ;\n"
       << "BA_DEF_  \"DBName\" STRING ;\n"
       << "BA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 65535;\n"
@@ -84,7 +88,7 @@ std::string GenerateDbc(const BusSchema& schema, int io_us) {
       << "BA_DEF_DEF_ \"VFrameFormat\" \"StandardCAN\";\n"
       << "BA_DEF_DEF_ \"CycleTime_us\" 0;\n"
       << "BA_DEF_DEF_ \"E2E_DataID\" 0;\n"
-      << "BA_ \"BusType\" \"CAN\";\n"
+      << "BA_ \"BusType\" \"" << (has_fd ? "CAN FD" : "CAN") << "\";\n"
       << "BA_ \"DBName\" " << Quoted(schema.name()) << ";\n";
   for (const MessageSpec& m : schema.messages()) {
     const int cycle_us = schema.CycleTimeUs(m, io_us);
@@ -93,7 +97,8 @@ std::string GenerateDbc(const BusSchema& schema, int io_us) {
     }
     out << "BA_ \"GenMsgSendType\" BO_ " << m.id << ' ' << (cycle_us > 0 ? kSendTypeCyclic : kSendTypeSpontaneous)
         << ";\n";
-    out << "BA_ \"VFrameFormat\" BO_ " << m.id << ' ' << kFrameFormatStandardCan << ";\n";
+    out << "BA_ \"VFrameFormat\" BO_ " << m.id << ' ' << (m.fd ? kFrameFormatStandardCanFd : kFrameFormatStandardCan)
+        << ";\n";
     out << "BA_ \"CycleTime_us\" BO_ " << m.id << ' ' << cycle_us << ";\n";
     out << "BA_ \"E2E_DataID\" BO_ " << m.id << ' ' << m.data_id << ";\n";
   }

@@ -70,6 +70,7 @@ const Group* GroupOf(const MessageSpec& m) {
 std::vector<Struct> Structs(const BusSchema& schema) {
   std::vector<Struct> out;
   for (const MessageSpec& m : schema.messages()) {
+    if (m.fd) continue;  // a CAN FD packing of messages a struct already carries: DDS has its own framing
     const std::string name = IdlStructName(m);
     auto it = out.begin();
     while (it != out.end() && it->name != name) ++it;

@@ -27,15 +27,15 @@ constexpr std::pair<const char*, double emulator::ReferenceSample::*> kReference
 template <class T>
 using MessageLayout = std::vector<std::pair<const MessageSpec*, std::vector<std::pair<int, double T::*>>>>;
 
-// The plant's messages whose name starts with `prefix` and, for each, which signal index carries which
-// field of T. Throws ConfigError unless every field is carried exactly once and every signal but the
-// E2E header is a field.
+// The plant's messages whose name starts with `prefix`, classic ones or (`fd`) the CAN FD ones that
+// replace them, and, for each, which signal index carries which field of T. Throws ConfigError unless
+// every field is carried exactly once and every signal but the E2E header is a field.
 template <class T, class Fields>
-MessageLayout<T> Layout(const BusSchema& schema, const std::string& prefix, const Fields& table) {
+MessageLayout<T> Layout(const BusSchema& schema, const std::string& prefix, const Fields& table, bool fd) {
   MessageLayout<T> layout;
   std::vector<int> carried(std::size(table), 0);
   for (const MessageSpec& m : schema.messages()) {
-    if (m.sender != kPlantNode || m.name.rfind(prefix, 0) != 0) continue;
+    if (m.sender != kPlantNode || m.name.rfind(prefix, 0) != 0 || m.fd != fd) continue;
     std::vector<std::pair<int, double T::*>> fields;
     for (std::size_t i = 0; i < m.signals.size(); ++i) {
       if (IsE2e(m.signals[i])) continue;
@@ -66,17 +66,17 @@ MessageLayout<T> Layout(const BusSchema& schema, const std::string& prefix, cons
   return layout;
 }
 
-MessageLayout<emulator::PlantMeasurement> SensorLayout(const BusSchema& schema) {
+MessageLayout<emulator::PlantMeasurement> SensorLayout(const BusSchema& schema, bool fd) {
   std::vector<std::pair<std::string, double emulator::PlantMeasurement::*>> table;
   table.reserve(emulator::kSensorChannels.size());
   for (const emulator::SensorChannel& c : emulator::kSensorChannels) table.emplace_back(c.name, c.field);
-  return Layout<emulator::PlantMeasurement>(schema, "Sensors", table);
+  return Layout<emulator::PlantMeasurement>(schema, "Sensors", table, fd);
 }
 
-MessageLayout<emulator::ReferenceSample> ReferenceLayout(const BusSchema& schema) {
+MessageLayout<emulator::ReferenceSample> ReferenceLayout(const BusSchema& schema, bool fd) {
   std::vector<std::pair<std::string, double emulator::ReferenceSample::*>> table(std::begin(kReferenceSignals),
                                                                                  std::end(kReferenceSignals));
-  return Layout<emulator::ReferenceSample>(schema, "Reference", table);
+  return Layout<emulator::ReferenceSample>(schema, "Reference", table, fd);
 }
 
 template <class T>
@@ -91,11 +91,12 @@ double Value(const MessageSpec& m, const CanFrame& frame, const char* name) {
 }  // namespace
 
 BusQuantizer::BusQuantizer(const BusSchema& schema) {
-  for (const auto& [message, fields] : SensorLayout(schema)) {
+  // The classic messages' scaling; the CAN FD ones carry the same (BusSchema checks it).
+  for (const auto& [message, fields] : SensorLayout(schema, false)) {
     for (const auto& [index, field] : fields)
       sensors_.emplace_back(&message->signals[static_cast<std::size_t>(index)], field);
   }
-  for (const auto& [message, fields] : ReferenceLayout(schema)) {
+  for (const auto& [message, fields] : ReferenceLayout(schema, false)) {
     for (const auto& [index, field] : fields)
       reference_.emplace_back(&message->signals[static_cast<std::size_t>(index)], field);
   }
@@ -129,7 +130,7 @@ emulator::ValveInputs BusQuantizer::Command(const emulator::ValveInputs& u) cons
   return q;
 }
 
-PlantBusEndpoint::PlantBusEndpoint(CanController& can, const BusSchema& schema)
+PlantBusEndpoint::PlantBusEndpoint(CanController& can, bool fd_packing, const BusSchema& schema)
     : can_(can),
       validator_(schema),
       status_(schema.Message("Status")),
@@ -140,7 +141,7 @@ PlantBusEndpoint::PlantBusEndpoint(CanController& can, const BusSchema& schema)
       control_(schema.Message("Control")),
       fault_command_(schema.Message("FaultCommand")) {
   validator_.AcceptOnlyFrom(kControllerNode);
-  for (auto& [message, fields] : SensorLayout(schema)) {
+  for (auto& [message, fields] : SensorLayout(schema, fd_packing)) {
     emulator::ChannelMask channels = 0;
     for (const auto& [index, field] : fields) {
       for (std::size_t c = 0; c < emulator::kSensorChannels.size(); ++c)
@@ -148,7 +149,7 @@ PlantBusEndpoint::PlantBusEndpoint(CanController& can, const BusSchema& schema)
     }
     sensors_.push_back({MessageSender(*message), std::move(fields), channels});
   }
-  for (auto& [message, fields] : ReferenceLayout(schema))
+  for (auto& [message, fields] : ReferenceLayout(schema, fd_packing))
     references_.push_back({MessageSender(*message), std::move(fields)});
   can_.AddFrameHandler([this](const CanFrame& frame) { OnFrame(frame); });
 }
@@ -244,7 +245,7 @@ PlantBusEndpoint::Received PlantBusEndpoint::Take() {
   return out;
 }
 
-ControllerBusEndpoint::ControllerBusEndpoint(CanController& can, const BusSchema& schema)
+ControllerBusEndpoint::ControllerBusEndpoint(CanController& can, bool fd_packing, const BusSchema& schema)
     : can_(can),
       validator_(schema),
       status_(schema.Message("Status")),
@@ -254,8 +255,9 @@ ControllerBusEndpoint::ControllerBusEndpoint(CanController& can, const BusSchema
       control_(schema.Message("Control")),
       fault_command_(schema.Message("FaultCommand")) {
   validator_.AcceptOnlyFrom(kPlantNode);
-  for (auto& [message, fields] : SensorLayout(schema)) sensors_.push_back({message, std::move(fields)});
-  for (auto& [message, fields] : ReferenceLayout(schema)) references_.push_back({message, std::move(fields)});
+  for (auto& [message, fields] : SensorLayout(schema, fd_packing)) sensors_.push_back({message, std::move(fields)});
+  for (auto& [message, fields] : ReferenceLayout(schema, fd_packing))
+    references_.push_back({message, std::move(fields)});
   can_.AddFrameHandler([this](const CanFrame& frame) { OnFrame(frame); });
 }
 

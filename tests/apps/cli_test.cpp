@@ -321,7 +321,7 @@ TEST(CliTest, BusLoadCountsWorstCaseFrames) {
   // An 8-byte classic frame is at most 135 bits: 111 + 24 stuff bits. Ten messages every 100 us (the
   // reference's two among them) and Diagnostics every 10 ms on 1 Mbit/s: 10 * 1.35 + 0.0135 = 13.51
   // of the bus.
-  for (const auto& m : load["messages"]) EXPECT_EQ(m["classic_bits"], 135);
+  for (const auto& m : load["messages"]) EXPECT_EQ(m["classic_bits"], m["fd"] ? 0 : 135) << m["name"];
   EXPECT_NEAR(load["classic_load"].get<double>(), 10 * 1.35 + 0.0135, 1e-9);
   EXPECT_LT(load["fd_load"].get<double>(), load["classic_load"].get<double>());
   // At a 1 ms I/O cycle the ten go out every 1 ms, Diagnostics still every 10 ms: 10 * 0.135 + 0.0135.
@@ -330,6 +330,24 @@ TEST(CliTest, BusLoadCountsWorstCaseFrames) {
   const auto slow_load = nlohmann::json::parse(slow.out);
   EXPECT_NEAR(slow_load["classic_load"].get<double>(), 10 * 0.135 + 0.0135, 1e-9);
   EXPECT_EQ(slow_load["io_us"], 1000);
+  // CAN FD (--can-fd) at 1/5 Mbit/s and 1 ms: SensorsFd (32 bytes) is 17 arbitration bits + 4 stuff bits
+  // + 13 (CRC delimiter, ACK, EOF, IFS) at 1 Mbit/s, and 5 + 256 data bits + 65 stuff bits + 25 (stuff
+  // count, CRC-21) + 7 fixed stuff bits at 5 Mbit/s: 34 us + 71.6 us every 1 ms = 10.56 %; the classic
+  // sensor frames it replaces are not on that bus.
+  const ProcessResult fd = RunHehpaEmu(
+      {"bus-load", "--bitrate", "1000000", "--data-bitrate", "5000000", "--io-us", "1000", "--can-fd", "--json"});
+  ASSERT_EQ(fd.exit_code, 0) << fd.err;
+  const auto fd_load = nlohmann::json::parse(fd.out);
+  for (const auto& m : fd_load["messages"]) {
+    if (m["name"] == "SensorsFd") {
+      EXPECT_NEAR(m["fd_load"].get<double>(), 0.1056, 1e-12);
+    }
+    if (m["name"] == "SensorsPiston") {
+      EXPECT_EQ(m["fd_load"].get<double>(), 0.0);
+    }
+  }
+  EXPECT_EQ(fd_load["load"], fd_load["fd_load"]);
+  EXPECT_TRUE(fd_load["can_fd"].get<bool>());
   // One command either way: ValveCommand (voltages) or, with valve electronics, ValveSetpoint.
   const auto names = [](const nlohmann::json& report) {
     std::vector<std::string> out;
@@ -356,12 +374,12 @@ TEST(CliTest, DbcCommandPrintsTheShippedFile) {
 }
 
 // Debian's python3-canmatrix, a reader no one here wrote: every cyclic message has its cycle time at a
-// bench cycle of 1 ms (and the 10 ms Diagnostics at the default), events are spontaneous, all frames
-// classic CAN, the bus named.
+// bench cycle of 1 ms (and the 10 ms Diagnostics at the default), events are spontaneous, the CAN FD
+// packings FD frames and the rest classic, the bus named.
 constexpr const char* kCanmatrixDbcReader = R"(
 import sys, canmatrix.formats
 db = canmatrix.formats.loadp_flat(sys.argv[1])
-print("bus", db.attribute("BusType"), db.attribute("DBName"))
+print("bus", db.attribute("DBName"))
 for f in sorted(db.frames, key=lambda f: f.arbitration_id.id):
     print(f.name, f.cycle_time, f.attribute("GenMsgSendType", db), f.attribute("VFrameFormat", db), int(f.is_fd))
 )";
@@ -371,12 +389,14 @@ TEST(CliTest, DbcAttributesReadByCanmatrix) {
   const ProcessResult bench = RunHehpaEmu({"dbc", "--io-us", "1000"});
   ASSERT_EQ(bench.exit_code, 0) << bench.err;
   EXPECT_EQ(bench.err, "");
+  // Vector's value for a bus with FD frames (canmatrix's reader stops a global string at its space).
+  EXPECT_TRUE(Contains(bench.out, "BA_ \"BusType\" \"CAN FD\";\n"));
   WriteFile(dir / "bench.dbc", bench.out);
   testing::BackgroundProcess bench_reader("/usr/bin/python3", {"-c", kCanmatrixDbcReader, dir / "bench.dbc"});
   const ProcessResult read = bench_reader.Wait();
   ASSERT_EQ(read.exit_code, 0) << read.err;
   EXPECT_EQ(read.out,
-            "bus CAN HEHPA\n"
+            "bus HEHPA\n"
             "Control 0 Spontaneous StandardCAN 0\n"
             "FaultCommand 0 Spontaneous StandardCAN 0\n"
             "ValveCommand 1 Cyclic StandardCAN 0\n"
@@ -384,11 +404,13 @@ TEST(CliTest, DbcAttributesReadByCanmatrix) {
             "Tick 1 Cyclic StandardCAN 0\n"
             "ReferencePiston 1 Cyclic StandardCAN 0\n"
             "ReferenceAcceleration 1 Cyclic StandardCAN 0\n"
+            "ReferenceFd 1 Cyclic StandardCAN_FD 1\n"
             "SensorsPiston 1 Cyclic StandardCAN 0\n"
             "SensorsPressure 1 Cyclic StandardCAN 0\n"
             "SensorsServoSpool 1 Cyclic StandardCAN 0\n"
             "SensorsPcSpool 1 Cyclic StandardCAN 0\n"
             "SensorsAcceleration 1 Cyclic StandardCAN 0\n"
+            "SensorsFd 1 Cyclic StandardCAN_FD 1\n"
             "Status 1 Cyclic StandardCAN 0\n"
             "Diagnostics 10 Cyclic StandardCAN 0\n");
   // At the default 100 us, GenMsgCycleTime (whole ms) cannot state the cycle: said on stderr.

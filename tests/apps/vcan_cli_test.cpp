@@ -84,6 +84,34 @@ TEST(VcanCliTest, ValveElectronicsAtOneMillisecondWithHehpaCtrlIsIdenticalToSimW
   EXPECT_EQ(summary["run"]["valve_electronics"], true);
 }
 
+TEST(VcanCliTest, CanFdPackingWithHehpaCtrlIsIdenticalToSimWithBusQuantizationAndReadsBackWithPythonCan) {
+  // --can-fd on both ends: the sensors in one 32-byte FD frame, the reference in one 12-byte frame.
+  TempDir dir;
+  const ProcessResult sim = RunHehpaEmu({"sim", "--bus-quantization", "--duration", "0.01", "--out", dir / "sim"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const BusPair run = RunPlantAndController({"run", "--can", kInterface, "--can-fd", "--mode", "lockstep", "--duration",
+                                             "0.01", "--can-log", dir / "fd.log", "--out", dir / "bus"},
+                                            {"--can", kInterface, "--can-fd", "--reference", "bus"});
+  ASSERT_EQ(run.plant.exit_code, 0) << run.plant.err;
+  ASSERT_EQ(run.controller.exit_code, 0) << run.controller.err;
+  EXPECT_TRUE(testing::SameCommonColumns(dir / "sim/trace.csv", dir / "bus/trace.csv", 101, 20));
+  // python-can, a reader no one here wrote, reads the candump log: 101 SensorsFd frames of 32 bytes
+  // sent as CAN FD with bit-rate switch, and none of the classic sensor frames.
+  testing::BackgroundProcess reader("/usr/bin/python3",
+                                    {"-c",
+                                     "import sys, can\n"
+                                     "n = {}\n"
+                                     "for m in can.CanutilsLogReader(sys.argv[1]):\n"
+                                     "    k = (m.arbitration_id, m.is_fd, m.bitrate_switch, len(m.data))\n"
+                                     "    n[k] = n.get(k, 0) + 1\n"
+                                     "print(n.get((0x208, True, True, 32), 0), n.get((0x1E8, True, True, 12), 0), "
+                                     "sum(v for k, v in n.items() if 0x200 <= k[0] <= 0x204))\n",
+                                     dir / "fd.log"});
+  const ProcessResult read = reader.Wait();
+  ASSERT_EQ(read.exit_code, 0) << read.err;
+  EXPECT_EQ(read.out, "101 101 0\n");
+}
+
 TEST(VcanCliTest, ScenarioBusFaultsHitTheFramesAndTheWatchdogCatchesTheCommandLoss) {
   // profiles/scenarios/bus-faults.yaml on vcan0, lockstep: corrupted sensor frames (bad CRC at the
   // controller), repeated Status frames (bad counter), 1 ms without commands (the watchdog trips),

@@ -13,8 +13,9 @@
 #include "test_support.h"
 
 namespace hehpa::testing {
-
-using Clock = std::chrono::steady_clock;
+namespace {
+using Clock = std::chrono::steady_clock;  // as the test files' own (a binary builds them as one unit)
+}  // namespace
 using std::chrono::microseconds;
 
 PlantBusNodeOptions Lockstep() {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <thread>
 
 #include "hehpa/hil/controller_node.h"
@@ -145,6 +146,81 @@ TEST(ProtocolTest, ValveElectronicsLockstepAtOneMillisecondIsIdenticalToSimWithB
     ASSERT_EQ(actual.rows[k].targets.chi_SVT_cmd, expected.rows[k].targets.chi_SVT_cmd) << k;
   }
   EXPECT_NE(expected.rows[11].valves.u_s, expected.rows[12].valves.u_s);  // the valves' loops run every step
+}
+
+// CAN FD packing (--can-fd): the sensors in one 32-byte frame and the reference in one 12-byte frame,
+// E2E over all their bytes, the run identical to the classic one (the same scaling).
+TEST(ProtocolTest, CanFdPackingCarriesEachSampleInOneSensorFrameAndIsIdenticalToSimWithBusQuantization) {
+  ParameterSet set = ReferenceParameters();
+  set.scenario.t_end = 0.01;
+  SessionConfig config;
+  config.duration_s = set.scenario.t_end;
+  const SinusoidProfile profile(set.scenario);
+  ControllerSource in_process(ControllerKind::kFtsmc, set, config.io_ns());
+  QuantizingSource quantized(in_process);
+  Rows expected;
+  ASSERT_FALSE(RunSession(set, config, profile, quantized, {&expected}).solver_failed);
+
+  LoopbackCanBus bus;
+  auto plant_can = bus.Attach("plant");
+  auto controller_can = bus.Attach("controller");
+  auto monitor_can = bus.Attach("monitor");
+  std::map<std::uint32_t, int> frames_by_id;
+  std::map<std::uint32_t, int> length_by_id;
+  bool all_fd = true;
+  monitor_can->AddFrameHandler([&](const io_bridge::CanFrame& f) {
+    ++frames_by_id[f.id];
+    length_by_id[f.id] = f.length;
+    const io_bridge::MessageSpec* m = io_bridge::BusSchema::Builtin().FindById(f.id);
+    all_fd &= m != nullptr && f.fd == m->fd;
+  });
+  for (auto* c : {plant_can.get(), controller_can.get(), monitor_can.get()}) c->Start();
+  io_bridge::CanPlantLink plant_link(*plant_can, /*fd_packing=*/true);
+  io_bridge::CanControllerLink controller_link(*controller_can, /*fd_packing=*/true);
+  ControllerNodeResult node;
+  std::thread controller([&] {
+    ControllerNodeOptions options{ControllerKind::kFtsmc, config.io_ns(), 10};
+    options.reference = ReferenceSource::kBus;
+    node = RunControllerNode(controller_link, set, nullptr, options);
+  });
+  PlantBusNode plant(plant_link, PlantBusNodeOptionsFor(set, io_bridge::RunMode::kLockstep, config.io_ns()));
+  Rows actual;
+  const SessionResult result = RunSession(set, config, profile, plant, {&actual});
+  controller.join();
+  monitor_can->Poll(std::chrono::microseconds(0));
+
+  EXPECT_TRUE(result.stop_reason.empty()) << result.stop_reason;
+  EXPECT_TRUE(node.plant_stopped) << node.error;
+  EXPECT_EQ(node.incomplete_samples, 0u);
+  EXPECT_EQ(node.samples_without_reference, 0u);
+  EXPECT_EQ(plant.rejections().total(), 0u);
+  const io_bridge::BusSchema& schema = io_bridge::BusSchema::Builtin();
+  EXPECT_EQ(frames_by_id[schema.Message("SensorsFd").id], 101);
+  EXPECT_EQ(length_by_id[schema.Message("SensorsFd").id], 32);
+  EXPECT_EQ(frames_by_id[schema.Message("ReferenceFd").id], 101);
+  EXPECT_EQ(length_by_id[schema.Message("ReferenceFd").id], 12);
+  EXPECT_EQ(frames_by_id.count(schema.Message("SensorsPiston").id), 0u);
+  EXPECT_EQ(frames_by_id.count(schema.Message("ReferencePiston").id), 0u);
+  EXPECT_TRUE(all_fd);
+  ASSERT_EQ(actual.rows.size(), expected.rows.size());
+  for (std::size_t k = 0; k < actual.rows.size(); ++k) {
+    ASSERT_EQ(actual.rows[k].x, expected.rows[k].x) << "state differs at row " << k;
+    ASSERT_EQ(actual.rows[k].valves.u_s, expected.rows[k].valves.u_s) << k;
+  }
+}
+
+TEST(ProtocolTest, AnFdFrameWithAByteChangedBeyondTheEighthFailsItsCrc) {
+  // E2E covers the whole FD payload: a flipped bit in byte 30 of SensorsFd is a bad CRC.
+  const io_bridge::MessageSpec& spec = io_bridge::BusSchema::Builtin().Message("SensorsFd");
+  io_bridge::MessageSender sender(spec);
+  io_bridge::CanFrame frame = sender.Begin();
+  sender.Set(frame, spec.SignalIndex("a_P"), 1.0);
+  sender.Finish(frame);
+  io_bridge::FrameValidator validator(io_bridge::BusSchema::Builtin());
+  io_bridge::CanFrame damaged = frame;
+  damaged.data[30] ^= 0x01;
+  EXPECT_FALSE(validator.Check(frame).rejected);
+  EXPECT_EQ(validator.Check(damaged).rejected, io_bridge::RejectReason::kBadCrc);
 }
 
 TEST(ProtocolTest, WithValveElectronicsAVoltageCommandIsIgnoredAndTheWatchdogSeesNoCommand) {

@@ -28,7 +28,7 @@ TEST(DbcTest, ShippedFileReadsBackAsTheSchema) {
     EXPECT_EQ(d.cycle_time_us, m.cycle_time_us) << m.name;
     EXPECT_EQ(d.data_id, m.data_id) << m.name;
     EXPECT_EQ(d.send_type, m.cycle_time_us > 0 ? 0 : 1) << m.name;  // Cyclic, Spontaneous
-    EXPECT_EQ(d.frame_format, 0) << m.name;                         // StandardCAN
+    EXPECT_EQ(d.frame_format, m.fd ? 14 : 0) << m.name;             // StandardCAN_FD, StandardCAN
     // Whole milliseconds only: the 100 us messages have CycleTime_us alone.
     EXPECT_EQ(d.gen_msg_cycle_time_ms, m.cycle_time_us > 0 && m.cycle_time_us % 1000 == 0 ? m.cycle_time_us / 1000 : -1)
         << m.name;

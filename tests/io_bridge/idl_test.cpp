@@ -68,6 +68,7 @@ TEST(IdlTest, EverySchemaSignalIsAFieldOfItsStructWithAFittingType) {
       {"long long", 64}};
   std::size_t signals = 0;
   for (const MessageSpec& m : BusSchema::Builtin().messages()) {
+    if (m.fd) continue;  // the CAN FD packings carry signals of the classic messages (BusSchema checks it)
     const auto it = structs.find(IdlStructName(m));
     ASSERT_NE(it, structs.end()) << m.name;
     EXPECT_EQ(it->second.front(), std::make_pair(std::string("unsigned long"), std::string("counter"))) << m.name;

@@ -23,20 +23,22 @@ struct MessageLoad {
   std::string name;
   std::uint32_t id = 0;
   int bytes = 0;
+  bool fd = false;  ///< a CAN FD frame, sent only on CAN FD
   int cycle_time_us = 0;
-  int classic_bits = 0;
-  double classic_load = 0;  ///< fraction of the nominal bit rate
-  double fd_load = 0;       ///< fraction of the bus time with CAN FD
+  int classic_bits = 0;     ///< 0 for a CAN FD frame
+  double classic_load = 0;  ///< fraction of the nominal bit rate on classic CAN (0: not sent there)
+  double fd_load = 0;       ///< fraction of the bus time with CAN FD (0: a CAN FD frame carries it)
 };
 
 struct BusLoadReport {
   std::vector<MessageLoad> messages;  ///< cyclic messages only
-  double classic_load = 0;
-  double fd_load = 0;
+  double classic_load = 0;            ///< classic CAN: the classic messages
+  double fd_load = 0;                 ///< CAN FD (--can-fd): the FD frames instead of what they replace
 };
 
 /// At an I/O cycle of `io_us` (0: the schema's own): the messages of every I/O cycle go out at it. The
-/// command is ValveCommand (voltages), or with `valve_electronics` ValveSetpoint: one of the two.
+/// command is ValveCommand (voltages), or with `valve_electronics` ValveSetpoint: one of the two. On
+/// CAN FD the schema's FD frames (SensorsFd, ReferenceFd) replace the classic messages they carry.
 BusLoadReport ComputeBusLoad(const BusSchema& schema, double nominal_bitrate, double data_bitrate, int io_us = 0,
                              bool valve_electronics = false);
 

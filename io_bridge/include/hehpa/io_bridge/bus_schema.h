@@ -38,6 +38,10 @@ struct MessageSpec {
   std::uint16_t data_id = 0;  ///< E2E data id: enters the CRC, so a frame under another id fails it
   std::string comment;
   std::vector<SignalSpec> signals;
+  /// A CAN FD frame (length 8..64, one of the FD sizes), sent with --can-fd instead of the classic
+  /// messages in `replaces`, whose signals it carries (same names and scaling).
+  bool fd = false;
+  std::vector<std::string> replaces;
 
   /// The signal named `name`; throws std::out_of_range if there is none.
   const SignalSpec& Signal(std::string_view name) const;

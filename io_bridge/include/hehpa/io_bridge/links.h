@@ -96,7 +96,8 @@ class ControllerLink {
 /// The protocol in CAN frames over a CanController (which it starts).
 class CanPlantLink final : public PlantLink {
  public:
-  explicit CanPlantLink(CanController& can) : can_(can), endpoint_(can) {}
+  /// `fd_packing`: sensors and reference in one CAN FD frame each (--can-fd).
+  explicit CanPlantLink(CanController& can, bool fd_packing = false) : can_(can), endpoint_(can, fd_packing) {}
   std::string name() const override { return "can:" + can_.name(); }
   void SendMeasurement(std::uint32_t /*step*/, const emulator::PlantMeasurement& y,
                        emulator::ChannelMask dropped) override {
@@ -118,7 +119,7 @@ class CanPlantLink final : public PlantLink {
 
 class CanControllerLink final : public ControllerLink {
  public:
-  explicit CanControllerLink(CanController& can) : can_(can), endpoint_(can) {}
+  explicit CanControllerLink(CanController& can, bool fd_packing = false) : can_(can), endpoint_(can, fd_packing) {}
   std::string name() const override { return "can:" + can_.name(); }
   void SendCommand(const emulator::ValveInputs& u) override { endpoint_.SendCommand(u); }
   void SendSetpoints(const emulator::SpoolSetpoints& s) override { endpoint_.SendSetpoints(s); }

@@ -2,7 +2,8 @@
 #pragma once
 // The HEHPA protocol over any CanController, both ends of it:
 //   plant -> controller: every control period the Reference messages (the profile's targets), then
-//                        the sensor messages of step k, then Status(step = k) closing the sample;
+//                        the sensor messages of step k, then Status(step = k) closing the sample
+//                        (with CAN FD packing the reference and the sensors in one frame each);
 //                        Diagnostics (rejection counters) every 10 ms.
 //   controller -> plant: ValveCommand (applied from the plant's next step boundary, or in lockstep
 //                        from t_k), or ValveSetpoint instead for valves with their own electronics,
@@ -91,7 +92,10 @@ class BusQuantizer {
 /// control messages (frames from the controller's node only).
 class PlantBusEndpoint {
  public:
-  explicit PlantBusEndpoint(CanController& can, const BusSchema& schema = BusSchema::Builtin());
+  /// With `fd_packing` the sensors and the reference go out in the schema's CAN FD frames (SensorsFd,
+  /// ReferenceFd: one frame each) instead of the classic ones.
+  explicit PlantBusEndpoint(CanController& can, bool fd_packing = false,
+                            const BusSchema& schema = BusSchema::Builtin());
 
   /// The sensor messages of one sample, but those carrying a `dropped` channel (a sensor dropout). A
   /// value that cannot be encoded (NaN) leaves its frame unsent too.
@@ -143,7 +147,9 @@ class PlantBusEndpoint {
 /// commands, ticks and control messages (frames from the plant's node only).
 class ControllerBusEndpoint {
  public:
-  explicit ControllerBusEndpoint(CanController& can, const BusSchema& schema = BusSchema::Builtin());
+  /// `fd_packing`: the plant sends the CAN FD frames (its --can-fd).
+  explicit ControllerBusEndpoint(CanController& can, bool fd_packing = false,
+                                 const BusSchema& schema = BusSchema::Builtin());
 
   /// A command that cannot be encoded (NaN) is not sent: the plant's watchdog sees it missing.
   void SendCommand(const emulator::ValveInputs& u);
