@@ -38,7 +38,7 @@ TEST(CodecTest, SignalBitsAreLittleEndianFromTheStartBit) {
 TEST(CodecTest, EverySignalRoundTripsWithinHalfAStepAndSaturatesAtItsLimits) {
   for (const MessageSpec& m : Schema().messages()) {
     for (const SignalSpec& s : m.signals) {
-      std::array<std::uint8_t, 8> data{};
+      std::array<std::uint8_t, 64> data{};  // room for the CAN FD messages
       for (const double value : {s.min, s.max, 0.5 * (s.min + s.max), s.min + 0.3 * (s.max - s.min)}) {
         ASSERT_EQ(EncodeSignal(s, value, data.data()), EncodeStatus::kOk) << m.name << "." << s.name;
         bool in_range = false;
