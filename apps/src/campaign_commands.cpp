@@ -31,7 +31,7 @@ class CampaignCommand final : public Subcommand {
     command_->add_option("--replay", options_.replay, "run only this run, with its trace and plots, into OUT")
         ->check(CLI::NonNegativeNumber);
     command_->add_option("--run-timeout", options_.run_timeout_s, "seconds before a run is killed as hung")
-        ->check(CLI::PositiveNumber);
+        ->check(cli::kPositiveFinite);
     command_->add_option("--worst", options_.worst, "worst runs replayed with traces for the report")
         ->check(CLI::Range(0, 100));
     command_->add_flag("--no-plots", no_plots_, "no PNGs in the report (no python3 needed)");
@@ -59,7 +59,7 @@ class CampaignCommand final : public Subcommand {
             ->add_option("--controller-timeout", options_.controller.timeout_s,
                          "seconds the plant waits for the controller's start, and in lockstep for each tick, before "
                          "the run is controller_timeout (or controller_crashed if it ended)")
-            ->check(CLI::PositiveNumber);
+            ->check(cli::kPositiveFinite);
   }
 
   int Run(char** argv) override {

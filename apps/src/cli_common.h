@@ -2,8 +2,10 @@
 #pragma once
 // Pieces the command lines of hehpa-emu and hehpa-ctrl share.
 
+#include <cmath>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -11,6 +13,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "hehpa/emulator/number_format.h"
 #include "hehpa/hil/parameter_set.h"
 #include "hehpa/io_bridge/can_bus.h"
 #include "hehpa/io_bridge/dds_options.h"
@@ -18,6 +21,16 @@
 namespace hehpa::apps::cli {
 
 using json = nlohmann::ordered_json;
+
+/// A finite number above 0, for durations, timeouts and rates (CLI::PositiveNumber lets "nan" through,
+/// which would turn a timeout off).
+inline const CLI::Validator kPositiveFinite(
+    [](std::string& text) -> std::string {
+      const std::optional<double> value = emulator::ParseNumber(text);
+      if (!value || !std::isfinite(*value) || *value <= 0) return "must be a finite number above 0, not '" + text + "'";
+      return {};
+    },
+    "POSITIVE");
 
 /// Options every command that builds a parameter set shares.
 struct ParameterOptions {

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <memory>
 
+#include "cli_common.h"
 #include "commands.h"
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/emulator/errors.h"
@@ -25,7 +26,7 @@ class DbcCommand final : public Subcommand {
         ->add_option("--io-us", io_us_,
                      "the I/O cycle the cycle times are written for (GenMsgCycleTime, CycleTime_us); default the "
                      "schema's bus.io_cycle_us (100)")
-        ->check(CLI::PositiveNumber);
+        ->check(cli::kPositiveFinite);
   }
   int Run(char** /*argv*/) override {
     const io_bridge::BusSchema& schema = io_bridge::BusSchema::Builtin();

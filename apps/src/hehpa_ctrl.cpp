@@ -48,7 +48,7 @@ int RunHehpaCtrl(int argc, char** argv) {
                  "loops only and send spool setpoints (ValveSetpoint) instead of voltages")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--timeout", timeout_s, "give up after this many seconds without a sample from the plant")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::kPositiveFinite);
   app.add_flag("--round-trip", round_trip,
                "benchmark: time each command to the plant's next sensor sample and print percentiles as JSON");
   app.add_flag("--serve", serve,

@@ -50,16 +50,16 @@ class RunCommand final : public Subcommand {
         ->add_option("--watchdog-ms", watchdog_ms_,
                      "command watchdog [ms] (default 2.5 command periods: the I/O step, or ValveCommand's "
                      "cycle time if longer)")
-        ->check(CLI::PositiveNumber);
+        ->check(cli::kPositiveFinite);
     command_->add_option("--start-timeout", start_timeout_s_, "seconds to wait for Control(start)")
-        ->check(CLI::PositiveNumber);
+        ->check(cli::kPositiveFinite);
     command_
         ->add_option("--lockstep-timeout", lockstep_timeout_s_,
                      "seconds to wait for a tick before the controller counts as lost")
-        ->check(CLI::PositiveNumber);
+        ->check(cli::kPositiveFinite);
     command_->add_option("--bitrate", bitrate_, "the bench bus's bit rate: warn above 70% load")
-        ->check(CLI::PositiveNumber);
-    command_->add_option("--data-bitrate", data_bitrate_, "CAN FD data-phase bit rate")->check(CLI::PositiveNumber);
+        ->check(cli::kPositiveFinite);
+    command_->add_option("--data-bitrate", data_bitrate_, "CAN FD data-phase bit rate")->check(cli::kPositiveFinite);
   }
 
   int Run(char** argv) override {

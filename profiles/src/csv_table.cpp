@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string_view>
 
@@ -34,6 +35,10 @@ std::vector<std::string_view> SplitCells(std::string_view line) {
 }  // namespace
 
 CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string>& header_cells) {
+  std::error_code error;
+  if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error)) {
+    throw emulator::ConfigError("CSV file '" + path + "': not a regular file");  // a device or a FIFO never ends
+  }
   std::ifstream in(path);
   if (!in) throw emulator::ConfigError("CSV file '" + path + "': cannot open: " + std::strerror(errno));
 

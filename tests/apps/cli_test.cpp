@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 // hehpa-emu as a user runs it: outputs, exit codes, determinism, replay.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
@@ -312,6 +315,31 @@ TEST(CliTest, ValveElectronicsRunsTheOuterLoopsAtTheIoCycleAndNeedsAController) 
       RunHehpaEmu({"sim", "--controller", "none", "--valve-electronics", "on", "--out", dir / "none"});
   EXPECT_EQ(open_loop.exit_code, 2);
   EXPECT_TRUE(Contains(open_loop.err, "--valve-electronics on needs a controller")) << open_loop.err;
+}
+
+TEST(CliTest, NotANumberOrInfinityIsNoTimeoutAndADeviceIsNoProfile) {
+  // "nan" passed CLI11's PositiveNumber (nan <= 0 is false) and turned the hung-run watchdog off.
+  TempDir dir;
+  WriteFile(dir / "c.yaml", "controller: ftsmc\n");
+  for (const char* bad : {"nan", "inf", "-1", "0"}) {
+    const ProcessResult r = RunHehpaEmu({"campaign", dir / "c.yaml", "--run-timeout", bad, "--out", dir / "c"});
+    EXPECT_EQ(r.exit_code, 2) << bad << r.err;
+    EXPECT_TRUE(Contains(r.err, "--run-timeout")) << r.err;
+    EXPECT_TRUE(Contains(r.err, std::string("not '") + bad + "'")) << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "c/results.jsonl"));
+  const ProcessResult watchdog =
+      RunHehpaEmu({"run", "--can", "vcan0", "--mode", "lockstep", "--watchdog-ms", "nan", "--out", dir / "r"});
+  EXPECT_EQ(watchdog.exit_code, 2) << watchdog.err;
+  // A FIFO as the profile or valve-input CSV is refused at once instead of waited on forever.
+  const std::string fifo = dir / "fifo.csv";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
+  const ProcessResult profile = RunHehpaEmu({"sim", "--profile", fifo, "--out", dir / "z"});
+  EXPECT_EQ(profile.exit_code, 2) << profile.err;
+  EXPECT_TRUE(Contains(profile.err, "fifo.csv': not a regular file")) << profile.err;
+  const ProcessResult inputs = RunHehpaEmu({"sim", "--controller", "none", "--valve-input", fifo, "--out", dir / "v"});
+  EXPECT_EQ(inputs.exit_code, 2) << inputs.err;
+  EXPECT_TRUE(Contains(inputs.err, "fifo.csv': not a regular file")) << inputs.err;
 }
 
 TEST(CliTest, BusLoadCountsWorstCaseFrames) {
