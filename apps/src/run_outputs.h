@@ -93,10 +93,18 @@ struct RunOptions {
         ->check(CLI::NonNegativeNumber);
   }
 
-  /// The scenario of --scenario (validated up front), if any.
-  std::optional<fault_injection::FaultScenario> LoadFaultScenario() const {
+  /// The scenario of --scenario (validated up front), if any. Throws ConfigError if its criteria
+  /// start judging at or after the run's end (`duration_s`): every run would pass unjudged.
+  std::optional<fault_injection::FaultScenario> LoadFaultScenario(double duration_s) const {
     if (scenario_file.empty()) return std::nullopt;
-    return fault_injection::LoadFaultScenario(scenario_file);
+    fault_injection::FaultScenario scenario = fault_injection::LoadFaultScenario(scenario_file);
+    if (scenario.acceptance && scenario.acceptance->settle_after_s >= duration_s) {
+      throw emulator::ConfigError(
+          scenario.origin +
+          ": acceptance 'settle_after' = " + emulator::FormatNumber(scenario.acceptance->settle_after_s) +
+          " s is not before the run's end at " + emulator::FormatNumber(duration_s) + " s: nothing would be judged");
+    }
+    return scenario;
   }
 
   /// Throws ConfigError when --io-us is not a whole multiple of --step-us.

@@ -67,7 +67,7 @@ int SimCommand::Run(char** /*argv*/) {
   if (error)
     throw emulator::ConfigError("--out '" + run_.out_dir + "': cannot create the directory: " + error.message());
 
-  const std::optional<fault_injection::FaultScenario> scenario = run_.LoadFaultScenario();
+  const std::optional<fault_injection::FaultScenario> scenario = run_.LoadFaultScenario(set.scenario.t_end);
   if (scenario && scenario->HasBusFaults()) {
     throw emulator::ConfigError(scenario->origin +
                                 ": bus faults act on a transport: give this scenario to `run` (sim has no bus)");

@@ -152,6 +152,10 @@ inline AcceptanceCriteria ReadAcceptanceCriteria(const YAML::Node& node, const s
   c.p_S_max = optional("p_S_max", "Pa", -1e9, 1e10);
   c.no_solver_failure = a.Boolean("no_solver_failure", true);
   a.RejectUnknownKeys();
+  if (c.p_S_min && c.p_S_max && *c.p_S_min > *c.p_S_max) {
+    a.Fail("'p_S_min' = " + emulator::FormatNumber(*c.p_S_min) +
+           " Pa is above 'p_S_max' = " + emulator::FormatNumber(*c.p_S_max) + " Pa: no run could pass");
+  }
   return c;
 }
 

@@ -206,6 +206,24 @@ TEST(CliTest, SimJudgesByTheScenariosAcceptanceCriteriaAndWritesJUnit) {
   EXPECT_TRUE(Contains(ReadFile(dir / "plain.xml"), "tests=\"1\" failures=\"0\" errors=\"0\""));
 }
 
+TEST(CliTest, ImpossibleAcceptanceCriteriaAreRefusedBeforeTheRun) {
+  // settle_after at or past the run's end judged nothing (every run passed with a_error_max 0); a
+  // supply band upside down failed every run.
+  TempDir dir;
+  WriteFile(dir / "late.yaml", "acceptance:\n  settle_after: 10 s\n  a_error_max: 1 m/s^2\n");
+  const ProcessResult late = RunHehpaEmu({"sim", "--scenario", dir / "late.yaml", "--out", dir / "late"});
+  EXPECT_EQ(late.exit_code, 2) << late.err;
+  EXPECT_TRUE(Contains(late.err, "'settle_after' = 10 s is not before the run's end at 0.1 s")) << late.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "late/summary.json"));
+  WriteFile(dir / "band.yaml", "acceptance:\n  p_S_min: 120 bar\n  p_S_max: 80 bar\n");
+  const ProcessResult band = RunHehpaEmu({"sim", "--scenario", dir / "band.yaml", "--out", dir / "band"});
+  EXPECT_EQ(band.exit_code, 2) << band.err;
+  EXPECT_TRUE(Contains(band.err, "'p_S_min' = 1.2e+07 Pa is above 'p_S_max' = 8e+06 Pa")) << band.err;
+  // Within the run, it is judged as before.
+  WriteFile(dir / "fine.yaml", "acceptance:\n  settle_after: 50 ms\n  a_error_max: 100 m/s^2\n");
+  EXPECT_EQ(RunHehpaEmu({"sim", "--scenario", dir / "fine.yaml", "--out", dir / "fine"}).exit_code, 0);
+}
+
 TEST(CliTest, ParamsJsonPrintsTheEffectiveSet) {
   const ProcessResult r = RunHehpaEmu({"params", "--json", "--set", "mu_d0=0.471", "--duration", "0.2"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
