@@ -58,37 +58,62 @@ json BaseLine(const fault_injection::CampaignRun& run) {
 }
 
 // ----- the workers -----
+// A pool of forked worker processes, one per job, each running run after run: the parent writes a
+// run's index as a line to the worker, the worker writes the run's result as one JSON line back. A
+// process per run cost more than the run itself (fork, copy-on-write faults, a cold heap: 8 ms
+// against 2 ms of simulation); a pool keeps the isolation that matters: a run that crashes or hangs
+// takes only its worker down, is recorded so, and a fresh worker takes the next run.
 
 struct Worker {
   pid_t pid = -1;
-  int fd = -1;
-  std::int64_t run = 0;
-  std::size_t slot = 0;  ///< its bus, with an external controller
-  std::string output;
+  int to_worker = -1;     ///< run indices, one per line
+  int from_worker = -1;   ///< result lines
+  std::size_t slot = 0;   ///< its bus, with an external controller
+  std::int64_t run = -1;  ///< the run it is on; -1: idle
+  std::string output;     ///< the result line so far
   Clock::time_point started;
   bool killed_for_time = false;
 };
 
-// In the child: run, write the line to the pipe, leave without running the parent's atexit work.
-[[noreturn]] void ChildMain(const fault_injection::CampaignSpec& spec, std::int64_t index, int fd,
-                            const RunEnvironment& environment) {
-  std::string text;
+std::string RunResultLine(const fault_injection::CampaignSpec& spec, std::int64_t index,
+                          const RunEnvironment& environment) {
   try {
     if (const char* crash = std::getenv("HEHPA_CAMPAIGN_CRASH_RUN"); crash && std::to_string(index) == crash) {
       std::abort();  // test hook: a run that dies the way a real bug would
     }
     const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, index);
-    text = ExecuteCampaignRun(spec, run, {}, environment).dump();
+    return ExecuteCampaignRun(spec, run, {}, environment).dump();
   } catch (const std::exception& e) {
-    json line = {{"run", index}, {"verdict", "invalid"}, {"message", e.what()}};
-    text = line.dump();
+    return json({{"run", index}, {"verdict", "invalid"}, {"message", e.what()}}).dump();
   }
-  try {
-    WriteAll(fd, text, "campaign worker");
-  } catch (...) {
-    _exit(3);
+}
+
+RunEnvironment EnvironmentFor(const CampaignOptions& options, std::int64_t run, std::size_t slot);
+
+// In the worker: a run per index line until the parent closes the pipe, then leave without running
+// the parent's atexit work.
+[[noreturn]] void WorkerMain(const fault_injection::CampaignSpec& spec, const CampaignOptions& options,
+                             std::size_t slot, int in_fd, int out_fd) {
+  std::string pending;
+  for (;;) {
+    std::size_t newline = pending.find('\n');
+    while (newline == std::string::npos) {
+      char buffer[256];
+      const ssize_t n = read(in_fd, buffer, sizeof buffer);
+      if (n == 0) _exit(0);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) _exit(3);
+      pending.append(buffer, static_cast<std::size_t>(n));
+      newline = pending.find('\n');
+    }
+    const std::int64_t index = std::stoll(pending.substr(0, newline));
+    pending.erase(0, newline + 1);
+    try {
+      WriteAll(out_fd, RunResultLine(spec, index, EnvironmentFor(options, index, slot)) + "\n", "campaign worker");
+    } catch (...) {
+      _exit(3);
+    }
   }
-  _exit(0);
 }
 
 class Progress {
@@ -135,83 +160,120 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
   std::vector<Worker> workers;
   std::size_t next = 0, done = 0;
   Progress progress(todo.size(), isatty(STDERR_FILENO) != 0);
-  const auto finish = [&](Worker& w) {
-    int status = 0;
-    while (waitpid(w.pid, &status, 0) < 0 && errno == EINTR) {
-    }
-    json line;
-    bool parsed = false;
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-      try {
-        line = json::parse(w.output);
-        parsed = line.is_object() && line.value("run", std::int64_t{-1}) == w.run;
-      } catch (const json::exception&) {
-      }
-    }
-    if (!parsed) {
-      // The run's own description, from the spec (it is deterministic), with what ended it.
-      try {
-        line = BaseLine(fault_injection::MaterializeRun(spec, w.run));
-      } catch (const std::exception&) {
-        line = {{"run", w.run}};
-      }
-      line["verdict"] = w.killed_for_time ? "timeout" : "crashed";
-      line["message"] = w.killed_for_time     ? "killed after " + emulator::FormatNumber(timeout_s) + " s"
-                        : WIFSIGNALED(status) ? "the worker died of " + SignalName(WTERMSIG(status))
-                                              : "the worker exited with status " + std::to_string(WEXITSTATUS(status)) +
-                                                    " without a result";
-    }
+  const auto record = [&](const json& line) {
     if (Failed(line)) ++failed;
     results.Append(line);
-    close(w.fd);
     ++done;
     progress.Update(done, failed);
   };
-  while (next < todo.size() || !workers.empty()) {
-    while (next < todo.size() && static_cast<int>(workers.size()) < jobs) {
-      int fds[2];
-      if (pipe2(fds, O_CLOEXEC) != 0)
-        throw emulator::SetupError(std::string("campaign: pipe: ") + std::strerror(errno));
-      std::size_t slot = 0;  // the first bus no running worker has (fewer than `jobs` are running)
-      while (std::any_of(workers.begin(), workers.end(), [&](const Worker& w) { return w.slot == slot; })) ++slot;
-      const RunEnvironment environment = EnvironmentFor(options, todo[next], slot);
-      std::fflush(nullptr);  // nothing buffered is written twice by the child
-      const pid_t pid = fork();
-      if (pid < 0) throw emulator::SetupError(std::string("campaign: fork: ") + std::strerror(errno));
-      if (pid == 0) {
-        close(fds[0]);
-        ChildMain(spec, todo[next], fds[1], environment);
+  const auto spawn = [&](std::size_t slot) {
+    int to_worker[2], from_worker[2];
+    if (pipe2(to_worker, O_CLOEXEC) != 0 || pipe2(from_worker, O_CLOEXEC) != 0) {
+      throw SetupError(std::string("campaign: pipe: ") + std::strerror(errno));
+    }
+    std::fflush(nullptr);  // nothing buffered is written twice by the child
+    const pid_t pid = fork();
+    if (pid < 0) throw SetupError(std::string("campaign: fork: ") + std::strerror(errno));
+    if (pid == 0) {
+      // The other workers' pipe ends: held here, they would keep those workers from seeing their end.
+      for (const Worker& other : workers) {
+        close(other.to_worker);
+        close(other.from_worker);
       }
-      close(fds[1]);
-      workers.push_back({pid, fds[0], todo[next], slot, {}, Clock::now(), false});
-      ++next;
+      close(to_worker[1]);
+      close(from_worker[0]);
+      WorkerMain(spec, options, slot, to_worker[0], from_worker[1]);
+    }
+    close(to_worker[0]);
+    close(from_worker[1]);
+    Worker w;
+    w.pid = pid;
+    w.to_worker = to_worker[1];
+    w.from_worker = from_worker[0];
+    w.slot = slot;
+    workers.push_back(std::move(w));
+  };
+  // A worker's end: reaped, and the run it was on recorded as what ended it.
+  const auto bury = [&](Worker& w) {
+    close(w.to_worker);  // first: an idle worker ends at this end of file
+    int status = 0;
+    while (waitpid(w.pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    close(w.from_worker);
+    if (w.run < 0) return;
+    json line;
+    try {  // the run's own description, from the spec (it is deterministic), with what ended it
+      line = BaseLine(fault_injection::MaterializeRun(spec, w.run));
+    } catch (const std::exception&) {
+      line = {{"run", w.run}};
+    }
+    line["verdict"] = w.killed_for_time ? "timeout" : "crashed";
+    line["message"] = w.killed_for_time     ? "killed after " + emulator::FormatNumber(timeout_s) + " s"
+                      : WIFSIGNALED(status) ? "the worker died of " + SignalName(WTERMSIG(status))
+                                            : "the worker exited with status " + std::to_string(WEXITSTATUS(status)) +
+                                                  " without a result";
+    record(line);
+  };
+  const std::size_t pool = std::min(todo.size(), static_cast<std::size_t>(std::max(jobs, 1)));
+  while (done < todo.size()) {
+    // Every slot has a worker while runs are left to start; every idle worker gets the next run.
+    for (std::size_t slot = 0; slot < pool && next < todo.size(); ++slot) {
+      if (std::none_of(workers.begin(), workers.end(), [&](const Worker& w) { return w.slot == slot; })) spawn(slot);
+    }
+    for (Worker& w : workers) {
+      if (w.run >= 0 || next >= todo.size()) continue;
+      w.run = todo[next++];
+      w.started = Clock::now();
+      w.killed_for_time = false;
+      WriteAll(w.to_worker, std::to_string(w.run) + "\n", "campaign: to a worker");
     }
     std::vector<pollfd> polls;
     polls.reserve(workers.size());
-    for (const Worker& w : workers) polls.push_back({w.fd, POLLIN, 0});
+    for (const Worker& w : workers) polls.push_back({w.from_worker, POLLIN, 0});
     const int ready = poll(polls.data(), polls.size(), 100);
-    if (ready < 0 && errno != EINTR) throw emulator::SetupError(std::string("campaign: poll: ") + std::strerror(errno));
+    if (ready < 0 && errno != EINTR) throw SetupError(std::string("campaign: poll: ") + std::strerror(errno));
     for (std::size_t i = workers.size(); i-- > 0;) {
       Worker& w = workers[i];
       bool ended = false;
-      if (polls[i].revents & (POLLIN | POLLHUP | POLLERR)) {
+      if (ready > 0 && (polls[i].revents & (POLLIN | POLLHUP | POLLERR))) {
         char buffer[4096];
-        const ssize_t n = read(w.fd, buffer, sizeof buffer);
+        const ssize_t n = read(w.from_worker, buffer, sizeof buffer);
         if (n > 0) {
           w.output.append(buffer, static_cast<std::size_t>(n));
         } else if (n == 0 || errno != EINTR) {
           ended = true;
         }
       }
-      if (!ended && !w.killed_for_time && std::chrono::duration<double>(Clock::now() - w.started).count() > timeout_s) {
+      if (const std::size_t newline = w.output.find('\n'); newline != std::string::npos && w.run >= 0) {
+        json line;
+        bool parsed = false;
+        try {
+          line = json::parse(w.output.substr(0, newline));
+          parsed = line.is_object() && line.value("run", std::int64_t{-1}) == w.run;
+        } catch (const json::exception&) {
+        }
+        w.output.erase(0, newline + 1);
+        if (parsed) {
+          record(line);
+          w.run = -1;
+        } else {  // a worker that writes something else is broken: end it, its run crashed
+          kill(w.pid, SIGKILL);
+        }
+      }
+      if (!ended && w.run >= 0 && !w.killed_for_time &&
+          std::chrono::duration<double>(Clock::now() - w.started).count() > timeout_s) {
         kill(w.pid, SIGKILL);
         w.killed_for_time = true;
       }
       if (ended) {
-        finish(w);
+        bury(w);
         workers.erase(workers.begin() + static_cast<std::ptrdiff_t>(i));
       }
     }
+  }
+  for (Worker& w : workers) {  // idle: closing its pipe ends it
+    w.run = -1;
+    bury(w);
   }
   progress.Update(done, failed, true);
 }

@@ -273,6 +273,39 @@ TEST_F(CampaignCliTest, ACrashingRunIsRecordedAsFailedAndTheRestCarryOn) {
   EXPECT_EQ(results.at(5)["figures"]["rows"], 1001);
 }
 
+TEST_F(CampaignCliTest, RunsPastTheirTimeoutAreKilledAndFreshWorkersTakeTheRest) {
+  // 5 s runs (a few hundred ms each) under a 50 ms timeout, on 2 workers: each run's worker is killed,
+  // the run recorded as a timeout, and a new worker takes the next run until all four are done.
+  testing::WriteFile(dir_ / "long.yaml",
+                     "name: long\nduration: 5 s\nvary:\n  axes:\n    - {path: controller, values: [ftsmc, smc]}\n    - "
+                     "{path: seed, values: [1, 2]}\n");
+  const auto r = testing::RunHehpaEmu(
+      {"campaign", dir_ / "long.yaml", "-j", "2", "--run-timeout", "0.05", "--out", dir_ / "t", "--no-plots"});
+  EXPECT_EQ(r.exit_code, 6) << r.err;
+  const auto results = ResultsByRun(dir_ / "t");
+  ASSERT_EQ(results.size(), 4u);
+  for (const auto& [run, line] : results) {
+    EXPECT_EQ(line["verdict"], "timeout") << run;
+    EXPECT_THAT(line["message"].get<std::string>(), HasSubstr("killed after 0.05 s"));
+  }
+}
+
+TEST_F(CampaignCliTest, AWorkerPoolGivesEachRunTheFiguresItHasAlone) {
+  // Runs share a worker process run after run: nothing of one run may reach the next. Every run of
+  // the grid on 2 workers has the figures of its replay on its own.
+  const auto pooled = testing::RunHehpaEmu({"campaign", spec_, "-j", "2", "--out", dir_ / "p", "--no-plots"});
+  ASSERT_TRUE(pooled.exit_code == 0 || pooled.exit_code == 6) << pooled.err;
+  const auto results = ResultsByRun(dir_ / "p");
+  ASSERT_EQ(results.size(), 18u);
+  for (const std::int64_t run : {0, 7, 17}) {
+    const std::string out = dir_ / ("alone-" + std::to_string(run));
+    const auto alone =
+        testing::RunHehpaEmu({"campaign", spec_, "--replay", std::to_string(run), "--out", out, "--no-plots"});
+    ASSERT_TRUE(alone.exit_code == 0 || alone.exit_code == 6) << alone.err;
+    EXPECT_EQ(json::parse(testing::ReadFile(out + "/result.json"))["figures"], results.at(run)["figures"]) << run;
+  }
+}
+
 TEST_F(CampaignCliTest, JUnitFileHasATestcasePerRunWithTheFailuresAndErrorsCountedAsCiSystemsReadThem) {
   setenv("HEHPA_CAMPAIGN_CRASH_RUN", "4", 1);
   const auto r = testing::RunHehpaEmu(
