@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-# hehpa_emulator: the pure plant model, its parameters, the CVODE integrator and the fixed-step runtime.
+# hehpa_emulator: the pure plant model, its parameters, the integrators (ROS34PW2, CVODE) and the fixed-step runtime.
 hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
                  "${PROJECT_SOURCE_DIR}/params/hehpa_reference.json" ReferenceParametersJson
                  NAMESPACE hehpa::emulator::embedded)
@@ -9,6 +9,7 @@ add_library(hehpa_emulator
   src/parameter_schema.cpp
   src/plant_model.cpp
   src/plant_integrator.cpp
+  src/rosenbrock_w.cpp
   src/plant_runtime.cpp
   src/sensors.cpp
   src/step_clock.cpp
@@ -19,6 +20,9 @@ add_library(hehpa_emulator
   "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")
 add_library(hehpa::emulator ALIAS hehpa_emulator)
 hehpa_cold_sources(src/parameters.cpp src/parameter_schema.cpp)
+# The model and the integrator never read errno: sqrt becomes one instruction without a call for the
+# errno branch. Results are unchanged bit for bit (only errno is not set).
+set_source_files_properties(src/plant_model.cpp src/rosenbrock_w.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 target_include_directories(hehpa_emulator PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                           PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 # SUNDIALS' static archives, so hehpa-emu can be one static executable. Debian's

@@ -28,6 +28,8 @@ endfunction()
 
 hehpa_add_test(emulator_test LIBRARIES hehpa::hil SUNDIALS::arkode_static SUNDIALS::nvecserial_static SOURCES
   emulator/plant_model_test.cpp emulator/integrator_test.cpp emulator/sensors_test.cpp)
+# The integrator's own kernels (the 8x8 inversion) are tested where they are, behind the public API.
+target_include_directories(emulator_test PRIVATE "${PROJECT_SOURCE_DIR}/emulator/src")
 hehpa_add_test(io_bridge_test LIBRARIES hehpa::io_bridge SOURCES
   io_bridge/codec_test.cpp io_bridge/dbc_test.cpp io_bridge/idl_test.cpp)
 hehpa_add_test(fault_injection_test LIBRARIES hehpa::hil SOURCES fault_injection/fault_injection_test.cpp)

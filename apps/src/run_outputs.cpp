@@ -73,9 +73,9 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
     std::cerr << "hehpa-emu: real time: " << result.realtime_environment->notice << "\n";
   }
   if (result.solver_failed) {
-    std::cerr << "hehpa-emu: solver failure (" << controller << "): CVODE returned " << result.failure.FlagName()
-              << " at t = " << emulator::FormatNumber(result.failure.t) << " s, last step size "
-              << emulator::FormatNumber(result.failure.last_step_size) << " s"
+    std::cerr << "hehpa-emu: solver failure (" << controller << "): the integrator returned "
+              << result.failure.FlagName() << " at t = " << emulator::FormatNumber(result.failure.t)
+              << " s, last step size " << emulator::FormatNumber(result.failure.last_step_size) << " s"
               << (result.failure.message.empty() ? "" : ": " + result.failure.message) << "\n";
     if (!trace_note.empty()) std::cerr << "hehpa-emu: " << trace_note << "\n";
     outputs.exit_code = kExitSolverFailure;
@@ -202,6 +202,14 @@ void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, co
          const emulator::SolverStatistics& v = o.result.solver;
          return std::to_string(v.steps) + "/" + std::to_string(v.rhs_evaluations) + "/" +
                 std::to_string(v.jacobian_evaluations);
+       }},
+      {"accuracy warnings / worst estimate",
+       [](O o) {
+         const emulator::SolverStatistics& v = o.result.solver;
+         if (v.method != emulator::IntegrationMethod::kRos34pw2) return std::string("- (cvode)");
+         char text[64];
+         std::snprintf(text, sizeof text, "%ld / %.2g", v.accuracy.warnings, v.accuracy.worst_estimate);
+         return std::string(text);
        }},
       {"error-test / convergence fails",
        [](O o) {

@@ -30,6 +30,11 @@ std::span<const std::string_view> Names<FlowForceMode>() {
   return kNames;
 }
 template <>
+std::span<const std::string_view> Names<IntegrationMethod>() {
+  static constexpr std::array<std::string_view, 2> kNames = {"ros34pw2", "cvode"};
+  return kNames;
+}
+template <>
 std::span<const std::string_view> Names<LinearSolverKind>() {
   static constexpr std::array<std::string_view, 2> kNames = {"eigen_dense", "sundials_dense"};
   return kNames;
@@ -124,6 +129,9 @@ void VisitFields(PlantParameters& p, FieldVisitor& v) {
 }
 
 void VisitFields(SolverParameters& p, FieldVisitor& v) {
+  v.Choice("method", MakeChoiceField(p.method, Names<IntegrationMethod>()));
+  v.Integer("substeps", p.substeps);
+  v.Real("accuracy_limit", p.accuracy_limit);
   v.Real("reltol", p.reltol);
   v.Real("abstol_x_P", p.abstol_x_P);
   v.Real("abstol_v_P", p.abstol_v_P);
@@ -230,5 +238,6 @@ void ValidateSensorParameters(const SensorParameters& sensors) {
 std::string_view ToString(EtaMode mode) { return EnumName(mode); }
 std::string_view ToString(FlowForceMode mode) { return EnumName(mode); }
 std::string_view ToString(LinearSolverKind kind) { return EnumName(kind); }
+std::string_view ToString(IntegrationMethod method) { return EnumName(method); }
 
 }  // namespace hehpa::emulator

@@ -14,6 +14,8 @@
 #include "eigen_dense_solver.h"
 #include "fast_serial_vector.h"
 #include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/number_format.h"
+#include "rosenbrock_w.h"
 
 namespace hehpa::emulator {
 
@@ -31,6 +33,11 @@ struct PlantIntegrator::Impl {
   // call after it: sum the finished lives, and count the current one once it has stepped.
   SolverStatistics totals_before_reinit;
   bool life_has_stepped = false;
+
+  // ros34pw2: the method, its per-state error scale, and its counters (no SUNDIALS objects).
+  detail::Ros34pw2 rosenbrock;
+  PlantState absolute_tolerance = PlantState::Zero();
+  SolverStatistics fixed_step;
 
   SUNContext context = nullptr;
   N_Vector y = nullptr;
@@ -61,6 +68,10 @@ struct PlantIntegrator::Impl {
     CVodeGetNumNonlinSolvConvFails(cvode, &s.nonlinear_convergence_failures);
     return s;
   }
+
+  AdvanceStatus AdvanceCvode(double t_next);
+  AdvanceStatus AdvanceFixedStep(double t_next);
+  void Count(const AdvanceStatus& status);
 };
 
 namespace {
@@ -129,7 +140,9 @@ void CheckAllocation(const void* pointer, const char* call) {
 
 }  // namespace
 
-std::string AdvanceStatus::FlagName() const { return CvodeFlagName(flag); }
+std::string AdvanceStatus::FlagName() const {
+  return flag == kFixedStepNotFinite ? "ROS34PW2_NOT_FINITE" : CvodeFlagName(flag);
+}
 
 SolverStatistics& SolverStatistics::operator+=(const SolverStatistics& other) {
   steps += other.steps;
@@ -140,6 +153,15 @@ SolverStatistics& SolverStatistics::operator+=(const SolverStatistics& other) {
   error_test_failures += other.error_test_failures;
   nonlinear_convergence_failures += other.nonlinear_convergence_failures;
   reinitializations += other.reinitializations;
+  accuracy.warnings += other.accuracy.warnings;
+  if (other.accuracy.worst_estimate > accuracy.worst_estimate) {
+    accuracy.worst_estimate = other.accuracy.worst_estimate;
+    accuracy.worst_estimate_t = other.accuracy.worst_estimate_t;
+    accuracy.worst_state = other.accuracy.worst_state;
+  }
+  accuracy.spool_zero_crossings += other.accuracy.spool_zero_crossings;
+  accuracy.spool_stroke_limits += other.accuracy.spool_stroke_limits;
+  accuracy.piston_reversals += other.accuracy.piston_reversals;
   return *this;
 }
 
@@ -151,6 +173,14 @@ PlantIntegrator::PlantIntegrator(const PlantParameters& plant, const SolverParam
   s.disturbance = disturbance;
   s.t = t0;
   s.x = x0;
+  s.absolute_tolerance << solver.abstol_x_P, solver.abstol_v_P, solver.abstol_x_SV, solver.abstol_dx_SV,
+      solver.abstol_p_B, solver.abstol_p_S, solver.abstol_x_PC, solver.abstol_dx_PC;
+  if (solver.method == IntegrationMethod::kRos34pw2) {
+    if (solver.substeps < 1) {
+      throw SolverSetupError("solver.substeps = " + std::to_string(solver.substeps) + " must be at least 1");
+    }
+    return;  // no SUNDIALS objects
+  }
 
   if (SUNContext_Create(nullptr, &s.context) != 0) throw SolverSetupError("SUNContext_Create failed");
   s.y = detail::NewFastSerialVector(kStateSize, s.context);  // CVODE clones its work vectors from y
@@ -197,40 +227,96 @@ PlantIntegrator::~PlantIntegrator() = default;
 
 AdvanceStatus PlantIntegrator::AdvanceTo(double t_next, const ValveInputs& valves) {
   Impl& s = *impl_;
-  AdvanceStatus status;
-  status.t = s.t;
   if (!(t_next > s.t)) {
+    AdvanceStatus status;
+    status.t = s.t;
     status.flag = CV_ILL_INPUT;
     status.message = "AdvanceTo: t_next must be after the current time";
     return status;
   }
-  // A changed input makes the right-hand side jump: restart CVODE there (stop time, then reinit, as for
-  // any discontinuity), so no BDF history straddles the jump.
+  const bool cvode = s.solver.method == IntegrationMethod::kCvode;
+  // CVODE: a changed input makes the right-hand side jump: restart there (stop time, then reinit, as
+  // for any discontinuity), so no BDF history straddles the jump.
   const bool inputs_changed = valves.u_s != s.held_valves.u_s || valves.u_PC != s.held_valves.u_PC;
-  if (s.solver.restart_on_input_change && inputs_changed && s.life_has_stepped) Reinitialize(s.t, s.x);
+  if (cvode && s.solver.restart_on_input_change && inputs_changed && s.life_has_stepped) Reinitialize(s.t, s.x);
   s.held_valves = valves;
-  s.last_message.clear();
-  s.life_has_stepped = true;
-  double t_reached = s.t;
-  int flag = CVodeSetStopTime(s.cvode, t_next);
-  if (flag >= 0) flag = CVode(s.cvode, t_next, s.y, &t_reached, CV_NORMAL);
+  AdvanceStatus status = cvode ? s.AdvanceCvode(t_next) : s.AdvanceFixedStep(t_next);
+  if (status.ok()) s.Count(status);
+  return status;
+}
+
+AdvanceStatus PlantIntegrator::Impl::AdvanceCvode(double t_next) {
+  AdvanceStatus status;
+  last_message.clear();
+  life_has_stepped = true;
+  double t_reached = t;
+  int flag = CVodeSetStopTime(cvode, t_next);
+  if (flag >= 0) flag = CVode(cvode, t_next, y, &t_reached, CV_NORMAL);
   status.flag = flag;
-  CVodeGetLastStep(s.cvode, &status.last_step_size);
+  CVodeGetLastStep(cvode, &status.last_step_size);
   if (flag < 0) {
     // CVODE leaves y at the last successful internal step; keep that as the state.
-    CVodeGetCurrentTime(s.cvode, &t_reached);
-    status.message = s.last_message;
+    CVodeGetCurrentTime(cvode, &t_reached);
+    status.message = last_message;
   } else {
     t_reached = t_next;  // CV_TSTOP_RETURN lands on t_next exactly
   }
-  s.t = t_reached;
-  s.x = Eigen::Map<const PlantState>(N_VGetArrayPointer(s.y));
-  status.t = s.t;
+  const PlantState reached = Eigen::Map<const PlantState>(N_VGetArrayPointer(y));
+  if (flag >= 0) status.corners = detail::CornersCrossed(model.parameters(), x, reached);
+  t = t_reached;
+  x = reached;
+  status.t = t;
   return status;
+}
+
+AdvanceStatus PlantIntegrator::Impl::AdvanceFixedStep(double t_next) {
+  AdvanceStatus status;
+  const PlantState weights = (absolute_tolerance + solver.reltol * x.cwiseAbs()).cwiseInverse();
+  const detail::FixedStepResult step =
+      rosenbrock.Advance(model, disturbance, held_valves, t, t_next - t, solver.substeps, weights, x);
+  status.last_step_size = (t_next - t) / solver.substeps;
+  fixed_step.steps += solver.substeps;
+  fixed_step.rhs_evaluations += static_cast<long>(detail::Ros34pw2::kStages) * solver.substeps;
+  ++fixed_step.jacobian_evaluations;
+  ++fixed_step.linear_solver_setups;
+  if (!step.finite) {
+    status.flag = kFixedStepNotFinite;
+    status.t = t;
+    status.message = "ros34pw2: the state after the step from t = " + FormatNumber(t) +
+                     " s is not finite (a force or the right-hand side gave nan or inf); the state stays at the "
+                     "step's start";
+    return status;
+  }
+  if (step.error_estimate > fixed_step.accuracy.worst_estimate) {
+    fixed_step.accuracy.worst_estimate = step.error_estimate;
+    fixed_step.accuracy.worst_estimate_t = t;
+    fixed_step.accuracy.worst_state = step.worst_state;
+  }
+  t = t_next;
+  status.t = t;
+  status.error_estimate = step.error_estimate;
+  status.corners = step.corners;
+  status.accuracy_warning = step.error_estimate > solver.accuracy_limit;
+  return status;
+}
+
+// The monitor's counts, for either method (CVODE has no estimate: only the corners count).
+void PlantIntegrator::Impl::Count(const AdvanceStatus& status) {
+  AccuracyStatistics& a = fixed_step.accuracy;
+  a.warnings += status.accuracy_warning ? 1 : 0;
+  a.spool_zero_crossings += (status.corners & kSpoolZeroCrossing) != 0 ? 1 : 0;
+  a.spool_stroke_limits += (status.corners & kSpoolStrokeLimit) != 0 ? 1 : 0;
+  a.piston_reversals += (status.corners & kPistonReversal) != 0 ? 1 : 0;
 }
 
 void PlantIntegrator::Reinitialize(double t, const PlantState& x) {
   Impl& s = *impl_;
+  if (s.solver.method == IntegrationMethod::kRos34pw2) {  // a one-step method: nothing to restart
+    ++s.fixed_step.reinitializations;
+    s.t = t;
+    s.x = x;
+    return;
+  }
   if (s.life_has_stepped) s.totals_before_reinit += s.CurrentLifeStatistics();
   s.life_has_stepped = false;
   ++s.totals_before_reinit.reinitializations;
@@ -250,7 +336,15 @@ const PlantState& PlantIntegrator::state() const { return impl_->x; }
 const PlantModel& PlantIntegrator::model() const { return impl_->model; }
 
 SolverStatistics PlantIntegrator::statistics() const {
-  SolverStatistics s = impl_->totals_before_reinit;
+  SolverStatistics s =
+      impl_->solver.method == IntegrationMethod::kRos34pw2 ? impl_->fixed_step : impl_->totals_before_reinit;
+  s.method = impl_->solver.method;
+  if (s.method == IntegrationMethod::kRos34pw2) {
+    s.substeps = impl_->solver.substeps;
+    s.accuracy_limit = impl_->solver.accuracy_limit;
+    return s;
+  }
+  s.accuracy = impl_->fixed_step.accuracy;
   if (impl_->life_has_stepped) s += impl_->CurrentLifeStatistics();
   return s;
 }

@@ -16,8 +16,12 @@ struct Slope {
 
 double SignOf(double x) { return static_cast<double>((x > 0) - (x < 0)); }
 
+// tanh(v / v_eps) from one exp: glibc's tanh goes through expm1 and costs ~7x an exp, on a path
+// every right-hand side takes. Near 0, 1 - e loses relative accuracy but keeps an absolute error
+// below 1e-16, all that a sign function needs.
 Slope TanhSign(double v, double v_eps) {
-  const double s = std::tanh(v / v_eps);
+  const double e = std::exp(-std::min(2.0 * std::abs(v) / v_eps, 40.0));  // exp(-40): s rounds to +-1
+  const double s = std::copysign((1.0 - e) / (1.0 + e), v);
   return {s, (1.0 - s * s) / v_eps};
 }
 
@@ -80,7 +84,7 @@ PlantModel::PlantModel(const PlantParameters& parameters)
                     (std::pow(std::numbers::pi, 1.75) * std::pow(p_.d_p, 4.75))),
       pc_pressure_gain_(0.25 * std::numbers::pi * p_.C_f * p_.D_PC * p_.D_PC / p_.m_PC) {}
 
-PlantModel::Terms PlantModel::EvaluateTerms(const PlantState& x) const {
+inline PlantModel::Terms PlantModel::EvaluateTerms(const PlantState& x) const {
   const PlantParameters& p = p_;
   Terms t;
   const double v = x[kPistonVelocity];

@@ -139,6 +139,8 @@ void PlantBusNode::Publish(const StepInput& step) {
   status.watchdog_tripped = watchdog_tripped_;
   status.overrun = step.overruns > overruns_seen_;  // the previous step missed its deadline
   status.fault_active = step.active_faults != 0 || step.bus_faults_active;
+  status.accuracy_warning = step.accuracy_warning;
+  status.corner_crossed = step.corner_crossed;
   overruns_seen_ = step.overruns;
   link_.SendStatus(status);
   if (step.k % diagnostics_every_ == 0) link_.SendDiagnostics(step.overruns);

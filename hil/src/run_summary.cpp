@@ -145,14 +145,29 @@ json SummarizeRun(const RunDescription& run, const RunFigures& figures, const Se
   }
 
   const emulator::SolverStatistics& st = result.solver;
-  out["solver"] = {{"steps", st.steps},
-                   {"rhs_evaluations", st.rhs_evaluations},
-                   {"jacobian_evaluations", st.jacobian_evaluations},
-                   {"linear_solver_setups", st.linear_solver_setups},
-                   {"nonlinear_iterations", st.nonlinear_iterations},
-                   {"error_test_failures", st.error_test_failures},
-                   {"nonlinear_convergence_failures", st.nonlinear_convergence_failures},
-                   {"reinitializations", st.reinitializations}};
+  const bool fixed_step = st.method == emulator::IntegrationMethod::kRos34pw2;
+  const emulator::AccuracyStatistics& accuracy = st.accuracy;
+  out["solver"] = {
+      {"method", emulator::ToString(st.method)},
+      {"substeps", fixed_step ? json(st.substeps) : json(nullptr)},
+      {"accuracy_limit", fixed_step ? json(st.accuracy_limit) : json(nullptr)},
+      {"accuracy_warnings", fixed_step ? json(accuracy.warnings) : json(nullptr)},
+      {"worst_error_estimate", fixed_step ? json(accuracy.worst_estimate) : json(nullptr)},
+      {"worst_error_estimate_t_s", fixed_step ? json(accuracy.worst_estimate_t) : json(nullptr)},
+      {"worst_error_estimate_state",
+       fixed_step ? json(emulator::kStateNames[static_cast<std::size_t>(accuracy.worst_state)]) : json(nullptr)},
+      {"corner_steps",
+       {{"spool_zero_crossings", accuracy.spool_zero_crossings},
+        {"spool_stroke_limits", accuracy.spool_stroke_limits},
+        {"piston_reversals", accuracy.piston_reversals}}},
+      {"steps", st.steps},
+      {"rhs_evaluations", st.rhs_evaluations},
+      {"jacobian_evaluations", st.jacobian_evaluations},
+      {"linear_solver_setups", st.linear_solver_setups},
+      {"nonlinear_iterations", st.nonlinear_iterations},
+      {"error_test_failures", st.error_test_failures},
+      {"nonlinear_convergence_failures", st.nonlinear_convergence_failures},
+      {"reinitializations", st.reinitializations}};
   out["wall_time_s"] = result.wall_time_s;
   if (result.realtime) {
     const auto percentiles = [](const emulator::Percentiles& p) {

@@ -114,6 +114,7 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
   constexpr int kMaxOverrunEvents = 20;  // the count is in the statistics; the log keeps the first ones
   int overrun_events = 0;
   std::uint64_t overruns = 0;
+  bool accuracy_warning = false, corner_crossed = false;  // over the plant steps since the last I/O instant
   for (std::int64_t k = 0;; ++k) {
     const bool io_instant = k % io_steps == 0;
     const std::int64_t cycle = k / io_steps;
@@ -137,6 +138,9 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
       input.measurement = &row.measurement;
       input.reference = &row.reference;
       input.overruns = overruns;
+      input.accuracy_warning = accuracy_warning;
+      input.corner_crossed = corner_crossed;
+      accuracy_warning = corner_crossed = false;
       if (faults != nullptr) {
         input.dropped = faults->ApplySensorFaults(k, row.measurement);
         row.faults = input.active_faults = faults->active_mask();
@@ -179,6 +183,8 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
       result.failure = status;
       break;
     }
+    accuracy_warning = accuracy_warning || status.accuracy_warning;
+    corner_crossed = corner_crossed || status.corners != 0;
     if (pacer && (k + 1) % io_steps == 0 && pacer->EndStep(cycle)) {
       ++overruns;
       if (++overrun_events <= kMaxOverrunEvents) {

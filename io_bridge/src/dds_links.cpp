@@ -430,6 +430,8 @@ void DdsPlantLink::SendStatus(const PlantStatus& status) {
   s.overrun = status.overrun;
   s.fault_active = status.fault_active;
   s.reference_sent = status.reference_sent;
+  s.accuracy_warning = status.accuracy_warning;
+  s.corner_crossed = status.corner_crossed;
   Emit(MessageClass::kStatus, dds_->status, s);
 }
 
@@ -755,6 +757,8 @@ void DdsControllerLink::Take() {
     status.overrun = s.overrun;
     status.fault_active = s.fault_active;
     status.reference_sent = s.reference_sent;
+    status.accuracy_warning = s.accuracy_warning;
+    status.corner_crossed = s.corner_crossed;
     if (!mode_) CreateModeEntities(status.mode);
     const bool running = status.state == PlantRunState::kRunning || status.state == PlantRunState::kSafe;
     if (running && status.mode == RunMode::kRealtime) {

@@ -202,6 +202,8 @@ void PlantBusEndpoint::SendStatus(const PlantStatus& s) {
   SetStatusField(status_, frame, "overrun", s.overrun);
   SetStatusField(status_, frame, "fault_active", s.fault_active);
   SetStatusField(status_, frame, "reference_sent", s.reference_sent);
+  SetStatusField(status_, frame, "accuracy_warning", s.accuracy_warning);
+  SetStatusField(status_, frame, "corner_crossed", s.corner_crossed);
   Send(status_, frame);
 }
 
@@ -317,6 +319,8 @@ void ControllerBusEndpoint::OnFrame(const CanFrame& frame) {
     sample.status.overrun = Value(status_, frame, "overrun") != 0;
     sample.status.fault_active = Value(status_, frame, "fault_active") != 0;
     sample.status.reference_sent = Value(status_, frame, "reference_sent") != 0;
+    sample.status.accuracy_warning = Value(status_, frame, "accuracy_warning") != 0;
+    sample.status.corner_crossed = Value(status_, frame, "corner_crossed") != 0;
     sample.measurement = current_;
     const bool reference_complete = reference_mask_ == (1U << references_.size()) - 1;
     if (sample.status.reference_sent && reference_complete) sample.reference = current_reference_;

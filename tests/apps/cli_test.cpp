@@ -153,7 +153,8 @@ TEST(CliTest, AnIoCycleOfFiveStepsSamplesAndCommandsEveryFifthRow) {
 
 TEST(CliTest, SolverFailureExitsWith3NamesFlagTimeAndStepAndKeepsTheTrace) {
   TempDir dir;
-  const ProcessResult r = RunHehpaEmu({"sim", "--set", "solver.max_internal_steps=1", "--out", dir / "fail"});
+  const ProcessResult r = RunHehpaEmu(
+      {"sim", "--set", "solver.method=cvode", "--set", "solver.max_internal_steps=1", "--out", dir / "fail"});
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_TRUE(Contains(r.err, "CV_TOO_MUCH_WORK")) << r.err;
   EXPECT_TRUE(Contains(r.err, "at t = ")) << r.err;

@@ -91,7 +91,16 @@ TEST(ControllerTest, ConstantAccelerationEndsAtTheForceBalanceBrakePressure) {
   const double balance =
       (F_pn - p.b_P * v - p.K_L * x - (p.F_fc0 + p.F_fs0 * std::exp(-v / p.c_s)) - (p.m_P + p.m_L) * 6.0) / G;
   EXPECT_NEAR(last.x[kBrakeChamberPressure], balance, 0.002 * balance);
-  EXPECT_NEAR(last.outputs.a_P, 6.0, 0.02);
+  // The acceleration holds 6 m/s^2 on average over the last 30 ms, within a small limit cycle (+-0.03
+  // m/s^2 from the switching terms; the same in a tight CVODE solution).
+  double sum = 0, worst = 0;
+  const std::size_t n = 300;
+  for (std::size_t i = run.rows.rows.size() - n; i < run.rows.rows.size(); ++i) {
+    sum += run.rows.rows[i].outputs.a_P;
+    worst = std::max(worst, std::abs(run.rows.rows[i].outputs.a_P - 6.0));
+  }
+  EXPECT_NEAR(sum / n, 6.0, 0.005);
+  EXPECT_LT(worst, 0.05);
 }
 
 TEST(ControllerTest, SupplyLoopHoldsTheSupplyPressure) {

@@ -150,6 +150,34 @@ TEST_P(LinkProtocolTest, SensorsArriveAsTheBusQuantizerPredicts) {
   EXPECT_EQ(links.controller->rejections().total(), 0u);
 }
 
+TEST_P(LinkProtocolTest, StatusFlagsArriveWithTheirSample) {
+  LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);
+  Connect(*links.plant, *links.controller, io_bridge::RunMode::kLockstep);
+  io_bridge::PlantStatus status;
+  status.mode = io_bridge::RunMode::kLockstep;
+  status.state = io_bridge::PlantRunState::kRunning;
+  for (std::uint32_t k : {3u, 4u}) {
+    status.step = k;
+    status.accuracy_warning = k == 3;
+    status.corner_crossed = k == 4;
+    status.fault_active = k == 4;
+    links.plant->SendMeasurement(k, SomeMeasurement(), 0);
+    links.plant->SendStatus(status);
+  }
+  std::vector<io_bridge::ControllerSample> samples;
+  for (int i = 0; i < 100 && samples.size() < 2; ++i) {
+    for (const auto& sample : links.controller->Poll(microseconds(50'000))) samples.push_back(sample);
+  }
+  ASSERT_EQ(samples.size(), 2u);
+  EXPECT_EQ(samples[0].status.step, 3u);
+  EXPECT_TRUE(samples[0].status.accuracy_warning);
+  EXPECT_FALSE(samples[0].status.corner_crossed);
+  EXPECT_FALSE(samples[0].status.fault_active);
+  EXPECT_FALSE(samples[1].status.accuracy_warning);
+  EXPECT_TRUE(samples[1].status.corner_crossed);
+  EXPECT_TRUE(samples[1].status.fault_active);
+}
+
 TEST_P(LinkProtocolTest, ReferenceArrivesWithItsSampleAsTheBusQuantizerPredicts) {
   LinkPair links = GetParam().make(io_bridge::RunMode::kLockstep, 250e-6);
   Connect(*links.plant, *links.controller, io_bridge::RunMode::kLockstep);

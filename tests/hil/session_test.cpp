@@ -29,6 +29,35 @@ struct Rows final : TraceSink {
   void Append(const TraceRow& row) override { rows.push_back(row); }
 };
 
+// Bangs the servo valve between +-3 V every 5 cycles, and records the integrator's flags it is given.
+struct BangSource final : ValveSource {
+  int warnings_seen = 0, corners_seen = 0;
+  StepOutput Step(const StepInput& step, RunContext& /*context*/) override {
+    warnings_seen += step.accuracy_warning ? 1 : 0;
+    corners_seen += step.corner_crossed ? 1 : 0;
+    return {{(step.k / 5) % 2 == 0 ? 3.0 : -3.0, 5.0}, NoTargets()};
+  }
+};
+
+TEST(SessionIoCycleTest, TheIntegratorsAccuracyFlagsReachTheSourceAtTheNextCycle) {
+  // One ROS34PW2 substep per 1 ms step: too coarse, and the monitor says so to the source (a bus
+  // node puts it in the Status frame) and in the statistics, the same steps.
+  ParameterSet set = ReferenceParameters();
+  set.solver.substeps = 1;
+  const SinusoidProfile profile(set.scenario);
+  SessionConfig config;
+  config.duration_s = 0.05;
+  config.step_ns = 1'000'000;
+  BangSource source;
+  const SessionResult result = RunSession(set, config, profile, source, {});
+  ASSERT_FALSE(result.solver_failed);
+  EXPECT_GT(result.solver.accuracy.warnings, 0);
+  // The last step's flags come after the last cycle: at most one step unseen.
+  EXPECT_LE(result.solver.accuracy.warnings - source.warnings_seen, 1);
+  EXPECT_GE(result.solver.accuracy.warnings - source.warnings_seen, 0);
+  EXPECT_GT(source.corners_seen, 0);
+}
+
 TEST(SessionIoCycleTest, TheSourceIsAskedEveryIoCycleAndItsInputsHeldOverTheSteps) {
   const ParameterSet set = ReferenceParameters();
   const SinusoidProfile profile(set.scenario);

@@ -34,6 +34,12 @@ enum class FlowForceMode {
   kOff,         ///< no flow force
 };
 
+/// The integrator of the plant over one I/O step.
+enum class IntegrationMethod {
+  kRos34pw2,  ///< fixed-step Rosenbrock-W (Rang & Angermann's ROS34PW2): the same work every step
+  kCvode,     ///< SUNDIALS CVODE, variable-step BDF with error control: the offline reference
+};
+
 /// How CVODE solves its Newton systems.
 enum class LinearSolverKind {
   kEigenDense,     ///< fixed-size Eigen LU through CVodeSetLinSysFn
@@ -109,8 +115,12 @@ struct PlantParameters {
   double dp_reg = 0;       ///< signed square root width at zero pressure drop [Pa]
 };
 
-/// CVODE settings (product settings, not the paper's).
+/// Integrator settings (product settings, not the paper's). The tolerances are CVODE's error control
+/// and the scale of the fixed-step method's accuracy monitor.
 struct SolverParameters {
+  IntegrationMethod method = IntegrationMethod::kRos34pw2;
+  int substeps = 3;             ///< ROS34PW2 substeps per plant step
+  double accuracy_limit = 1.0;  ///< error estimate (in tolerances) above which a step is a warning
   double reltol = 0;
   double abstol_x_P = 0, abstol_v_P = 0, abstol_x_SV = 0, abstol_dx_SV = 0;
   double abstol_p_B = 0, abstol_p_S = 0, abstol_x_PC = 0, abstol_dx_PC = 0;
@@ -175,5 +185,6 @@ void ValidateSensorParameters(const SensorParameters& sensors);
 std::string_view ToString(EtaMode mode);
 std::string_view ToString(FlowForceMode mode);
 std::string_view ToString(LinearSolverKind kind);
+std::string_view ToString(IntegrationMethod method);
 
 }  // namespace hehpa::emulator

@@ -126,7 +126,8 @@ class PlantModel {
   struct Terms;  // the intermediate quantities of one evaluation (defined in plant_model.cpp)
 
  private:
-  Terms EvaluateTerms(const PlantState& x) const;
+  // Inlined into each caller, so the right-hand side skips the slopes only the Jacobian reads.
+  [[gnu::always_inline]] inline Terms EvaluateTerms(const PlantState& x) const;
   PlantState DerivativesFromTerms(const Terms& t, const PlantState& x, const PlantInputs& u) const;
 
   PlantParameters p_;

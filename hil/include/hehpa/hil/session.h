@@ -83,7 +83,9 @@ struct StepInput {
   std::uint64_t active_faults = 0;    ///< bit i: the scenario's fault i acts
   bool bus_faults_active = false;     ///< some bus-fault rule acts
   const emulator::ReferenceSample* reference = nullptr;
-  std::uint64_t overruns = 0;  ///< real-time deadlines missed so far
+  std::uint64_t overruns = 0;     ///< real-time deadlines missed so far
+  bool accuracy_warning = false;  ///< a plant step since the last cycle exceeded solver.accuracy_limit
+  bool corner_crossed = false;    ///< a plant step since the last cycle crossed a model corner
 };
 
 /// The inputs a source chose, and the controller's internal targets (NoTargets() if it has none).

@@ -45,7 +45,9 @@ struct PlantStatus {
   bool watchdog_tripped = false;
   bool overrun = false;
   bool fault_active = false;
-  bool reference_sent = false;  ///< the sample's Reference went out before its sensors
+  bool reference_sent = false;    ///< the sample's Reference went out before its sensors
+  bool accuracy_warning = false;  ///< a plant step since the last sample exceeded solver.accuracy_limit
+  bool corner_crossed = false;    ///< a plant step since the last sample crossed a model corner
 };
 
 /// Round-trip measurement of a controller: Mark() just before sending a command, Arrived() on each

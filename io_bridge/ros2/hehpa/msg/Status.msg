@@ -8,3 +8,5 @@ bool watchdog_tripped  # the command watchdog put the plant in its safe state
 bool overrun  # the last realtime step missed its deadline
 bool fault_active  # an injected fault is acting
 bool reference_sent  # a Reference for this sample went out before its sensor frames (every control period)
+bool accuracy_warning  # a plant step since the last sample had an integration error estimate above solver.accuracy_limit
+bool corner_crossed  # a plant step since the last sample crossed a model corner the error estimate under-reads (a spool through zero or its stroke, the piston reversing)
