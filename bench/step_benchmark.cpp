@@ -67,9 +67,11 @@ void BM_ControllerStep(benchmark::State& state) {
 }
 BENCHMARK(BM_ControllerStep);
 
-// One 100 us I/O step of the plant alone with a changing input (one CVODE restart each), open loop.
-void BM_IntegratorStep(benchmark::State& state) {
-  const hil::ParameterSet set = hil::ReferenceParameters();
+// One 100 us I/O step of the plant alone with a changing input, open loop (with CVODE each change is
+// one restart).
+void IntegratorStep(benchmark::State& state, emulator::IntegrationMethod method) {
+  hil::ParameterSet set = hil::ReferenceParameters();
+  set.solver.method = method;
   emulator::PlantRuntime runtime(set.plant, set.solver, 100'000,
                                  emulator::InitialState(set.plant, profiles::InitialConditionsOf(set.scenario)));
   std::int64_t k = 0;
@@ -78,27 +80,30 @@ void BM_IntegratorStep(benchmark::State& state) {
     runtime.SetValveInputs({0.5 * (((k - 1) % 40) < 20 ? 1 : -1) + 1e-3 * static_cast<double>(k % 7), 5.0});
     if (!runtime.Step().ok()) state.SkipWithError("solver failure");
   }
-  state.counters["cvode_steps_per_io_step"] =
+  state.counters["solver_steps_per_io_step"] =
       static_cast<double>(runtime.solver_statistics().steps) / static_cast<double>(state.iterations());
 }
+void BM_IntegratorStep(benchmark::State& state) { IntegratorStep(state, emulator::IntegrationMethod::kRos34pw2); }
 BENCHMARK(BM_IntegratorStep);
+void BM_IntegratorStepCvode(benchmark::State& state) { IntegratorStep(state, emulator::IntegrationMethod::kCvode); }
+BENCHMARK(BM_IntegratorStepCvode);
 
 // The whole closed-loop 0.1 s scenario (sine, FTSMC, disturbance): 1000 closed-loop steps, no trace.
 void BM_ClosedLoopScenario(benchmark::State& state) {
   const hil::ParameterSet set = hil::ReferenceParameters();
   const SinusoidProfile profile(set.scenario);
   SessionConfig config;
-  long cvode_steps = 0;
+  long solver_steps = 0;
   for (auto _ : state) {
     ControllerSource controller(ControllerKind::kFtsmc, set, config.io_ns());
     const SessionResult result = hil::RunSession(set, config, profile, controller, {});
-    cvode_steps = result.solver.steps;
+    solver_steps = result.solver.steps;
     if (result.solver_failed) state.SkipWithError("solver failure");
   }
   state.counters["closed_loop_step_us"] =
       benchmark::Counter(1000.0 * static_cast<double>(state.iterations()),
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert, benchmark::Counter::kIs1000);
-  state.counters["cvode_steps_per_io_step"] = static_cast<double>(cvode_steps) / 1000.0;
+  state.counters["solver_steps_per_io_step"] = static_cast<double>(solver_steps) / 1000.0;
   state.SetLabel("per closed_loop_step_us: 1000 steps of 100 us");
 }
 BENCHMARK(BM_ClosedLoopScenario)->Unit(benchmark::kMillisecond);

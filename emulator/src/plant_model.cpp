@@ -18,9 +18,12 @@ double SignOf(double x) { return static_cast<double>((x > 0) - (x < 0)); }
 
 // tanh(v / v_eps) from one exp: glibc's tanh goes through expm1 and costs ~7x an exp, on a path
 // every right-hand side takes. Near 0, 1 - e loses relative accuracy but keeps an absolute error
-// below 1e-16, all that a sign function needs.
+// below 1e-16, all that a sign function needs. From 2 |v| / v_eps = 40 on, (1 - e) / (1 + e) rounds
+// to exactly 1: no exp is needed there (the piston moves faster than 20 v_eps most of a run).
 Slope TanhSign(double v, double v_eps) {
-  const double e = std::exp(-std::min(2.0 * std::abs(v) / v_eps, 40.0));  // exp(-40): s rounds to +-1
+  const double twice_ratio = 2.0 * std::abs(v) / v_eps;
+  if (twice_ratio >= 40.0) return {std::copysign(1.0, v), 0.0};
+  const double e = std::exp(-twice_ratio);
   const double s = std::copysign((1.0 - e) / (1.0 + e), v);
   return {s, (1.0 - s * s) / v_eps};
 }

@@ -126,6 +126,13 @@ FixedStepResult Ros34pw2::Advance(const PlantModel& model, const ExternalForce* 
   // W^-1 explicitly: with 4 or more solves per factorization its products are cheaper than LU solves.
   SquareMatrix w_inverse = SquareMatrix::Identity() * (1.0 / (h * gamma_)) - jacobian;
   const bool invertible = InvertW(w_inverse);
+  // Column-major for the products: u = sum_j column_j rhs_j, packed multiply-adds, no horizontal sums.
+  const PlantJacobian w_inverse_columns = w_inverse;
+  const auto solve = [&w_inverse_columns](const PlantState& rhs) {
+    PlantState u = w_inverse_columns.col(0) * rhs[0];
+    for (int j = 1; j < kStateSize; ++j) u += w_inverse_columns.col(j) * rhs[j];
+    return u;
+  };
 
   FixedStepResult result;
   const PlantParameters& p = model.parameters();
@@ -143,7 +150,7 @@ FixedStepResult Ros34pw2::Advance(const PlantModel& model, const ExternalForce* 
       const double t_stage = t_substep + alpha_[i] * h;
       PlantState rhs = model.Derivatives(t_stage, stage_state, inputs_at(t_stage));
       for (int j = 0; j < i; ++j) rhs += c_over_h[i][j] * u[j];
-      u[i].noalias() = w_inverse.lazyProduct(rhs);  // coefficient-wise: no GEMV kernel for 8x8
+      u[i] = solve(rhs);
     }
     PlantState next = state;
     PlantState error = PlantState::Zero();

@@ -21,12 +21,18 @@ PlantMeasurement SensorBank::Read(std::int64_t k, const PlantMeasurement& truth)
   for (std::size_t i = 0; i < channels_.size(); ++i) {
     const SensorChannelParameters& p = parameters_.channels[i];
     Channel& c = channels_[i];
-    if (k % p.period_steps == 0) {
+    // Every step and no latency is the common case: it needs none of the 64-bit divisions (about 40
+    // cycles each, three per channel, on the hot path).
+    if (p.period_steps == 1 || k % p.period_steps == 0) {
       double value = truth.*kSensorChannels[i].field;
       if (p.noise > 0) value += p.noise * StandardGaussian(c.noise);
       value = std::clamp(value, p.min, p.max);
       if (p.quantum > 0) value = std::round(value / p.quantum) * p.quantum;
       c.held = value;
+    }
+    if (p.latency_steps == 0) {
+      reading.*kSensorChannels[i].field = c.held;
+      continue;
     }
     const auto depth = static_cast<std::size_t>(p.latency_steps) + 1;
     if (c.history.size() != depth) c.history.assign(depth, c.held);  // (re)filled with the current reading

@@ -157,11 +157,16 @@ TEST(IntegratorTest, DefaultFixedStepTracksAnIndependentTightSolution) {
     EXPECT_LT(error[i], 1e-3) << kStateNames[i];
     std::printf("open loop %s: %.3g of range\n", std::string(kStateNames[i]).c_str(), error[i]);
   }
-  // Third order: a third of the substep, about 1/27 of the error.
+  // A third of the substep, a third of the error at least. Not 1/27 (third order): the worst error is
+  // made in the step where the servo spool crosses zero, a corner where even the two tight solutions
+  // (this ERK at 1e-12 and CVODE at 1e-10) differ by about 1e-4 of p_S's range (docs/solver.md).
   ParameterSet finer = set;
   finer.solver.substeps = 3 * set.solver.substeps;
   const PlantState finer_error = WorstErrorOfRange(ReplayWithRuntime(finer, recorded), tight);
-  EXPECT_LT(finer_error.maxCoeff(), error.maxCoeff() / 10);
+  EXPECT_LT(finer_error.maxCoeff(), error.maxCoeff() / 3);
+  // Away from that corner the states converge as third order: x_P and v_P (no corner of their own).
+  EXPECT_LT(finer_error[kPistonPosition], error[kPistonPosition] / 8);
+  EXPECT_LT(finer_error[kPistonVelocity], error[kPistonVelocity] / 8);
 }
 
 TEST(IntegratorTest, CvodeDefaultTolerancesTrackAnIndependentTightSolution) {

@@ -5,6 +5,9 @@
 // raised-cosine edges (the disturbance faults of a scenario, the composite disturbance). Pure
 // functions of time.
 
+#include <cmath>
+#include <numbers>
+
 namespace hehpa::emulator {
 
 /// A raised-cosine step of duration T and its first two integrals from tau = 0:
@@ -13,7 +16,13 @@ struct RaisedCosineStepValue {
   double s = 0, s1 = 0, s2 = 0;
 };
 RaisedCosineStepValue RaisedCosineStepIntegrals(double tau, double T);
-inline double RaisedCosineStep(double tau, double T) { return RaisedCosineStepIntegrals(tau, T).s; }
+/// s(tau) alone: the same expression as RaisedCosineStepIntegrals(tau, T).s (bit for bit), without the
+/// integrals' sine and cosine: the disturbance is evaluated at every integrator stage.
+inline double RaisedCosineStep(double tau, double T) {
+  if (tau <= 0) return 0;
+  if (tau < T) return 0.5 * (1 - std::cos(std::numbers::pi * tau / T));
+  return 1.0;
+}
 
 /// A pulse of height `amplitude` [N or any unit] from t0 to t1 (t1 may be infinite: a step).
 struct TrapezoidPulse {
