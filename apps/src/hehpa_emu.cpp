@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // hehpa-emu's front door: the subcommands (one file each), parsed with CLI11, and the one mapping of
 // setup errors to exit codes (exit_codes.h).
+#include <cerrno>
 #include <csignal>
+#include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <memory>
 #include <vector>
@@ -31,7 +34,15 @@ int RunHehpaEmu(int argc, char** argv) {
 
   try {
     for (const auto& command : commands) {
-      if (command->chosen()) return command->Run(argv);
+      if (!command->chosen()) continue;
+      const int code = command->Run(argv);
+      // What went to standard output is an output too: a full disk or a closed pipe there is an error.
+      std::cout.flush();
+      if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+        std::cerr << "hehpa-emu: writing to standard output failed: " << std::strerror(errno) << "\n";
+        return code == kExitSuccess ? kExitOtherError : code;
+      }
+      return code;
     }
   } catch (const emulator::ConfigError& e) {
     std::cerr << "hehpa-emu: " << e.what() << "\n";

@@ -162,6 +162,7 @@ int RunCommand::RunBus() {
 
   hil::PlantBusNode node(link, node_options);
   const fs::path dir(run_.out_dir);
+  const hil::DirectoryLock lock(dir, "--out");  // one run per directory: a second is refused
   std::optional<RunOutputs> ran;
   const auto began = std::chrono::steady_clock::now();
   try {

@@ -62,10 +62,7 @@ int SimCommand::Run(char** /*argv*/) {
   std::optional<profiles::ValveInputSchedule> schedule;
   if (!valve_input_.empty()) schedule = profiles::ValveInputSchedule::FromCsv(valve_input_, set.plant);
   const fs::path out_dir(run_.out_dir);
-  std::error_code error;
-  fs::create_directories(out_dir, error);
-  if (error)
-    throw emulator::ConfigError("--out '" + run_.out_dir + "': cannot create the directory: " + error.message());
+  const hil::DirectoryLock lock(out_dir, "--out");  // one run per directory: a second is refused
 
   const std::optional<fault_injection::FaultScenario> scenario = run_.LoadFaultScenario(set.scenario.t_end);
   if (scenario && scenario->HasBusFaults()) {

@@ -138,7 +138,7 @@ void WriteJUnit(const std::string& path, const std::string& suite_name, const st
     c.time_s = l.value("wall_ms", 0.0) / 1000;
     if (verdict != "pass") {
       // The firmware's failures (criteria, crash, timeout) are failures; the emulator's are errors.
-      const bool error = verdict == "crashed" || verdict == "timeout" || verdict == "invalid";
+      const bool error = verdict == "crashed" || verdict == "killed" || verdict == "timeout" || verdict == "invalid";
       c.outcome = error ? hil::JUnitCase::Outcome::kError : hil::JUnitCase::Outcome::kFailure;
       c.type = verdict;
       c.message = hil::FailureMessage(

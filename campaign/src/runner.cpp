@@ -3,6 +3,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -93,7 +94,9 @@ RunEnvironment EnvironmentFor(const CampaignOptions& options, std::int64_t run, 
 // In the worker: a run per index line until the parent closes the pipe, then leave without running
 // the parent's atexit work.
 [[noreturn]] void WorkerMain(const fault_injection::CampaignSpec& spec, const CampaignOptions& options,
-                             std::size_t slot, int in_fd, int out_fd) {
+                             std::size_t slot, int in_fd, int out_fd, pid_t parent) {
+  // A worker does not outlive its campaign (killed with -9, it cannot close the pipes in time).
+  if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != parent) _exit(3);
   std::string pending;
   for (;;) {
     std::size_t newline = pending.find('\n');
@@ -172,6 +175,7 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
       throw SetupError(std::string("campaign: pipe: ") + std::strerror(errno));
     }
     std::fflush(nullptr);  // nothing buffered is written twice by the child
+    const pid_t parent = getpid();
     const pid_t pid = fork();
     if (pid < 0) throw SetupError(std::string("campaign: fork: ") + std::strerror(errno));
     if (pid == 0) {
@@ -182,7 +186,7 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
       }
       close(to_worker[1]);
       close(from_worker[0]);
-      WorkerMain(spec, options, slot, to_worker[0], from_worker[1]);
+      WorkerMain(spec, options, slot, to_worker[0], from_worker[1], parent);
     }
     close(to_worker[0]);
     close(from_worker[1]);
@@ -207,8 +211,16 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
     } catch (const std::exception&) {
       line = {{"run", w.run}};
     }
-    line["verdict"] = w.killed_for_time ? "timeout" : "crashed";
-    line["message"] = w.killed_for_time     ? "killed after " + emulator::FormatNumber(timeout_s) + " s"
+    // A signal the run cannot have raised itself came from outside (the OOM killer, a scheduler, a
+    // user): not the run's fault, and --resume runs it again. A run's own faults (SIGSEGV, SIGABRT,
+    // SIGFPE, ...) are `crashed`.
+    const bool from_outside = !w.killed_for_time && WIFSIGNALED(status) &&
+                              (WTERMSIG(status) == SIGKILL || WTERMSIG(status) == SIGTERM ||
+                               WTERMSIG(status) == SIGINT || WTERMSIG(status) == SIGHUP);
+    line["verdict"] = w.killed_for_time ? "timeout" : from_outside ? "killed" : "crashed";
+    line["message"] = w.killed_for_time ? "killed after " + emulator::FormatNumber(timeout_s) + " s"
+                      : from_outside    ? "the worker was killed by " + SignalName(WTERMSIG(status)) +
+                                           " from outside the run; --resume runs it again"
                       : WIFSIGNALED(status) ? "the worker died of " + SignalName(WTERMSIG(status))
                                             : "the worker exited with status " + std::to_string(WEXITSTATUS(status)) +
                                                   " without a result";
@@ -550,9 +562,8 @@ bool RunCampaign(const CampaignOptions& options) {
   const int jobs = CheckRunSetup(options, spec);
   const std::int64_t total = fault_injection::RunCount(spec);
   const fs::path dir(options.out_dir);
-  std::error_code error;
-  fs::create_directories(dir, error);
-  if (error) throw emulator::ConfigError("--out '" + options.out_dir + "': " + error.message());
+  // One campaign per directory: a second (a --resume started beside a running one) is refused.
+  const hil::DirectoryLock lock(dir, "--out");
 
   if (options.replay >= 0) {
     if (options.replay >= total) {
@@ -594,8 +605,21 @@ bool RunCampaign(const CampaignOptions& options) {
   }
   hil::WriteJsonFile(info_path, info);
   std::set<std::int64_t> done;
-  for (const json& l : ReadCampaignResults(results_path.string(), /*repair=*/true))
+  std::vector<json> kept;
+  std::size_t killed = 0;
+  for (json& l : ReadCampaignResults(results_path.string(), /*repair=*/true)) {
+    if (l.value("verdict", "") == "killed") {
+      ++killed;
+      continue;
+    }
     done.insert(l["run"].get<std::int64_t>());
+    kept.push_back(std::move(l));
+  }
+  if (killed > 0) {  // their lines go, so each run keeps one line; they run again below
+    std::string text;
+    for (const json& l : kept) text += l.dump() + "\n";
+    hil::WriteTextFile(results_path, text);
+  }
   std::vector<std::int64_t> todo;
   std::int64_t in_shard = 0;
   for (std::int64_t i = 0; i < total; ++i) {
@@ -603,8 +627,9 @@ bool RunCampaign(const CampaignOptions& options) {
     ++in_shard;
     if (!done.contains(i)) todo.push_back(i);
   }
-  if (options.resume && !done.empty()) {
-    std::cerr << "campaign: resuming: " << done.size() << " runs already done, " << todo.size() << " to go\n";
+  if (options.resume && (!done.empty() || killed > 0)) {
+    std::cerr << "campaign: resuming: " << done.size() << " runs already done, " << todo.size() << " to go"
+              << (killed > 0 ? " (" + std::to_string(killed) + " killed from outside, run again)" : "") << "\n";
   }
   const auto started = Clock::now();
   std::size_t failed = 0;
@@ -657,9 +682,7 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
       }
     }
   }
-  std::error_code error;
-  fs::create_directories(out_dir, error);
-  if (error) throw emulator::ConfigError("--out '" + out_dir + "': " + error.message());
+  const hil::DirectoryLock lock(out_dir, "merge --out");
   std::string text;
   std::vector<json> lines;
   for (auto& [run, line] : merged) {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "hehpa/hil/output_files.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -23,7 +24,8 @@ void WriteTextFile(const std::filesystem::path& path, const std::string& text) {
   };
   std::FILE* file = std::fopen(temporary.c_str(), "wb");
   if (file == nullptr) fail("create");
-  const bool written = std::fwrite(text.data(), 1, text.size(), file) == text.size() && std::fflush(file) == 0;
+  const bool written = std::fwrite(text.data(), 1, text.size(), file) == text.size() && std::fflush(file) == 0 &&
+                       fsync(fileno(file)) == 0;
   const int saved = errno;
   if (std::fclose(file) != 0 || !written) {
     if (!written) errno = saved;
@@ -44,6 +46,51 @@ nlohmann::ordered_json ReadJsonFile(const std::filesystem::path& path) {
   } catch (const nlohmann::json::exception& e) {
     throw emulator::ConfigError("'" + path.string() + "': not valid JSON: " + e.what());
   }
+}
+
+DirectoryLock::DirectoryLock(const std::filesystem::path& dir, const std::string& what) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) {
+    throw emulator::ConfigError(what + " '" + dir.string() + "': cannot create the directory: " + error.message());
+  }
+  const std::string path = (dir / ".hehpa.lock").string();
+  fd_ = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    throw emulator::ConfigError(what + " '" + dir.string() + "': cannot open its lock file: " + std::strerror(errno));
+  }
+  // A POSIX record lock, not flock: it belongs to this process alone, so the workers a campaign forks
+  // do not hold it, and a campaign killed with -9 frees its directory at once for --resume.
+  struct flock lock = {};
+  lock.l_type = F_WRLCK;
+  lock.l_whence = SEEK_SET;
+  int result = 0;
+  while ((result = fcntl(fd_, F_SETLK, &lock)) != 0 && errno == EINTR) {
+  }
+  if (result != 0) {
+    const int saved = errno;
+    std::string holder = "?";
+    struct flock probe = {};
+    probe.l_type = F_WRLCK;
+    probe.l_whence = SEEK_SET;
+    if (fcntl(fd_, F_GETLK, &probe) == 0 && probe.l_type != F_UNLCK) holder = std::to_string(probe.l_pid);
+    close(fd_);
+    fd_ = -1;
+    if (saved != EACCES && saved != EAGAIN) {
+      throw emulator::ConfigError(what + " '" + dir.string() + "': cannot lock it: " + std::strerror(saved));
+    }
+    throw emulator::ConfigError(what + " '" + dir.string() + "' is in use by another hehpa-emu (pid " + holder +
+                                "): choose another directory, or wait for it to finish");
+  }
+  // The pid, for a person looking (the kernel's lock table is what the check above reads).
+  const std::string pid = std::to_string(getpid()) + "\n";
+  const bool recorded =
+      ftruncate(fd_, 0) == 0 && pwrite(fd_, pid.data(), pid.size(), 0) == static_cast<ssize_t>(pid.size());
+  static_cast<void>(recorded);
+}
+
+DirectoryLock::~DirectoryLock() {
+  if (fd_ >= 0) close(fd_);
 }
 
 }  // namespace hehpa::hil

@@ -2,9 +2,12 @@
 // hehpa-emu as a user runs it: outputs, exit codes, determinism, replay.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 
@@ -471,6 +474,47 @@ TEST(CliTest, DbcAttributesReadByCanmatrix) {
   EXPECT_TRUE(Contains(fast_read.out, "SensorsPiston 0 Cyclic StandardCAN 0\n")) << fast_read.out;
   EXPECT_TRUE(Contains(fast_read.out, "Diagnostics 10 Cyclic StandardCAN 0\n")) << fast_read.out;
   EXPECT_EQ(RunHehpaEmu({"dbc", "--io-us", "0"}).exit_code, 2);
+}
+
+// Waits until the directory's lock file names a holder (it is written once the lock is held).
+bool WaitForLockHolder(const std::string& dir) {
+  for (int i = 0; i < 500; ++i) {
+    if (!ReadFile(dir + "/.hehpa.lock").empty()) return true;
+    usleep(10'000);
+  }
+  return false;
+}
+
+TEST(CliTest, ASecondRunIntoAnOutputDirectoryInUseIsRefusedNamingTheHolder) {
+  // Two sims into one --out at once used to interleave their traces; now the second is refused (exit
+  // 2) with the first's pid, and the first's outputs are whole.
+  TempDir dir;
+  const std::string out = dir / "shared";
+  testing::BackgroundProcess first(
+      HEHPA_EMU_PATH, {"sim", "--mode", "realtime", "--on-overrun", "warn", "--duration", "1", "--out", out});
+  ASSERT_TRUE(WaitForLockHolder(out));
+  const ProcessResult second = RunHehpaEmu({"sim", "--duration", "0.01", "--out", out});
+  EXPECT_EQ(second.exit_code, 2) << second.err;
+  EXPECT_TRUE(Contains(second.err, "is in use by another hehpa-emu (pid " + std::to_string(first.pid()) + ")"))
+      << second.err;
+  const ProcessResult done = first.Wait();
+  ASSERT_EQ(done.exit_code, 0) << done.err;
+  EXPECT_EQ(ReadTrace(out + "/trace.csv").rows(), 10001u);  // the first run's rows, and only them
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(out + "/summary.json"))["run"]["duration_s"], 1.0);
+  // Once the holder is gone the directory is free again (the kernel drops the lock with the process).
+  EXPECT_EQ(RunHehpaEmu({"sim", "--duration", "0.01", "--out", out}).exit_code, 0);
+}
+
+TEST(CliTest, AFullStandardOutputIsAWriteErrorNotSuccess) {
+  // `sim > /dev/full` used to exit 0 with its summary lost.
+  TempDir dir;
+  const std::string command = std::string(HEHPA_EMU_PATH) + " sim --duration 0.01 --out " + (dir / "o") +
+                              " > /dev/full 2> " + (dir / "err.txt");
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_TRUE(Contains(ReadFile(dir / "err.txt"), "writing to standard output failed: No space left on device"))
+      << ReadFile(dir / "err.txt");
 }
 
 TEST(CliTest, RunWithoutACanInterfaceIsAConfigurationError) {

@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <csignal>
@@ -288,6 +289,64 @@ TEST_F(CampaignCliTest, RunsPastTheirTimeoutAreKilledAndFreshWorkersTakeTheRest)
     EXPECT_EQ(line["verdict"], "timeout") << run;
     EXPECT_THAT(line["message"].get<std::string>(), HasSubstr("killed after 0.05 s"));
   }
+}
+
+TEST_F(CampaignCliTest, AResumeBesideARunningCampaignIsRefusedAndAddsNothing) {
+  // A second `campaign --resume` on a running campaign's directory used to run alongside it (duplicate
+  // lines, "1847 of 1000 runs"); now it is refused with exit 2 naming the holder.
+  testing::WriteFile(dir_ / "long.yaml",
+                     "name: long\nduration: 5 s\nvary:\n  axes:\n    - {path: seed, values: [1, 2, 3, 4]}\n");
+  const std::string out = dir_ / "running";
+  testing::BackgroundProcess first(HEHPA_EMU_PATH,
+                                   {"campaign", dir_ / "long.yaml", "-j", "1", "--out", out, "--no-plots"});
+  bool held = false;
+  for (int i = 0; i < 500 && !held; ++i) {
+    held = !testing::ReadFile(out + "/.hehpa.lock").empty();
+    if (!held) usleep(10'000);
+  }
+  ASSERT_TRUE(held);
+  const auto second = testing::RunHehpaEmu({"campaign", dir_ / "long.yaml", "--resume", "--out", out, "--no-plots"});
+  EXPECT_EQ(second.exit_code, 2) << second.err;
+  EXPECT_THAT(second.err, HasSubstr("in use by another hehpa-emu (pid " + std::to_string(first.pid()) + ")"));
+  const auto done = first.Wait();
+  ASSERT_TRUE(done.exit_code == 0 || done.exit_code == 6) << done.err;
+  EXPECT_EQ(ResultsByRun(out).size(), 4u);  // fails on a run seen twice
+}
+
+TEST_F(CampaignCliTest, AWorkerKilledFromOutsideIsRecordedAsKilledAndResumeRunsItAgain) {
+  // SIGKILL to a worker (what the OOM killer or a scheduler does) is not the run's fault: `killed`,
+  // not `crashed`; the campaign goes on with a fresh worker, and --resume runs that run again.
+  testing::WriteFile(dir_ / "long.yaml",
+                     "name: long\nduration: 5 s\nvary:\n  axes:\n    - {path: seed, values: [1, 2, 3]}\n");
+  const std::string out = dir_ / "k";
+  testing::BackgroundProcess campaign(HEHPA_EMU_PATH,
+                                      {"campaign", dir_ / "long.yaml", "-j", "1", "--out", out, "--no-plots"});
+  // The campaign's one worker, once it is running run 0.
+  pid_t worker = -1;
+  for (int i = 0; i < 500 && worker < 0; ++i) {
+    const std::string children = testing::ReadFile("/proc/" + std::to_string(campaign.pid()) + "/task/" +
+                                                   std::to_string(campaign.pid()) + "/children");
+    if (!children.empty()) worker = static_cast<pid_t>(std::stol(children));
+    if (worker < 0) usleep(10'000);
+  }
+  ASSERT_GT(worker, 0);
+  usleep(50'000);  // into its run
+  ASSERT_EQ(kill(worker, SIGKILL), 0);
+  const auto first = campaign.Wait();
+  EXPECT_EQ(first.exit_code, 6) << first.err;
+  const auto results = ResultsByRun(out);
+  ASSERT_EQ(results.size(), 3u);
+  EXPECT_EQ(results.at(0)["verdict"], "killed");
+  EXPECT_THAT(results.at(0)["message"].get<std::string>(), HasSubstr("signal 9 (Killed) from outside the run"));
+  EXPECT_EQ(results.at(1)["verdict"], "pass");  // a fresh worker took the next runs
+  EXPECT_EQ(results.at(2)["verdict"], "pass");
+  const auto resumed = testing::RunHehpaEmu({"campaign", dir_ / "long.yaml", "--resume", "--out", out, "--no-plots"});
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_THAT(resumed.err, HasSubstr("2 runs already done, 1 to go (1 killed from outside, run again)"));
+  const auto after = ResultsByRun(out);  // fails on a run seen twice
+  ASSERT_EQ(after.size(), 3u);
+  EXPECT_EQ(after.at(0)["verdict"], "pass");
+  EXPECT_EQ(after.at(0)["figures"]["rows"], 50001);  // the whole run this time
 }
 
 TEST_F(CampaignCliTest, AWorkerPoolGivesEachRunTheFiguresItHasAlone) {
