@@ -343,27 +343,72 @@ std::string ExternalControllerCommand(const ExternalController& controller, cons
                                 "--controller-cmd");
 }
 
+// Everything a run is set up from, built (and checked: ConfigError) the same way when a run executes
+// and when the spec is loaded. Not movable: the binding holds the parameter set by reference.
+class RunSetup {
+ public:
+  RunSetup(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run, bool on_a_bus)
+      : set(hil::LoadParameterSet(spec.params_file, run.overrides, spec.duration_s)),
+        config(ConfigOf(spec, run, set)),
+        profile(profiles::MakeAccelerationProfile(ProfileName(spec, run), set.scenario)),
+        faults(run.scenario, set, config.step_ns) {
+    if (run.scenario.HasBusFaults() && !on_a_bus) {
+      throw emulator::ConfigError(spec.origin +
+                                  ": bus faults need a transport: give the campaign --controller-cmd and --can");
+    }
+    config.faults = &faults;
+    const std::int64_t steps = emulator::StepCount(config.duration_s, config.step_ns);  // a whole number of steps
+    if (steps % config.io_steps != 0) {
+      throw emulator::ConfigError(spec.origin + ": the duration " + FormatNumber(config.duration_s) +
+                                  " s is not a whole number of I/O cycles of " + std::to_string(spec.io_us) + " us");
+    }
+    // The campaign's criteria judge every run (a run's scenario has none of its own).
+    if (spec.acceptance.settle_after_s >= config.duration_s) {
+      throw emulator::ConfigError(spec.origin + ": acceptance 'settle_after' = " +
+                                  FormatNumber(spec.acceptance.settle_after_s) + " s is not before the run's end at " +
+                                  FormatNumber(config.duration_s) + " s: nothing would be judged");
+    }
+  }
+  RunSetup(const RunSetup&) = delete;
+  RunSetup& operator=(const RunSetup&) = delete;
+
+  const hil::ParameterSet set;
+  hil::SessionConfig config;
+  const std::unique_ptr<profiles::AccelerationProfile> profile;
+  hil::ScenarioBinding faults;
+
+ private:
+  static hil::SessionConfig ConfigOf(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run,
+                                     const hil::ParameterSet& set) {
+    hil::SessionConfig config;
+    config.step_ns = static_cast<std::int64_t>(spec.step_us) * 1000;
+    config.io_steps = spec.io_us > 0 ? spec.io_us / spec.step_us : 1;
+    config.valve_electronics = spec.valve_electronics;
+    config.duration_s = set.scenario.t_end;
+    config.disturbance = run.disturbance;
+    return config;
+  }
+};
+
 }  // namespace
+
+void CheckCampaignSetup(const fault_injection::CampaignSpec& spec, bool on_a_bus) {
+  try {
+    const RunSetup setup(spec, fault_injection::MaterializeRun(spec, 0), on_a_bus);
+  } catch (const emulator::ConfigError& e) {
+    throw emulator::ConfigError(std::string("campaign spec, checked on run 0 before any run: ") + e.what());
+  }
+}
 
 json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run,
                         const std::string& trace_path, const RunEnvironment& environment) {
   json line = BaseLine(run);
-  const hil::ParameterSet set = hil::LoadParameterSet(spec.params_file, run.overrides, spec.duration_s);
-  const fault_injection::FaultScenario& scenario = run.scenario;
   const ExternalController* external = environment.controller;
-  if (scenario.HasBusFaults() && external == nullptr) {
-    throw emulator::ConfigError(spec.origin +
-                                ": bus faults need a transport: give the campaign --controller-cmd and --can");
-  }
-  hil::SessionConfig config;
-  config.step_ns = static_cast<std::int64_t>(spec.step_us) * 1000;
-  config.io_steps = spec.io_us > 0 ? spec.io_us / spec.step_us : 1;
-  config.valve_electronics = spec.valve_electronics;
-  config.duration_s = set.scenario.t_end;
-  config.disturbance = run.disturbance;
-  const auto profile = profiles::MakeAccelerationProfile(ProfileName(spec, run), set.scenario);
-  hil::ScenarioBinding faults(scenario, set, config.step_ns);
-  config.faults = &faults;
+  RunSetup setup(spec, run, external != nullptr);
+  const hil::ParameterSet& set = setup.set;
+  hil::SessionConfig& config = setup.config;
+  const auto& profile = setup.profile;
+  hil::ScenarioBinding& faults = setup.faults;
   hil::MetricsRecorder metrics;
   metrics.Reserve(static_cast<std::size_t>(emulator::StepCount(config.duration_s, config.step_ns)) + 1);
   std::vector<hil::TraceSink*> sinks = {&metrics};
@@ -560,6 +605,7 @@ bool RunCampaign(const CampaignOptions& options) {
   const fault_injection::Shard shard = fault_injection::ParseShard(options.shard);
   if (options.jobs < 0) throw emulator::ConfigError("--jobs " + std::to_string(options.jobs) + " must be at least 1");
   const int jobs = CheckRunSetup(options, spec);
+  CheckCampaignSetup(spec, options.controller.enabled());
   const std::int64_t total = fault_injection::RunCount(spec);
   const fs::path dir(options.out_dir);
   // One campaign per directory: a second (a --resume started beside a running one) is refused.

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -83,12 +84,13 @@ constexpr std::size_t kFlushBytes = 1 << 16;
 
 std::span<const TraceColumn> TraceColumns() { return Columns(); }
 
-CsvTraceWriter::CsvTraceWriter(const std::string& path, bool controller_internal) : path_(path) {
+CsvTraceWriter::CsvTraceWriter(const std::string& path, bool controller_internal)
+    : path_(path), partial_path_(path + ".partial") {
   for (const TraceColumn& c : Columns()) {
     if (controller_internal || !c.controller_internal) columns_.push_back(&c);
   }
-  file_ = std::fopen(path.c_str(), "wb");
-  if (file_ == nullptr) throw emulator::ConfigError("cannot create '" + path + "': " + std::strerror(errno));
+  file_ = std::fopen(partial_path_.c_str(), "wb");
+  if (file_ == nullptr) throw emulator::ConfigError("cannot create '" + partial_path_ + "': " + std::strerror(errno));
   buffer_.reserve(kFlushBytes + 4096);
   for (std::size_t c = 0; c < columns_.size(); ++c) {
     if (c > 0) buffer_ += ',';
@@ -104,6 +106,7 @@ CsvTraceWriter::~CsvTraceWriter() {
   if (file_ != nullptr) {
     Flush();
     std::fclose(file_);
+    if (!has_rows_) std::remove(partial_path_.c_str());
   }
 }
 
@@ -115,6 +118,7 @@ void CsvTraceWriter::Append(const TraceRow& row) {
     buffer_.append(cell, result.ptr);
   }
   buffer_ += '\n';
+  has_rows_ = true;
   if (buffer_.size() >= kFlushBytes) Flush();
 }
 
@@ -130,8 +134,12 @@ void CsvTraceWriter::Close() {
   Flush();
   const bool close_failed = std::fclose(file_) != 0;
   file_ = nullptr;
-  if (write_failed_ || close_failed)
-    throw emulator::SetupError("writing '" + path_ + "' failed: " + std::strerror(errno));
+  if (write_failed_ || close_failed) {
+    throw emulator::SetupError("writing '" + partial_path_ + "' failed: " + std::strerror(errno));
+  }
+  if (std::rename(partial_path_.c_str(), path_.c_str()) != 0) {
+    throw emulator::SetupError("renaming '" + partial_path_ + "' to '" + path_ + "' failed: " + std::strerror(errno));
+  }
 }
 
 }  // namespace hehpa::hil

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <set>
 #include <thread>
@@ -347,6 +348,27 @@ TEST_F(CampaignCliTest, AWorkerKilledFromOutsideIsRecordedAsKilledAndResumeRunsI
   ASSERT_EQ(after.size(), 3u);
   EXPECT_EQ(after.at(0)["verdict"], "pass");
   EXPECT_EQ(after.at(0)["figures"]["rows"], 50001);  // the whole run this time
+}
+
+TEST_F(CampaignCliTest, SpecWideErrorsAreRefusedAtLoadNotRunByRun) {
+  // A spec's own parameter file, step or acceptance window that no run can use used to make every run
+  // `invalid` (exit 6) or pass every run unjudged; now exit 2 before anything runs.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"params: /nonexistent.json", "parameter file '/nonexistent.json': cannot open"},
+      {"step_us: 33", "is not a whole number of 33 us I/O steps"},
+      {"acceptance: {settle_after: 10 s, a_error_max: 1 m/s^2}",
+       "acceptance 'settle_after' = 10 s is not before the run's end at 0.1 s"},
+  };
+  for (const auto& [line, message] : cases) {
+    SCOPED_TRACE(line);
+    testing::WriteFile(dir_ / "bad.yaml", "name: bad\n" + line + "\nvary:\n  axes:\n    - {path: seed, values: [1, 2]}\n");
+    const std::string out = dir_ / "bad";
+    const auto r = testing::RunHehpaEmu({"campaign", dir_ / "bad.yaml", "--out", out, "--no-plots"});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("checked on run 0 before any run"));
+    EXPECT_THAT(r.err, HasSubstr(message));
+    EXPECT_FALSE(std::filesystem::exists(out + "/results.jsonl"));
+  }
 }
 
 TEST_F(CampaignCliTest, AWorkerPoolGivesEachRunTheFiguresItHasAlone) {

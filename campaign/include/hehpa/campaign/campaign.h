@@ -84,6 +84,11 @@ void CheckParameterOverrides(const std::vector<std::string>& overrides);
 /// A campaign spec file with every run's overrides checked. Throws ConfigError.
 fault_injection::CampaignSpec LoadCampaign(const std::string& path);
 
+/// The spec-wide settings a run is set up from (its parameter file, step and I/O cycle, profile, faults,
+/// acceptance window), checked on run 0 as a run would be: ConfigError (exit 2) before anything runs,
+/// instead of every run coming out `invalid`.
+void CheckCampaignSetup(const fault_injection::CampaignSpec& spec, bool on_a_bus);
+
 /// One run from this process: the line results.jsonl gets for it. With `trace_path`, its trace too.
 /// Against an external controller, a controller that crashes, exits early, never starts the run or
 /// stops answering gives the verdict controller_crashed or controller_timeout, with its stderr's tail.

@@ -26,21 +26,25 @@ std::span<const TraceColumn> TraceColumns();
 /// Writes trace.csv as rows arrive; a run that fails midway leaves every row so far on disk.
 class CsvTraceWriter final : public TraceSink {
  public:
-  /// Throws ConfigError if the file cannot be created. Without `controller_internal`, the columns
-  /// only an in-process controller can fill (its targets) are left out.
+  /// Writes `<path>.partial` and renames it to `path` on Close(), so a run that is refused or fails to
+  /// finish never touches an earlier trace at `path`. Throws ConfigError if the file cannot be
+  /// created. Without `controller_internal`, the columns only an in-process controller can fill (its
+  /// targets) are left out.
   explicit CsvTraceWriter(const std::string& path, bool controller_internal = true);
+  /// Without Close(): the partial file is removed if it holds no row, else left for a person to read.
   ~CsvTraceWriter() override;
   CsvTraceWriter(const CsvTraceWriter&) = delete;
   CsvTraceWriter& operator=(const CsvTraceWriter&) = delete;
   void Append(const TraceRow& row) override;
-  /// Flushes and closes; throws SetupError on a write error (disk full).
+  /// Flushes, closes and renames into place; throws SetupError on a write error (disk full).
   void Close();
 
  private:
   void Flush();
   std::vector<const TraceColumn*> columns_;
-  std::string path_;
+  std::string path_, partial_path_;
   std::FILE* file_ = nullptr;
+  bool has_rows_ = false;
   std::string buffer_;
   bool write_failed_ = false;
 };
