@@ -14,7 +14,8 @@ add_library(hehpa_hil
   src/fault_binding.cpp
   src/bus_fault_gate.cpp
   src/junit.cpp
-  src/output_files.cpp)
+  src/output_files.cpp
+  src/interrupt.cpp)
 add_library(hehpa::hil ALIAS hehpa_hil)
 hehpa_cold_sources(src/parameter_set.cpp src/run_summary.cpp src/output_files.cpp)
 hehpa_unity(hehpa_hil)

@@ -9,6 +9,7 @@
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/apps/plots.h"
 #include "hehpa/campaign/campaign.h"
+#include "hehpa/hil/interrupt.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/fault_injection/campaign_spec.h"
 
@@ -31,6 +32,10 @@ class CampaignCommand final : public Subcommand {
     command_->add_option("--replay", options_.replay, "run only this run, with its trace and plots, into OUT")
         ->check(CLI::NonNegativeNumber);
     command_->add_option("--run-timeout", options_.run_timeout_s, "seconds before a run is killed as hung")
+        ->check(cli::kPositiveFinite);
+    command_
+        ->add_option("--stop-grace", options_.stop_grace_s,
+                     "seconds the running runs get to finish after a SIGINT/SIGTERM before they are killed")
         ->check(cli::kPositiveFinite);
     command_->add_option("--worst", options_.worst, "worst runs replayed with traces for the report")
         ->check(CLI::Range(0, 100));
@@ -70,7 +75,14 @@ class CampaignCommand final : public Subcommand {
     options_.controller.realtime = mode_ == "realtime";
     options_.controller.dds = dds_.enabled;
     if (dds_.enabled) options_.controller.dds_options = dds_.Resolve();
-    return campaign::RunCampaign(options_) ? kExitSuccess : kExitCampaignFailures;
+    options_.interrupt = hil::InstallInterruptHandlers();
+    const bool passed = campaign::RunCampaign(options_);
+    if (*options_.interrupt != 0) {
+      std::cerr << "hehpa-emu: campaign interrupted by " << hil::SignalName(*options_.interrupt)
+                << ": the runs recorded so far are in " << options_.out_dir << "; --resume continues\n";
+      return hil::InterruptedExitCode(*options_.interrupt);
+    }
+    return passed ? kExitSuccess : kExitCampaignFailures;
   }
 
  private:

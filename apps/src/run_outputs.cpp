@@ -79,6 +79,12 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
               << (result.failure.message.empty() ? "" : ": " + result.failure.message) << "\n";
     if (!trace_note.empty()) std::cerr << "hehpa-emu: " << trace_note << "\n";
     outputs.exit_code = kExitSolverFailure;
+  } else if (result.interrupted_by != 0) {
+    std::cerr << "hehpa-emu: " << result.stop_reason
+              << " at t = " << emulator::FormatNumber(result.events.empty() ? 0.0 : result.events.back().t)
+              << " s: the run ended there, its outputs are written up to it"
+              << (trace_note.empty() ? "" : " (" + trace_note + ")") << "\n";
+    outputs.exit_code = hil::InterruptedExitCode(result.interrupted_by);
   } else if (result.overrun_halted) {
     std::cerr << "hehpa-emu: real-time deadline missed at t = " << emulator::FormatNumber(result.events.back().t)
               << " s; halted (--on-overrun halt)" << (trace_note.empty() ? "" : "; " + trace_note) << "\n";

@@ -17,6 +17,7 @@
 #include "hehpa/emulator/step_clock.h"
 #include "hehpa/fault_injection/scenario.h"
 #include "hehpa/hil/run_summary.h"
+#include "hehpa/hil/interrupt.h"
 #include "hehpa/hil/session.h"
 #include "hehpa/profiles/profiles.h"
 
@@ -127,6 +128,8 @@ struct RunOptions {
     config.duration_s = set.scenario.t_end;
     config.disturbance = disturbance == "on";
     config.realtime = realtime;
+    // Ctrl-C or SIGTERM ends the run at the next I/O instant with its outputs; a second one at once.
+    config.interrupt = hil::InstallInterruptHandlers();
     config.on_overrun = on_overrun == "halt" ? hil::OverrunPolicy::kHalt : hil::OverrunPolicy::kWarn;
     config.spin_ns = static_cast<std::int64_t>(spin_us) * 1000;
     config.valve_electronics = valve_electronics == "on";

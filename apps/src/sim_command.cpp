@@ -99,8 +99,10 @@ int SimCommand::Run(char** /*argv*/) {
     outputs.summary["run"]["bus_quantization"] = bus_quantization_;
     hil::WriteJsonFile(dir / "summary.json", outputs.summary);
     if (outputs.exit_code != kExitSuccess) exit_code = outputs.exit_code;
+    const bool interrupted = outputs.result.interrupted_by != 0;
     runs.emplace_back(controller, std::move(outputs));
     if (run_.trace == "full") traces.emplace_back(controller, (dir / "trace.csv").string());
+    if (interrupted) break;  // --compare: the other controller's run is not started
   }
   if (compare_) {
     json combined;

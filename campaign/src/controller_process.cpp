@@ -30,11 +30,6 @@ bool IsExecutable(const std::string& path) {
 
 }  // namespace
 
-std::string SignalName(int signal) {
-  const char* name = strsignal(signal);
-  return "signal " + std::to_string(signal) + (name != nullptr ? std::string(" (") + name + ")" : "");
-}
-
 std::string SubstitutePlaceholders(const std::string& text, const std::map<std::string, std::string>& values,
                                    const std::string& what) {
   std::string out;

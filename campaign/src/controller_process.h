@@ -9,10 +9,11 @@
 #include <map>
 #include <string>
 
+#include "hehpa/hil/interrupt.h"
+
 namespace hehpa::campaign {
 
-/// "signal 11 (Segmentation fault)".
-std::string SignalName(int signal);
+using hil::SignalName;
 
 /// `text` with every {name} of `values` replaced; throws ConfigError naming an unknown {name}.
 std::string SubstitutePlaceholders(const std::string& text, const std::map<std::string, std::string>& values,

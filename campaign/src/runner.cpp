@@ -17,12 +17,14 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/fault_injection/scenario.h"
 #include "hehpa/hil/fault_binding.h"
+#include "hehpa/hil/interrupt.h"
 #include "hehpa/hil/metrics.h"
 #include "hehpa/hil/output_files.h"
 #include "hehpa/hil/parameter_set.h"
@@ -74,6 +76,7 @@ struct Worker {
   std::string output;     ///< the result line so far
   Clock::time_point started;
   bool killed_for_time = false;
+  bool killed_for_stop = false;  ///< the campaign was interrupted and its grace period ran out
 };
 
 std::string RunResultLine(const fault_injection::CampaignSpec& spec, std::int64_t index,
@@ -97,6 +100,11 @@ RunEnvironment EnvironmentFor(const CampaignOptions& options, std::int64_t run, 
                              std::size_t slot, int in_fd, int out_fd, pid_t parent) {
   // A worker does not outlive its campaign (killed with -9, it cannot close the pipes in time).
   if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != parent) _exit(3);
+  // Ctrl-C reaches the terminal's whole process group: the campaign decides for its workers (it lets
+  // their runs finish). A SIGTERM sent to a worker ends it (a scheduler's: `killed`), not the
+  // campaign's handler it inherited.
+  std::signal(SIGINT, SIG_IGN);
+  std::signal(SIGTERM, SIG_DFL);
   std::string pending;
   for (;;) {
     std::size_t newline = pending.find('\n');
@@ -214,12 +222,14 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
     // A signal the run cannot have raised itself came from outside (the OOM killer, a scheduler, a
     // user): not the run's fault, and --resume runs it again. A run's own faults (SIGSEGV, SIGABRT,
     // SIGFPE, ...) are `crashed`.
-    const bool from_outside = !w.killed_for_time && WIFSIGNALED(status) &&
+    const bool from_outside = !w.killed_for_time && !w.killed_for_stop && WIFSIGNALED(status) &&
                               (WTERMSIG(status) == SIGKILL || WTERMSIG(status) == SIGTERM ||
                                WTERMSIG(status) == SIGINT || WTERMSIG(status) == SIGHUP);
-    line["verdict"] = w.killed_for_time ? "timeout" : from_outside ? "killed" : "crashed";
-    line["message"] = w.killed_for_time ? "killed after " + emulator::FormatNumber(timeout_s) + " s"
-                      : from_outside    ? "the worker was killed by " + SignalName(WTERMSIG(status)) +
+    line["verdict"] = w.killed_for_time ? "timeout" : from_outside || w.killed_for_stop ? "killed" : "crashed";
+    line["message"] = w.killed_for_time   ? "killed after " + emulator::FormatNumber(timeout_s) + " s"
+                      : w.killed_for_stop ? "still running " + emulator::FormatNumber(options.stop_grace_s) +
+                                                " s after the campaign was interrupted; --resume runs it again"
+                      : from_outside ? "the worker was killed by " + SignalName(WTERMSIG(status)) +
                                            " from outside the run; --resume runs it again"
                       : WIFSIGNALED(status) ? "the worker died of " + SignalName(WTERMSIG(status))
                                             : "the worker exited with status " + std::to_string(WEXITSTATUS(status)) +
@@ -227,13 +237,23 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
     record(line);
   };
   const std::size_t pool = std::min(todo.size(), static_cast<std::size_t>(std::max(jobs, 1)));
-  while (done < todo.size()) {
+  const auto interrupted = [&] { return options.interrupt != nullptr && *options.interrupt != 0; };
+  std::optional<Clock::time_point> stop_asked;
+  // Until every started run is recorded, and while not interrupted, until every run is started.
+  while (done < next || (next < todo.size() && !interrupted())) {
+    if (interrupted() && !stop_asked) {
+      stop_asked = Clock::now();
+      std::fprintf(stderr, "\ncampaign: %s: no more runs start; the %zu running get %s s to finish\n",
+                   hil::SignalName(*options.interrupt).c_str(), next - done,
+                   emulator::FormatNumber(options.stop_grace_s).c_str());
+    }
+    const bool starting = !interrupted();
     // Every slot has a worker while runs are left to start; every idle worker gets the next run.
-    for (std::size_t slot = 0; slot < pool && next < todo.size(); ++slot) {
+    for (std::size_t slot = 0; starting && slot < pool && next < todo.size(); ++slot) {
       if (std::none_of(workers.begin(), workers.end(), [&](const Worker& w) { return w.slot == slot; })) spawn(slot);
     }
     for (Worker& w : workers) {
-      if (w.run >= 0 || next >= todo.size()) continue;
+      if (!starting || w.run >= 0 || next >= todo.size()) continue;
       w.run = todo[next++];
       w.started = Clock::now();
       w.killed_for_time = false;
@@ -276,6 +296,11 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
           std::chrono::duration<double>(Clock::now() - w.started).count() > timeout_s) {
         kill(w.pid, SIGKILL);
         w.killed_for_time = true;
+      }
+      if (!ended && w.run >= 0 && !w.killed_for_time && !w.killed_for_stop && stop_asked &&
+          std::chrono::duration<double>(Clock::now() - *stop_asked).count() > options.stop_grace_s) {
+        kill(w.pid, SIGKILL);
+        w.killed_for_stop = true;
       }
       if (ended) {
         bury(w);
@@ -364,9 +389,9 @@ class RunSetup {
     }
     // The campaign's criteria judge every run (a run's scenario has none of its own).
     if (spec.acceptance.settle_after_s >= config.duration_s) {
-      throw emulator::ConfigError(spec.origin + ": acceptance 'settle_after' = " +
-                                  FormatNumber(spec.acceptance.settle_after_s) + " s is not before the run's end at " +
-                                  FormatNumber(config.duration_s) + " s: nothing would be judged");
+      throw emulator::ConfigError(
+          spec.origin + ": acceptance 'settle_after' = " + FormatNumber(spec.acceptance.settle_after_s) +
+          " s is not before the run's end at " + FormatNumber(config.duration_s) + " s: nothing would be judged");
     }
   }
   RunSetup(const RunSetup&) = delete;

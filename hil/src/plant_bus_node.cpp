@@ -163,7 +163,7 @@ StepOutput PlantBusNode::Step(const StepInput& step, RunContext& context) {
     Publish(step);
     const auto deadline = Clock::now() + duration<double>(options_.lockstep_timeout_s);
     bool ticked = false;
-    while (!ticked && context.stop_reason().empty()) {
+    while (!ticked && context.stop_reason().empty() && !context.interrupted()) {
       if (Clock::now() > deadline) {
         lost_controller_ = true;
         context.Stop(k, t,

@@ -29,6 +29,7 @@ const LoopFigures* RunFigures::Loop(std::string_view name) const {
 std::string RunStatus(const SessionResult& result) {
   return result.solver_failed          ? "solver_failure"
          : result.overrun_halted       ? "overrun"
+         : result.interrupted_by != 0  ? "interrupted"
          : !result.stop_reason.empty() ? "stopped"
                                        : "ok";
 }

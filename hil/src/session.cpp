@@ -9,6 +9,7 @@
 #include "hehpa/emulator/sensors.h"
 #include "hehpa/emulator/step_clock.h"
 #include "hehpa/hil/fault_binding.h"
+#include "hehpa/hil/interrupt.h"
 
 namespace hehpa::hil {
 
@@ -98,6 +99,7 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
 
   RunContext context;
   context.io_steps_ = io_steps;
+  context.interrupt_ = config.interrupt;
   // The fault binding's events first, then the source's: the order summary.json lists them in.
   const auto take_fault_events = [&] {
     for (SessionEvent& e : faults->TakeEvents()) result.events.push_back(std::move(e));
@@ -174,6 +176,10 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
       }
     }
     context.fault_commands_.clear();
+    if (io_instant && context.interrupted() && result.interrupted_by == 0) {
+      result.interrupted_by = *config.interrupt;
+      context.Stop(cycle, row.t, "interrupted by " + SignalName(result.interrupted_by));
+    }
     take_source_events();
     result.stop_reason = context.stop_reason();
     if (k == steps || (io_instant && !result.stop_reason.empty())) break;

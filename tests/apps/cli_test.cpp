@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -503,6 +504,31 @@ TEST(CliTest, ASecondRunIntoAnOutputDirectoryInUseIsRefusedNamingTheHolder) {
   EXPECT_EQ(nlohmann::json::parse(ReadFile(out + "/summary.json"))["run"]["duration_s"], 1.0);
   // Once the holder is gone the directory is free again (the kernel drops the lock with the process).
   EXPECT_EQ(RunHehpaEmu({"sim", "--duration", "0.01", "--out", out}).exit_code, 0);
+}
+
+TEST(CliTest, SigintOrSigtermEndsARunAtAStepBoundaryWithItsOutputs) {
+  // Ctrl-C used to end a run at once: no summary.json, a trace cut mid-row. Now the run ends at the
+  // next I/O instant, writes the trace up to it and summary.json with status "interrupted", and
+  // exits 128 + the signal.
+  for (const int signal : {SIGINT, SIGTERM}) {
+    SCOPED_TRACE(signal);
+    TempDir dir;
+    const std::string out = dir / "o";
+    testing::BackgroundProcess run(
+        HEHPA_EMU_PATH, {"sim", "--mode", "realtime", "--on-overrun", "warn", "--duration", "10", "--out", out});
+    ASSERT_TRUE(WaitForLockHolder(out));
+    usleep(300'000);
+    ASSERT_EQ(kill(run.pid(), signal), 0);
+    const ProcessResult r = run.Wait();
+    EXPECT_EQ(r.exit_code, 128 + signal) << r.err;
+    EXPECT_TRUE(Contains(r.err, "interrupted by signal " + std::to_string(signal))) << r.err;
+    const auto summary = nlohmann::json::parse(ReadFile(out + "/summary.json"));
+    EXPECT_EQ(summary["status"], "interrupted");
+    const auto trace = ReadTrace(out + "/trace.csv");  // whole rows only: ReadTrace refuses a cut one
+    EXPECT_GT(trace.rows(), 100u);
+    EXPECT_LT(trace.rows(), 100001u);
+    EXPECT_EQ(summary["run"]["rows"].get<std::size_t>(), trace.rows());
+  }
 }
 
 TEST(CliTest, AFullStandardOutputIsAWriteErrorNotSuccess) {

@@ -350,6 +350,44 @@ TEST_F(CampaignCliTest, AWorkerKilledFromOutsideIsRecordedAsKilledAndResumeRunsI
   EXPECT_EQ(after.at(0)["figures"]["rows"], 50001);  // the whole run this time
 }
 
+TEST_F(CampaignCliTest, SigintStopsStartingRunsLetsTheRunningFinishAndResumeContinues) {
+  // Ctrl-C on a campaign: no more runs start, the running ones finish within --stop-grace (or are
+  // killed and recorded `killed`), the exit is 130, and --resume runs exactly the rest.
+  testing::WriteFile(dir_ / "long.yaml",
+                     "name: long\nduration: 5 s\nvary:\n  axes:\n    - {path: seed, values: [1, 2, "
+                     "3, 4, 5, 6, 7, 8]}\n");
+  for (const std::string grace : {"30", "0.01"}) {
+    SCOPED_TRACE("--stop-grace " + grace);
+    const std::string out = dir_ / ("stopped-" + grace);
+    testing::BackgroundProcess campaign(HEHPA_EMU_PATH, {"campaign", dir_ / "long.yaml", "-j", "2", "--stop-grace",
+                                                         grace, "--out", out, "--no-plots", "--worst", "0"});
+    for (int i = 0; i < 1000 && testing::ReadFile(out + "/results.jsonl").empty(); ++i) usleep(10'000);
+    ASSERT_EQ(kill(campaign.pid(), SIGINT), 0);
+    const auto stopped = campaign.Wait();
+    EXPECT_EQ(stopped.exit_code, 130) << stopped.err;
+    EXPECT_THAT(stopped.err, HasSubstr("no more runs start"));
+    const auto results = ResultsByRun(out);
+    ASSERT_GE(results.size(), 1u);
+    ASSERT_LT(results.size(), 8u);
+    std::size_t killed = 0;
+    for (const auto& [run, line] : results) {
+      killed += line["verdict"] == "killed";
+      EXPECT_TRUE(line["verdict"] == "pass" || line["verdict"] == "killed") << line.dump();
+    }
+    if (grace == "30") {
+      EXPECT_EQ(killed, 0u);  // they all had the time to finish
+    } else {
+      EXPECT_GT(killed, 0u);  // the ones running were killed, to be run again
+    }
+    const auto resumed = testing::RunHehpaEmu(
+        {"campaign", dir_ / "long.yaml", "--resume", "-j", "2", "--out", out, "--no-plots", "--worst", "0"});
+    EXPECT_EQ(resumed.exit_code, 0) << resumed.err;
+    const auto all = ResultsByRun(out);  // fails on a run seen twice
+    ASSERT_EQ(all.size(), 8u);
+    for (const auto& [run, line] : all) EXPECT_EQ(line["verdict"], "pass") << run;
+  }
+}
+
 TEST_F(CampaignCliTest, SpecWideErrorsAreRefusedAtLoadNotRunByRun) {
   // A spec's own parameter file, step or acceptance window that no run can use used to make every run
   // `invalid` (exit 6) or pass every run unjudged; now exit 2 before anything runs.
@@ -361,7 +399,8 @@ TEST_F(CampaignCliTest, SpecWideErrorsAreRefusedAtLoadNotRunByRun) {
   };
   for (const auto& [line, message] : cases) {
     SCOPED_TRACE(line);
-    testing::WriteFile(dir_ / "bad.yaml", "name: bad\n" + line + "\nvary:\n  axes:\n    - {path: seed, values: [1, 2]}\n");
+    testing::WriteFile(dir_ / "bad.yaml",
+                       "name: bad\n" + line + "\nvary:\n  axes:\n    - {path: seed, values: [1, 2]}\n");
     const std::string out = dir_ / "bad";
     const auto r = testing::RunHehpaEmu({"campaign", dir_ / "bad.yaml", "--out", out, "--no-plots"});
     EXPECT_EQ(r.exit_code, 2) << r.err;

@@ -5,6 +5,7 @@
 // OUT/results.jsonl as one whole line, resumable after any kill, sliceable into shards for a
 // cluster, and a report (text, JSON, HTML with plots) that names the command replaying each failure.
 
+#include <csignal>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -72,9 +73,12 @@ struct CampaignOptions {
   int worst = 3;               ///< worst runs replayed with traces for the report
   Plotter* plotter = nullptr;  ///< null: no plots
   ExternalController controller;
-  bool bus_quantization = false;
-  std::string junit_path;  ///< non-empty: a JUnit XML file of the results (of the shard), for CI systems  ///<
-                           ///< in-process: commands and sensors quantized as the bus codecs do
+  bool bus_quantization = false;  ///< in-process: commands and sensors quantized as the bus codecs do
+  std::string junit_path;         ///< non-empty: a JUnit XML file of the results (of the shard), for CI systems
+  /// Set to a signal's number by a SIGINT/SIGTERM handler: no more runs start, the running ones get
+  /// `stop_grace_s` to finish and are then killed (recorded `killed`: --resume runs them again).
+  const volatile std::sig_atomic_t* interrupt = nullptr;
+  double stop_grace_s = 10;
 };
 
 /// hil's check of a run's parameter overrides (fault_injection::OverrideCheck): each applies to the

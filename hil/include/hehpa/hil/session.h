@@ -20,6 +20,7 @@
 //
 // See docs/architecture.md for the three data paths through it.
 
+#include <csignal>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -108,9 +109,13 @@ class RunContext {
   void Stop(std::int64_t k, double t, const std::string& reason);
   void ReceivedFaultCommand(const io_bridge::FaultCommand& command) { fault_commands_.push_back(command); }
   const std::string& stop_reason() const { return stop_reason_; }
+  /// A SIGINT or SIGTERM asked the run to end (SessionConfig::interrupt): a source waiting on its
+  /// peer stops waiting; the run ends at this cycle.
+  bool interrupted() const { return interrupt_ != nullptr && *interrupt_ != 0; }
 
  private:
   friend class SessionLoop;
+  const volatile std::sig_atomic_t* interrupt_ = nullptr;
   std::vector<SessionEvent> events_;
   std::vector<io_bridge::FaultCommand> fault_commands_;
   std::string stop_reason_;
@@ -187,6 +192,10 @@ struct SessionConfig {
   bool valve_electronics = false;
   OverrunPolicy on_overrun = OverrunPolicy::kHalt;
   ScenarioBinding* faults = nullptr;  ///< a fault scenario bound to this run, if any (must outlive it)
+  /// Set to a signal's number by its handler (apps' SIGINT/SIGTERM): the run ends at the next I/O
+  /// instant, the source's AfterRun still runs (a bus node sends Status(stopped)), the rows up to it
+  /// are kept. Null: not interruptible.
+  const volatile std::sig_atomic_t* interrupt = nullptr;
   double step_s() const { return emulator::StepSeconds(step_ns); }
   std::int64_t io_ns() const { return step_ns * io_steps; }
 };
@@ -198,7 +207,8 @@ struct SessionResult {
   std::int64_t rows = 0;
   double wall_time_s = 0;
   bool overrun_halted = false;  ///< realtime with OverrunPolicy::kHalt missed a deadline
-  std::string stop_reason;      ///< the source ended the run early
+  std::string stop_reason;      ///< the source ended the run early, or a signal did
+  int interrupted_by = 0;       ///< the signal (SessionConfig::interrupt) that ended the run, 0: none
   std::optional<emulator::RealtimePacer::Statistics> realtime;
   std::optional<emulator::RealtimeEnvironment> realtime_environment;
   std::vector<SessionEvent> events;
