@@ -4,7 +4,10 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <set>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -12,6 +15,39 @@
 #include "hehpa/emulator/number_format.h"
 
 namespace hehpa::emulator {
+
+nlohmann::json ParseStrictJson(const std::string& text, const std::string& origin) {
+  // Per open object: its keys so far, and the key that opened it (for the message).
+  std::vector<std::set<std::string>> keys;
+  std::vector<std::string> path;
+  std::string last_key;
+  const auto callback = [&](int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using Event = nlohmann::json::parse_event_t;
+    if (event == Event::object_start) {
+      keys.emplace_back();
+      path.push_back(last_key);
+    } else if (event == Event::object_end) {
+      keys.pop_back();
+      path.pop_back();
+    } else if (event == Event::key) {
+      last_key = parsed.get<std::string>();
+      if (!keys.back().insert(last_key).second) {
+        std::string where;
+        for (const std::string& p : path) where += p.empty() ? "" : (where.empty() ? "" : ".") + p;
+        throw ConfigError(origin + ": key '" + last_key + "' appears twice in " +
+                          (where.empty() ? std::string("the top-level object") : "'" + where + "'"));
+      }
+    } else if (event == Event::array_start) {
+      last_key.clear();
+    }
+    return true;
+  };
+  try {
+    return nlohmann::json::parse(text, callback);
+  } catch (const nlohmann::json::exception& e) {  // parse errors, and numbers that overflow a double
+    throw ConfigError(origin + ": not valid JSON: " + e.what());
+  }
+}
 namespace {
 
 using Kind = ParameterInfo::Kind;

@@ -118,12 +118,7 @@ std::string AxisValue(const CampaignAxis& a, std::size_t i) {
 // ParseCampaignSpec without the net that catches yaml-cpp's own exceptions.
 static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const std::string& origin,
                                           const std::string& base_dir, OverrideCheck check_overrides) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw emulator::ConfigError(origin + ": not valid YAML: " + e.what());
-  }
+  const YAML::Node root = detail::LoadStrictYaml(yaml_text, origin);
   if (!root || root.IsNull()) throw emulator::ConfigError(origin + ": empty campaign spec");
   CampaignSpec spec;
   spec.origin = origin;
@@ -189,7 +184,14 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
     const YAML::Node axes = vary.Child("axes");
     if (!axes.IsSequence() || axes.size() == 0) vary.Fail("'axes' expects a non-empty list");
     for (std::size_t i = 0; i < axes.size(); ++i) {
-      spec.axes.push_back(ReadAxis(axes[i], origin + ": vary.axes[" + std::to_string(i) + "]", spec.random));
+      const std::string where = origin + ": vary.axes[" + std::to_string(i) + "]";
+      spec.axes.push_back(ReadAxis(axes[i], where, spec.random));
+      for (std::size_t j = 0; j + 1 < spec.axes.size(); ++j) {
+        if (spec.axes[j].path == spec.axes.back().path) {
+          throw emulator::ConfigError(where + ": 'path' = '" + spec.axes.back().path + "' is vary.axes[" +
+                                      std::to_string(j) + "]'s path too: one axis per path");
+        }
+      }
     }
     vary.RejectUnknownKeys();
   }

@@ -328,12 +328,7 @@ double ParseQuantity(const std::string& raw, const std::string& si_unit, const s
 
 // ParseFaultScenario without the net that catches yaml-cpp's own exceptions.
 static FaultScenario ParseScenarioDocument(const std::string& yaml_text, const std::string& origin) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw emulator::ConfigError(origin + ": not valid YAML: " + e.what());
-  }
+  const YAML::Node root = detail::LoadStrictYaml(yaml_text, origin);
   FaultScenario scenario;
   scenario.origin = origin;
   if (!root || root.IsNull()) throw emulator::ConfigError(origin + ": empty scenario (expects 'seed' and 'faults')");
@@ -381,6 +376,9 @@ static FaultScenario ParseScenarioDocument(const std::string& yaml_text, const s
         r.Fail("'kind' = '" + kind + "' is not one of: disturbance, parameter, viscosity, pad_wear, sensor, bus");
       }
       reader.RejectUnknownKeys();
+      for (const Fault& earlier : scenario.faults) {
+        if (earlier.name == f.name) reader.Fail("'name' = '" + f.name + "' is the name of an earlier fault too");
+      }
       scenario.faults.push_back(std::move(f));
     }
   }

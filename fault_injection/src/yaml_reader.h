@@ -17,6 +17,7 @@
 #include <set>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 
@@ -25,6 +26,42 @@
 #include "hehpa/fault_injection/scenario.h"
 
 namespace hehpa::fault_injection::detail {
+
+// A map's keys, each once, in every map of the tree (yaml-cpp keeps the first of two silently).
+inline void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& origin) {
+  if (node.IsSequence()) {
+    for (const YAML::Node& item : node) CheckNoDuplicateKeys(item, origin);
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::set<std::string> seen;
+  for (const auto& entry : node) {
+    const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "?";
+    if (!seen.insert(key).second) {
+      throw emulator::ConfigError(origin + " (line " + std::to_string(entry.first.Mark().line + 1) + "): key '" + key +
+                                  "' appears twice in one map");
+    }
+    CheckNoDuplicateKeys(entry.second, origin);
+  }
+}
+
+// The one document of a scenario or campaign file: a second one (after `---`) is refused, not
+// ignored, and so is a key given twice in a map. Throws ConfigError naming the file and the line.
+inline YAML::Node LoadStrictYaml(const std::string& text, const std::string& origin) {
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(text);
+  } catch (const YAML::Exception& e) {
+    throw emulator::ConfigError(origin + ": not valid YAML: " + e.what());
+  }
+  if (documents.size() > 1) {
+    throw emulator::ConfigError(origin + " (line " + std::to_string(documents[1].Mark().line + 1) +
+                                "): a second YAML document; a file holds one");
+  }
+  if (documents.empty()) return YAML::Node();
+  CheckNoDuplicateKeys(documents.front(), origin);
+  return documents.front();
+}
 
 // The whole of a scenario or campaign file; `what` names it in errors ("scenario file"). A FIFO or a
 // device is refused rather than read forever.

@@ -79,12 +79,7 @@ void ApplyParameterFile(ParameterSet& set, const std::string& path) {
   std::stringstream text;
   text << in.rdbuf();
   if (in.bad()) throw ConfigError(origin + ": cannot read: " + std::strerror(errno));
-  nlohmann::json document;
-  try {
-    document = nlohmann::json::parse(text.str());
-  } catch (const nlohmann::json::exception& e) {  // parse errors, and numbers that overflow a double
-    throw ConfigError(origin + ": not valid JSON: " + e.what());
-  }
+  const nlohmann::json document = emulator::ParseStrictJson(text.str(), origin);
   if (!document.is_object()) throw ConfigError(origin + ": the top level must be an object of sections");
   const std::vector<Section> sections = Sections(set);
   for (const auto& [name, keys] : document.items()) {

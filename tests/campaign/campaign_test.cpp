@@ -106,6 +106,9 @@ TEST(CampaignSpecTest, AControllerOnTheBusIsAMapWithItsCommandAndTransport) {
   EXPECT_EQ(on_bus.bus_controller->mode, "realtime");
   EXPECT_DOUBLE_EQ(*on_bus.bus_controller->timeout_s, 0.5);
   EXPECT_EQ(on_bus.controller, "ftsmc");  // what {controller} becomes
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: seed, values: [1, 2]}\n    - {path: seed, values: [3]}\n"),
+              HasSubstr("vary.axes[1]: 'path' = 'seed' is vary.axes[0]'s path too"));
+  EXPECT_THAT(ErrorOf("name: a\nname: b\n"), HasSubstr("key 'name' appears twice"));
   EXPECT_THAT(ErrorOf("controller: {command: fw}\n"), HasSubstr("controller (line 1): 'transport' is required"));
   EXPECT_THAT(ErrorOf("controller: {command: fw, transport: lin}\n"), HasSubstr("'transport' = 'lin' is not one of"));
   EXPECT_THAT(ErrorOf("controller: {transport: can}\n"), HasSubstr("'command' is required"));

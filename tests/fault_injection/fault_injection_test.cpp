@@ -123,6 +123,14 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
   EXPECT_THAT(error_of(header + "    amplitude: 100\n    amplitud: 3\n"), HasSubstr("unknown key 'amplitud'"));
   EXPECT_THAT(error_of(header + "    amplitude: lots\n"), HasSubstr("'amplitude' expects a number"));
   EXPECT_THAT(error_of(header + "    amplitude: .nan\n"), HasSubstr("is not finite"));
+  // yaml-cpp keeps the first of two keys and reads one document: both are refused, with the line.
+  EXPECT_THAT(error_of(header + "    amplitude: 100 N\n    amplitude: 200 N\n"),
+              HasSubstr("s.yaml (line 6): key 'amplitude' appears twice in one map"));
+  EXPECT_THAT(error_of("seed: 1\nseed: 2\n"), HasSubstr("key 'seed' appears twice"));
+  EXPECT_THAT(error_of("seed: 1\n---\nseed: 2\n"), HasSubstr("(line 3): a second YAML document"));
+  EXPECT_THAT(error_of("faults:\n  - {kind: disturbance, shape: pulse, duration: 1 ms, amplitude: 1 N, name: a}\n"
+                       "  - {kind: disturbance, shape: pulse, duration: 1 ms, amplitude: 1 N, name: a}\n"),
+              HasSubstr("'name' = 'a' is the name of an earlier fault too"));
   EXPECT_THAT(error_of(header + "    amplitude: 2e7\n"), HasSubstr("'amplitude' = 2e7 is out of range"));
   EXPECT_THAT(error_of(header), HasSubstr("'amplitude' is required"));
   EXPECT_THAT(error_of(header + "    amplitude: 1\n    start: -1\n"), HasSubstr("'start' = -1 is out of range"));

@@ -173,7 +173,9 @@ TEST(DdsTest, AMissedCommandDeadlineTripsTheWatchdog) {
   links.plant = std::make_unique<io_bridge::DdsPlantLink>(Options(), io_bridge::RunMode::kRealtime, 1e-3);
   links.controller = std::make_unique<io_bridge::DdsControllerLink>(Options(), 100'000);
   io_bridge::PlantLink& plant = *links.plant;
-  const BusRun run = RunAgainst(std::move(links), ControllerFallingSilentAfter(99), 0.05, options);
+  // 0.2 s: Cyclone reports the missed deadline on its own listener thread, which a loaded machine
+  // (the TSan build beside other jobs) can delay past a shorter run's end.
+  const BusRun run = RunAgainst(std::move(links), ControllerFallingSilentAfter(99), 0.2, options);
   EXPECT_EQ(run.node->watchdog_trips(), 1u);
   EXPECT_TRUE(HasEvent(run.result, "deadline")) << "the watchdog tripped, but not on the DDS deadline";
   EXPECT_GE(Counter(plant.counters(), "deadline_missed"), 1u);

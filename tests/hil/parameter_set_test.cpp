@@ -119,6 +119,11 @@ TEST(ParametersTest, FileErrorsNameFileKeyAndValue) {
   ExpectConfigError([&] { apply(R"({"plant": {"m_P": {"value": 1, "colour": "red"}}})"); }, {"colour"});
   ExpectConfigError([&] { apply("{\"plant\": {\"m_P\": 75,}}"); }, {"p.json", "not valid JSON"});
   ExpectConfigError([&] { apply("[1, 2]"); }, {"top level"});
+  // A key given twice: nlohmann keeps the last silently, which dropped a whole section.
+  ExpectConfigError([&] { apply(R"({"plant": {"m_P": 80}, "plant": {"m_L": 10}})"); },
+                    {"p.json", "key 'plant' appears twice", "top-level"});
+  ExpectConfigError([&] { apply(R"({"plant": {"m_P": 80, "m_P": 90}})"); }, {"key 'm_P' appears twice in 'plant'"});
+  EXPECT_NO_THROW(apply(R"({"plant": {"m_P": {"value": 80}, "m_L": {"value": 10}}})"));  // same key, other objects
   ExpectConfigError(
       [&] {
         ParameterSet p = ReferenceParameters();

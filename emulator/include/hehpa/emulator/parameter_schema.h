@@ -61,6 +61,11 @@ class FieldVisitor {
 /// The text of the reference parameter file (params/hehpa_reference.json, compiled in).
 std::string_view ReferenceParameterFile();
 
+/// A JSON document read strictly: a key given twice in one object is refused (nlohmann keeps the
+/// last silently), naming the key and where. Throws ConfigError prefixed with `origin` for that and
+/// for any parse error.
+nlohmann::json ParseStrictJson(const std::string& text, const std::string& origin);
+
 /// A section's fields on one instance: `[&](FieldVisitor& v) { VisitFields(instance, v); }`.
 using FieldsOf = std::function<void(FieldVisitor&)>;
 
