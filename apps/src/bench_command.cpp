@@ -50,10 +50,15 @@ emulator::Percentiles NoiseFloor(double target_us, std::size_t count) {
   using Clock = std::chrono::steady_clock;
   volatile double sink = 1.0;
   long iterations = 1000;
-  const auto started = Clock::now();
-  for (int i = 0; i < 1000; ++i) sink = FixedWork(iterations, sink);
-  const double per_iteration_us =
-      std::chrono::duration<double, std::micro>(Clock::now() - started).count() / (1000.0 * 1000.0);
+  // The least disturbed of five calibrations: the machine's quiet speed, as the step's p50 is.
+  double per_iteration_us = 1e300;
+  for (int trial = 0; trial < 5; ++trial) {
+    const auto started = Clock::now();
+    for (int i = 0; i < 200; ++i) sink = FixedWork(iterations, sink);
+    per_iteration_us =
+        std::min(per_iteration_us, std::chrono::duration<double, std::micro>(Clock::now() - started).count() /
+                                       (200.0 * static_cast<double>(iterations)));
+  }
   iterations = std::max(1L, static_cast<long>(target_us / per_iteration_us));
   std::vector<double> us;
   us.reserve(count);

@@ -190,12 +190,12 @@ TEST(VcanCampaignTest, BusFaultAxesActOnEachRunsBus) {
   ASSERT_EQ(results.size(), 2u);
   EXPECT_EQ(results.at(0)["figures"]["safe_state_entries"], 0) << results.at(0).dump();
   EXPECT_GE(results.at(1)["figures"]["safe_state_entries"].get<int>(), 1) << results.at(1).dump();
-  // In-process, the same spec has no bus for its faults: each run says so.
+  // In-process, the same spec has no bus for its faults: refused at load, before any run.
   const ProcessResult in_process =
       RunHehpaEmu({"campaign", dir / "loss.yaml", "--worst", "0", "--no-plots", "--out", dir / "in-process"});
-  EXPECT_EQ(in_process.exit_code, 6);
-  EXPECT_THAT(CampaignResultsByRun(dir / "in-process").at(0)["message"].get<std::string>(),
-              HasSubstr("bus faults need a transport"));
+  EXPECT_EQ(in_process.exit_code, 2);
+  EXPECT_THAT(in_process.err, HasSubstr("checked on run 0 before any run"));
+  EXPECT_THAT(in_process.err, HasSubstr("bus faults need a transport"));
 }
 
 TEST(VcanCampaignTest, AMissingInterfaceOrTooFewForTheWorkersIsASetupErrorBeforeAnyRun) {
