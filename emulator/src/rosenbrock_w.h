@@ -17,12 +17,12 @@
 
 namespace hehpa::emulator::detail {
 
-/// Row-major, so the inversion's row operations and W^-1 x's dot products run along memory.
+/// Row-major, so the inversion's row operations run along memory.
 using SquareMatrix = Eigen::Matrix<double, kStateSize, kStateSize, Eigen::RowMajor>;
 
-/// Gauss-Jordan inversion with partial pivoting of a fixed 8x8 matrix, in place: fully unrolled at
-/// this size it takes about a third of Eigen's general blocked LU inverse (docs/solver.md). False
-/// (and `a` undefined) if a pivot is zero or not a number.
+/// Gauss-Jordan inversion with partial pivoting of a fixed 8x8 matrix, in place: unrolled at this size
+/// it avoids the packing and blocked triangular solves of Eigen's general LU inverse (docs/solver.md).
+/// False (and `a` undefined) if a pivot is zero or not a number.
 bool InvertInPlace(SquareMatrix& a);
 
 /// W^-1 in place. The piston's states drive none of the hydraulic ones (J is block upper triangular:
