@@ -27,13 +27,21 @@
 
 namespace hehpa::fault_injection::detail {
 
-// A map's keys, each once, in every map of the tree (yaml-cpp keeps the first of two silently).
-inline void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& origin) {
+// A map's keys, each once, in every map of the tree (yaml-cpp keeps the first of two silently). A node
+// reached again through an alias is looked at once (aliases of aliases would otherwise make the walk
+// exponential in the file's size), and nesting deeper than any scenario or campaign needs is refused.
+inline void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& origin, std::set<int>& visited,
+                                 int depth = 0) {
+  if (!node.IsMap() && !node.IsSequence()) return;
+  if (depth > 64) {
+    throw emulator::ConfigError(origin + " (line " + std::to_string(node.Mark().line + 1) +
+                                "): nested deeper than 64 levels");
+  }
+  if (node.Mark().pos >= 0 && !visited.insert(node.Mark().pos).second) return;
   if (node.IsSequence()) {
-    for (const YAML::Node& item : node) CheckNoDuplicateKeys(item, origin);
+    for (const YAML::Node& item : node) CheckNoDuplicateKeys(item, origin, visited, depth + 1);
     return;
   }
-  if (!node.IsMap()) return;
   std::set<std::string> seen;
   for (const auto& entry : node) {
     const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "?";
@@ -41,7 +49,7 @@ inline void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& orig
       throw emulator::ConfigError(origin + " (line " + std::to_string(entry.first.Mark().line + 1) + "): key '" + key +
                                   "' appears twice in one map");
     }
-    CheckNoDuplicateKeys(entry.second, origin);
+    CheckNoDuplicateKeys(entry.second, origin, visited, depth + 1);
   }
 }
 
@@ -59,7 +67,8 @@ inline YAML::Node LoadStrictYaml(const std::string& text, const std::string& ori
                                 "): a second YAML document; a file holds one");
   }
   if (documents.empty()) return YAML::Node();
-  CheckNoDuplicateKeys(documents.front(), origin);
+  std::set<int> visited;
+  CheckNoDuplicateKeys(documents.front(), origin, visited);
   return documents.front();
 }
 

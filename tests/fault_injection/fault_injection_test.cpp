@@ -128,6 +128,19 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
               HasSubstr("s.yaml (line 6): key 'amplitude' appears twice in one map"));
   EXPECT_THAT(error_of("seed: 1\nseed: 2\n"), HasSubstr("key 'seed' appears twice"));
   EXPECT_THAT(error_of("seed: 1\n---\nseed: 2\n"), HasSubstr("(line 3): a second YAML document"));
+  // Aliases of aliases (9^29 paths through 30 lines) are walked once per node: an answer, at once.
+  std::string laughs = "a0: &n0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 30; ++i) {
+    const std::string previous = "*n" + std::to_string(i - 1);
+    laughs += "a" + std::to_string(i) + ": &n" + std::to_string(i) + " [";
+    for (int j = 0; j < 9; ++j) laughs += (j > 0 ? ", " : "") + previous;
+    laughs += "]\n";
+  }
+  EXPECT_THAT(error_of(laughs), HasSubstr("unknown key 'a0'"));
+  std::string deep = "seed: ";
+  for (int i = 0; i < 100; ++i) deep += "[";
+  for (int i = 0; i < 100; ++i) deep += "]";
+  EXPECT_THAT(error_of(deep + "\n"), HasSubstr("nested deeper than 64 levels"));
   EXPECT_THAT(error_of("faults:\n  - {kind: disturbance, shape: pulse, duration: 1 ms, amplitude: 1 N, name: a}\n"
                        "  - {kind: disturbance, shape: pulse, duration: 1 ms, amplitude: 1 N, name: a}\n"),
               HasSubstr("'name' = 'a' is the name of an earlier fault too"));
