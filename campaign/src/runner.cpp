@@ -262,7 +262,14 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
     std::vector<pollfd> polls;
     polls.reserve(workers.size());
     for (const Worker& w : workers) polls.push_back({w.from_worker, POLLIN, 0});
-    const int ready = poll(polls.data(), polls.size(), 100);
+    // Once interrupted, wake when the grace period ends, not at the next 100 ms.
+    int wait_ms = 100;
+    if (stop_asked) {
+      const double left_ms =
+          options.stop_grace_s * 1e3 - std::chrono::duration<double, std::milli>(Clock::now() - *stop_asked).count();
+      wait_ms = static_cast<int>(std::clamp(std::ceil(left_ms), 1.0, 100.0));
+    }
+    const int ready = poll(polls.data(), polls.size(), wait_ms);
     if (ready < 0 && errno != EINTR) throw SetupError(std::string("campaign: poll: ") + std::strerror(errno));
     for (std::size_t i = workers.size(); i-- > 0;) {
       Worker& w = workers[i];

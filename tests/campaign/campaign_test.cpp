@@ -356,8 +356,9 @@ TEST_F(CampaignCliTest, AWorkerKilledFromOutsideIsRecordedAsKilledAndResumeRunsI
 TEST_F(CampaignCliTest, SigintStopsStartingRunsLetsTheRunningFinishAndResumeContinues) {
   // Ctrl-C on a campaign: no more runs start, the running ones finish within --stop-grace (or are
   // killed and recorded `killed`), the exit is 130, and --resume runs exactly the rest.
+  // 20 s runs (about a second each): at the signal both workers are inside a run.
   testing::WriteFile(dir_ / "long.yaml",
-                     "name: long\nduration: 5 s\nvary:\n  axes:\n    - {path: seed, values: [1, 2, "
+                     "name: long\nduration: 20 s\nvary:\n  axes:\n    - {path: seed, values: [1, 2, "
                      "3, 4, 5, 6, 7, 8]}\n");
   for (const std::string grace : {"30", "0.01"}) {
     SCOPED_TRACE("--stop-grace " + grace);
