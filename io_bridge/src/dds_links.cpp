@@ -532,11 +532,13 @@ void DdsPlantLink::Take(PlantInbox& inbox) {
     held_ticks_.emplace_back(s.step, now);
   });
   // A tick releases the step only after the command the controller sent before it (lockstep), or
-  // after kTickHoldMs if none comes (a controller that does not command every sample).
+  // after kTickHoldMs if none comes (a controller that does not command every sample). The first
+  // sample's command follows the endpoints' matching and can take longer: kFirstTickHoldMs.
   std::size_t released = 0;
   for (; released < held_ticks_.size(); ++released) {
     if (mode_ == RunMode::kLockstep && !fresh_command_) {
-      if (now - held_ticks_[released].second < std::chrono::milliseconds(kTickHoldMs)) break;
+      const int hold_ms = held_ticks_[released].first == 0 ? kFirstTickHoldMs : kTickHoldMs;
+      if (now - held_ticks_[released].second < std::chrono::milliseconds(hold_ms)) break;
       ++counts_.ticks_held;
     }
     inbox.ticks.push_back(held_ticks_[released].first);

@@ -57,6 +57,9 @@
 namespace hehpa::io_bridge {
 
 inline constexpr int kTickHoldMs = 50;
+/// The same for sample 0, whose command comes right after the endpoints matched (a slow machine has
+/// been seen to take more than 50 ms there).
+inline constexpr int kFirstTickHoldMs = 1000;
 /// How long the plant waits, once the rest has matched, for a Reference_ reader before it starts
 /// without one (a controller that does not subscribe the reference).
 inline constexpr int kReferenceGraceMs = 1000;
