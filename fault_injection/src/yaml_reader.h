@@ -33,11 +33,13 @@ namespace hehpa::fault_injection::detail {
 inline void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& origin, std::set<int>& visited,
                                  int depth = 0) {
   if (!node.IsMap() && !node.IsSequence()) return;
+  if (visited.size() > 100'000) throw emulator::ConfigError(origin + ": more than 100000 maps and lists");
   if (depth > 64) {
     throw emulator::ConfigError(origin + " (line " + std::to_string(node.Mark().line + 1) +
                                 "): nested deeper than 64 levels");
   }
-  if (node.Mark().pos >= 0 && !visited.insert(node.Mark().pos).second) return;
+  // Identity by source position; a node without one (pos -1) still counts against the bound above.
+  if (!visited.insert(node.Mark().pos >= 0 ? node.Mark().pos : -1 - static_cast<int>(visited.size())).second) return;
   if (node.IsSequence()) {
     for (const YAML::Node& item : node) CheckNoDuplicateKeys(item, origin, visited, depth + 1);
     return;
@@ -56,20 +58,32 @@ inline void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& orig
 // The one document of a scenario or campaign file: a second one (after `---`) is refused, not
 // ignored, and so is a key given twice in a map. Throws ConfigError naming the file and the line.
 inline YAML::Node LoadStrictYaml(const std::string& text, const std::string& origin) {
-  std::vector<YAML::Node> documents;
+  // A second document starts at a `---` line after content. Found in the text: yaml-cpp's LoadAll
+  // can loop forever on malformed input (the scenario fuzzer found one), its Load reads only the first.
+  bool content = false;
+  std::size_t line_number = 0;
+  for (std::size_t start = 0; start < text.size();) {
+    const std::size_t end = std::min(text.find('\n', start), text.size());
+    const std::string_view line(text.data() + start, end - start);
+    ++line_number;
+    const bool separator = line.substr(0, 3) == "---" && (line.size() == 3 || line[3] == ' ' || line[3] == '\r');
+    if (separator && content) {
+      throw emulator::ConfigError(origin + " (line " + std::to_string(line_number) +
+                                  "): a second YAML document; a file holds one");
+    }
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (!separator && first != std::string_view::npos && line[first] != '#') content = true;
+    start = end + 1;
+  }
+  YAML::Node root;
   try {
-    documents = YAML::LoadAll(text);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw emulator::ConfigError(origin + ": not valid YAML: " + e.what());
   }
-  if (documents.size() > 1) {
-    throw emulator::ConfigError(origin + " (line " + std::to_string(documents[1].Mark().line + 1) +
-                                "): a second YAML document; a file holds one");
-  }
-  if (documents.empty()) return YAML::Node();
   std::set<int> visited;
-  CheckNoDuplicateKeys(documents.front(), origin, visited);
-  return documents.front();
+  CheckNoDuplicateKeys(root, origin, visited);
+  return root;
 }
 
 // The whole of a scenario or campaign file; `what` names it in errors ("scenario file"). A FIFO or a

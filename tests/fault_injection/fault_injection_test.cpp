@@ -127,7 +127,7 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
   EXPECT_THAT(error_of(header + "    amplitude: 100 N\n    amplitude: 200 N\n"),
               HasSubstr("s.yaml (line 6): key 'amplitude' appears twice in one map"));
   EXPECT_THAT(error_of("seed: 1\nseed: 2\n"), HasSubstr("key 'seed' appears twice"));
-  EXPECT_THAT(error_of("seed: 1\n---\nseed: 2\n"), HasSubstr("(line 3): a second YAML document"));
+  EXPECT_THAT(error_of("seed: 1\n---\nseed: 2\n"), HasSubstr("(line 2): a second YAML document"));
   // Aliases of aliases (9^29 paths through 30 lines) are walked once per node: an answer, at once.
   std::string laughs = "a0: &n0 [x, x, x, x, x, x, x, x, x]\n";
   for (int i = 1; i < 30; ++i) {
