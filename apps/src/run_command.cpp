@@ -111,7 +111,8 @@ int RunCommand::RunBus() {
   emulator::StepCount(set.scenario.t_end, run_.parameters.step_ns());
   const std::unique_ptr<profiles::AccelerationProfile> profile =
       profiles::MakeAccelerationProfile(run_.profile, set.scenario);
-  const std::optional<fault_injection::FaultScenario> scenario = run_.LoadFaultScenario(set.scenario.t_end);
+  const std::optional<fault_injection::FaultScenario> scenario =
+      run_.LoadFaultScenario(set.scenario.t_end, /*controller_on_bus=*/true);
   const io_bridge::RunMode mode = mode_ == "realtime" ? io_bridge::RunMode::kRealtime : io_bridge::RunMode::kLockstep;
   hil::SessionConfig config = run_.Session(set, mode == io_bridge::RunMode::kRealtime);
   WarnAboutBusLoad(config);

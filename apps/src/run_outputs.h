@@ -96,15 +96,10 @@ struct RunOptions {
 
   /// The scenario of --scenario (validated up front), if any. Throws ConfigError if its criteria
   /// start judging at or after the run's end (`duration_s`): every run would pass unjudged.
-  std::optional<fault_injection::FaultScenario> LoadFaultScenario(double duration_s) const {
+  std::optional<fault_injection::FaultScenario> LoadFaultScenario(double duration_s, bool controller_on_bus) const {
     if (scenario_file.empty()) return std::nullopt;
     fault_injection::FaultScenario scenario = fault_injection::LoadFaultScenario(scenario_file);
-    if (scenario.acceptance && scenario.acceptance->settle_after_s >= duration_s) {
-      throw emulator::ConfigError(
-          scenario.origin +
-          ": acceptance 'settle_after' = " + emulator::FormatNumber(scenario.acceptance->settle_after_s) +
-          " s is not before the run's end at " + emulator::FormatNumber(duration_s) + " s: nothing would be judged");
-    }
+    fault_injection::CheckScenarioFitsRun(scenario, duration_s, controller_on_bus);
     return scenario;
   }
 

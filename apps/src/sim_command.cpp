@@ -64,7 +64,8 @@ int SimCommand::Run(char** /*argv*/) {
   const fs::path out_dir(run_.out_dir);
   const hil::DirectoryLock lock(out_dir, "--out");  // one run per directory: a second is refused
 
-  const std::optional<fault_injection::FaultScenario> scenario = run_.LoadFaultScenario(set.scenario.t_end);
+  const std::optional<fault_injection::FaultScenario> scenario =
+      run_.LoadFaultScenario(set.scenario.t_end, /*controller_on_bus=*/false);
   if (scenario && scenario->HasBusFaults()) {
     throw emulator::ConfigError(scenario->origin +
                                 ": bus faults act on a transport: give this scenario to `run` (sim has no bus)");

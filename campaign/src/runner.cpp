@@ -338,7 +338,8 @@ void CheckParameterOverrides(const std::vector<std::string>& overrides) {
 }
 
 fault_injection::CampaignSpec LoadCampaign(const std::string& path) {
-  return fault_injection::LoadCampaignSpec(path, CheckParameterOverrides);
+  return fault_injection::LoadCampaignSpec(path, CheckParameterOverrides,
+                                           [](const std::string& key) { return hil::IsIntegerParameter(key); });
 }
 
 namespace {
@@ -395,11 +396,8 @@ class RunSetup {
                                   " s is not a whole number of I/O cycles of " + std::to_string(spec.io_us) + " us");
     }
     // The campaign's criteria judge every run (a run's scenario has none of its own).
-    if (spec.acceptance.settle_after_s >= config.duration_s) {
-      throw emulator::ConfigError(
-          spec.origin + ": acceptance 'settle_after' = " + FormatNumber(spec.acceptance.settle_after_s) +
-          " s is not before the run's end at " + FormatNumber(config.duration_s) + " s: nothing would be judged");
-    }
+    fault_injection::CheckAcceptanceFitsRun(spec.acceptance, config.duration_s, spec.origin);
+    fault_injection::CheckScenarioFitsRun(run.scenario, config.duration_s, on_a_bus);
   }
   RunSetup(const RunSetup&) = delete;
   RunSetup& operator=(const RunSetup&) = delete;
@@ -425,10 +423,16 @@ class RunSetup {
 }  // namespace
 
 void CheckCampaignSetup(const fault_injection::CampaignSpec& spec, bool on_a_bus) {
-  try {
-    const RunSetup setup(spec, fault_injection::MaterializeRun(spec, 0), on_a_bus);
-  } catch (const emulator::ConfigError& e) {
-    throw emulator::ConfigError(std::string("campaign spec, checked on run 0 before any run: ") + e.what());
+  for (const fault_injection::CampaignRun& probe : fault_injection::ProbeRuns(spec)) {
+    try {
+      const RunSetup setup(spec, probe, on_a_bus);
+    } catch (const emulator::ConfigError& e) {
+      std::string values;
+      for (const auto& [path, value] : probe.values) values += (values.empty() ? "" : ", ") + path + "=" + value;
+      throw emulator::ConfigError("campaign spec, checked before any run on " +
+                                  (probe.index >= 0 ? "run " + std::to_string(probe.index) : std::string("a probe")) +
+                                  (values.empty() ? "" : " (" + values + ")") + ": " + e.what());
+    }
   }
 }
 

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "hehpa/fault_injection/campaign_spec.h"
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -54,7 +56,21 @@ std::string NumberText(double value, const std::string& unit) {
   return emulator::FormatNumber(value) + (unit.empty() ? "" : " " + unit);
 }
 
-CampaignAxis ReadAxis(const YAML::Node& node, const std::string& where, bool random) {
+// Whether an axis path takes whole numbers: the scenario's seed, a fault's count or burst, an
+// integer parameter. Only there are a range's values rounded; elsewhere they stay real however the
+// range's ends are written.
+bool TakesWholeNumbers(const std::string& path, const IntegerParameterTest& integer_parameter) {
+  if (path == "seed") return true;
+  if (path.rfind("set.", 0) == 0) return integer_parameter && integer_parameter(path.substr(4));
+  if (const auto close = path.find("]."); path.rfind("faults[", 0) == 0 && close != std::string::npos) {
+    const std::string key = path.substr(close + 2);
+    return std::find(kIntegerFaultKeys.begin(), kIntegerFaultKeys.end(), key) != kIntegerFaultKeys.end();
+  }
+  return false;
+}
+
+CampaignAxis ReadAxis(const YAML::Node& node, const std::string& where, bool random,
+                      const IntegerParameterTest& integer_parameter) {
   MapReader r(node, where);
   CampaignAxis axis;
   axis.path = r.Scalar("path");
@@ -76,11 +92,11 @@ CampaignAxis ReadAxis(const YAML::Node& node, const std::string& where, bool ran
     auto [hi, hi_unit] = SplitNumber(range[1].Scalar(), r, "'range'");
     if (lo_unit != hi_unit) r.Fail("'range' ends in different units ('" + lo_unit + "', '" + hi_unit + "')");
     if (!(lo <= hi)) r.Fail("'range' = [" + range[0].Scalar() + ", " + range[1].Scalar() + "]: low above high");
-    const auto whole = [](const std::string& t) {
-      const std::string n = detail::Trim(t).substr(0, detail::Trim(t).find(' '));
-      return !n.empty() && n.find_first_not_of("+-0123456789") == std::string::npos;
-    };
-    axis.integer = whole(range[0].Scalar()) && whole(range[1].Scalar());
+    axis.integer = TakesWholeNumbers(axis.path, integer_parameter);
+    const std::string ends = "[" + range[0].Scalar() + ", " + range[1].Scalar() + "]";
+    if (axis.integer && (lo != std::floor(lo) || hi != std::floor(hi) || std::abs(lo) > 1e15 || std::abs(hi) > 1e15)) {
+      r.Fail("'range' = " + ends + ": '" + axis.path + "' takes whole numbers, so the ends must be whole numbers");
+    }
     axis.is_range = true;
     axis.lo = lo;
     axis.hi = hi;
@@ -88,6 +104,12 @@ CampaignAxis ReadAxis(const YAML::Node& node, const std::string& where, bool ran
     if (!random) axis.steps = static_cast<int>(r.Integer("steps", 0, 1, 100000));
     if (!random && axis.steps == 0) r.Fail("a range on a grid needs 'steps'");
     if (random && r.Has("steps")) r.Fail("'steps' applies to grids only");
+    if (axis.integer && axis.steps > 1 && static_cast<double>(axis.steps) > hi - lo + 1) {
+      r.Fail("'steps' = " + std::to_string(axis.steps) + " over " + ends + ": '" + axis.path +
+             "' takes whole numbers, and the range holds only " + emulator::FormatNumber(hi - lo + 1) +
+             " (the grid would repeat runs)");
+    }
+    if (!axis.integer && axis.steps > 1 && lo == hi) r.Fail("'range' = " + ends + " has one value: give 'steps: 1'");
   }
   r.RejectUnknownKeys();
   const std::string& p = axis.path;
@@ -102,22 +124,27 @@ CampaignAxis ReadAxis(const YAML::Node& node, const std::string& where, bool ran
 
 std::size_t AxisSize(const CampaignAxis& a) { return a.is_range ? static_cast<std::size_t>(a.steps) : a.values.size(); }
 
-// A value of a range axis at fraction u of the way (whole numbers for an integer axis).
-std::string RangeValue(const CampaignAxis& a, double u) {
-  const double v = a.lo + (a.hi - a.lo) * u;
-  return NumberText(a.integer ? std::round(v) : v, a.unit);
-}
-
+// Grid point i of a range axis (whole numbers, evenly spread, for an integer axis). "+ 0.0" makes
+// -0 into 0: the same value is written one way.
 std::string AxisValue(const CampaignAxis& a, std::size_t i) {
   if (!a.is_range) return a.values[i];
-  return RangeValue(a, a.steps == 1 ? 0.0 : static_cast<double>(i) / (a.steps - 1));
+  const double u = a.steps == 1 ? 0.0 : static_cast<double>(i) / (a.steps - 1);
+  const double v = a.lo + (a.hi - a.lo) * u;
+  return NumberText((a.integer ? std::round(v) : v) + 0.0, a.unit);
+}
+
+// A value of a range axis drawn from u in [0, 1): uniform over the range, or over its whole numbers.
+std::string RandomRangeValue(const CampaignAxis& a, double u) {
+  const double v = a.integer ? std::min(a.hi, std::floor(a.lo + (a.hi - a.lo + 1) * u)) : a.lo + (a.hi - a.lo) * u;
+  return NumberText(v + 0.0, a.unit);
 }
 
 }  // namespace
 
 // ParseCampaignSpec without the net that catches yaml-cpp's own exceptions.
 static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const std::string& origin,
-                                          const std::string& base_dir, OverrideCheck check_overrides) {
+                                          const std::string& base_dir, OverrideCheck check_overrides,
+                                          const IntegerParameterTest& integer_parameter) {
   const YAML::Node root = detail::LoadStrictYaml(yaml_text, origin);
   if (!root || root.IsNull()) throw emulator::ConfigError(origin + ": empty campaign spec");
   CampaignSpec spec;
@@ -185,7 +212,7 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
     if (!axes.IsSequence() || axes.size() == 0) vary.Fail("'axes' expects a non-empty list");
     for (std::size_t i = 0; i < axes.size(); ++i) {
       const std::string where = origin + ": vary.axes[" + std::to_string(i) + "]";
-      spec.axes.push_back(ReadAxis(axes[i], where, spec.random));
+      spec.axes.push_back(ReadAxis(axes[i], where, spec.random, integer_parameter));
       for (std::size_t j = 0; j + 1 < spec.axes.size(); ++j) {
         if (spec.axes[j].path == spec.axes.back().path) {
           throw emulator::ConfigError(where + ": 'path' = '" + spec.axes.back().path + "' is vary.axes[" +
@@ -200,40 +227,34 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   }
   r.RejectUnknownKeys();
 
-  // Every value of every axis, materialized and checked now (with the other axes at their first
-  // value): a bad value fails the spec, not run 731 at 3 a.m. Combinations that only fail together
-  // are recorded as that run's "invalid" verdict.
+  // Every value of every axis (a random axis: its ends and listed values), materialized and checked
+  // now with the other axes as in run 0: a bad value fails the spec, not run 731 at 3 a.m.
+  // Combinations that only fail together are recorded as that run's "invalid" verdict.
   const std::int64_t runs = RunCount(spec);
   if (runs > kMaxRuns)
     throw emulator::ConfigError(origin + ": " + std::to_string(runs) + " runs; at most " + std::to_string(kMaxRuns));
   if (spec.check_overrides) spec.check_overrides(spec.overrides);
+  ProbeRuns(spec);
   if (spec.random) {
-    for (std::int64_t i = 0; i < std::min<std::int64_t>(runs, 1000); ++i) MaterializeRun(spec, i);
-  } else {
-    MaterializeRun(spec, 0);
-    std::int64_t stride = 1;
-    for (std::size_t a = spec.axes.size(); a-- > 0;) {
-      const auto size = static_cast<std::int64_t>(AxisSize(spec.axes[a]));
-      for (std::int64_t v = 1; v < size; ++v) MaterializeRun(spec, v * stride);
-      stride *= size;
-    }
+    for (std::int64_t i = 1; i < std::min<std::int64_t>(runs, 1000); ++i) MaterializeRun(spec, i);
   }
   return spec;
 }
 
 CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& origin, const std::string& base_dir,
-                               OverrideCheck check_overrides) {
+                               OverrideCheck check_overrides, const IntegerParameterTest& integer_parameter) {
   try {
-    return ParseCampaignDocument(yaml_text, origin, base_dir, std::move(check_overrides));
+    return ParseCampaignDocument(yaml_text, origin, base_dir, std::move(check_overrides), integer_parameter);
   } catch (const YAML::Exception& e) {
     throw emulator::ConfigError(origin + ": " + e.what());  // a node of an unexpected kind the checks missed
   }
 }
 
-CampaignSpec LoadCampaignSpec(const std::string& path, OverrideCheck check_overrides) {
+CampaignSpec LoadCampaignSpec(const std::string& path, OverrideCheck check_overrides,
+                              const IntegerParameterTest& integer_parameter) {
   const std::string text = detail::ReadTextFile(path, "campaign spec");
   CampaignSpec spec = ParseCampaignSpec(text, "campaign spec '" + path + "'", fs::path(path).parent_path().string(),
-                                        std::move(check_overrides));
+                                        std::move(check_overrides), integer_parameter);
   spec.path = path;
   return spec;
 }
@@ -248,14 +269,8 @@ std::int64_t RunCount(const CampaignSpec& spec) {
   return n;
 }
 
-// MaterializeRun without the net that catches yaml-cpp's own exceptions.
-static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t index) {
-  CampaignRun run;
-  run.index = index;
-  run.profile = spec.profile;
-  run.controller = spec.controller;
-  run.disturbance = spec.disturbance;
-  run.overrides = spec.overrides;
+// The value of each axis in run `index`.
+static std::vector<std::string> ValuesOfRun(const CampaignSpec& spec, std::int64_t index) {
   // Grid: the index in mixed radix, the last axis fastest. Random: a stream of its own per run, so
   // run i is the same whichever runs come before it.
   std::mt19937_64 rng(emulator::StreamSeed(spec.sample_seed, static_cast<std::uint64_t>(index)));
@@ -273,13 +288,26 @@ static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t
       const CampaignAxis& axis = spec.axes[a];
       const double u = emulator::UniformDouble(rng);
       chosen[a] = axis.is_range
-                      ? RangeValue(axis, u)
+                      ? RandomRangeValue(axis, u)
                       : axis.values[std::min(axis.values.size() - 1, static_cast<std::size_t>(u * axis.values.size()))];
     }
   }
+  return chosen;
+}
+
+// A run with the given axis values, without the net that catches yaml-cpp's own exceptions. A probe
+// (index < 0) is no run of the campaign: it puts axis values together to check them.
+static CampaignRun MaterializeValues(const CampaignSpec& spec, std::int64_t index,
+                                     const std::vector<std::string>& chosen) {
+  CampaignRun run;
+  run.index = index;
+  run.profile = spec.profile;
+  run.controller = spec.controller;
+  run.disturbance = spec.disturbance;
+  run.overrides = spec.overrides;
   YAML::Node scenario = YAML::Load(spec.scenario_yaml);
   if (!scenario.IsMap()) scenario = YAML::Node(YAML::NodeType::Map);
-  const std::string where = spec.origin + ": run " + std::to_string(index);
+  const std::string where = spec.origin + (index >= 0 ? ": run " + std::to_string(index) : ": the axes' bounds");
   for (std::size_t a = 0; a < spec.axes.size(); ++a) {
     const std::string& path = spec.axes[a].path;
     const std::string& value = chosen[a];
@@ -331,10 +359,42 @@ static CampaignRun MaterializeRunDocument(const CampaignSpec& spec, std::int64_t
 
 CampaignRun MaterializeRun(const CampaignSpec& spec, std::int64_t index) {
   try {
-    return MaterializeRunDocument(spec, index);
+    return MaterializeValues(spec, index, ValuesOfRun(spec, index));
   } catch (const YAML::Exception& e) {
     throw emulator::ConfigError(spec.origin + ": run " + std::to_string(index) + ": " + e.what());
   }
+}
+
+std::vector<CampaignRun> ProbeRuns(const CampaignSpec& spec) {
+  std::vector<CampaignRun> probes;
+  try {
+    probes.push_back(MaterializeRun(spec, 0));
+    if (!spec.random) {
+      // Each value of each axis, the others at their first: run v * stride of the mixed radix.
+      std::int64_t stride = 1;
+      for (std::size_t a = spec.axes.size(); a-- > 0;) {
+        const auto size = static_cast<std::int64_t>(AxisSize(spec.axes[a]));
+        for (std::int64_t v = 1; v < size; ++v) probes.push_back(MaterializeRun(spec, v * stride));
+        stride *= size;
+      }
+      return probes;
+    }
+    // Random: each end of each range and each listed value, the other axes as in run 0.
+    const std::vector<std::string> first = ValuesOfRun(spec, 0);
+    for (std::size_t a = 0; a < spec.axes.size(); ++a) {
+      const CampaignAxis& axis = spec.axes[a];
+      std::vector<std::string> values = axis.values;
+      if (axis.is_range) values = {NumberText(axis.lo + 0.0, axis.unit), NumberText(axis.hi + 0.0, axis.unit)};
+      for (const std::string& value : values) {
+        std::vector<std::string> chosen = first;
+        chosen[a] = value;
+        probes.push_back(MaterializeValues(spec, -1, chosen));
+      }
+    }
+  } catch (const YAML::Exception& e) {
+    throw emulator::ConfigError(spec.origin + ": " + e.what());
+  }
+  return probes;
 }
 
 Shard ParseShard(const std::string& text) {

@@ -15,6 +15,16 @@
 namespace hehpa::fault_injection {
 namespace {
 
+// The cross-key constraints (a_R < a_P, ...) that --set is held to, for a fault's target: a linear
+// ramp between two values that keep them keeps them too.
+void CheckConstraints(const emulator::PlantParameters& target, const std::string& where) {
+  try {
+    emulator::ValidatePlantParameters(target);
+  } catch (const emulator::ConfigError& e) {
+    throw emulator::ConfigError(where + ": at its target the " + e.what());
+  }
+}
+
 // One pulse of force, acting over the steps [start, end).
 struct Pulse {
   std::size_t fault = 0;
@@ -154,6 +164,7 @@ FaultInjector::FaultInjector(const FaultScenario& scenario, const emulator::Plan
       // The target must be a value the parameter may take; a linear ramp then stays inside its range.
       emulator::PlantParameters probe = nominal_;
       emulator::SetRealPlantParameter(probe, "plant." + pf->key, target, where);
+      CheckConstraints(probe, where);
       double* field_ptr = &field;
       tracks_.push_back(
           {i, w, steps_of(pf->ramp_s), [field_ptr, start_value, target](emulator::PlantParameters&, double level) {
@@ -170,6 +181,7 @@ FaultInjector::FaultInjector(const FaultScenario& scenario, const emulator::Plan
       for (double level : {0.0, 1.0}) {
         emulator::PlantParameters probe = nominal_;
         emulator::SetRealPlantParameter(probe, "plant.mu_visc", viscosity_at(level), where + ": viscosity");
+        CheckConstraints(probe, where);
       }
       tracks_.push_back({i, w, steps_of(spec.ramp_s), [viscosity_at, p0](emulator::PlantParameters& p, double level) {
                            p.mu_visc = viscosity_at(level);
@@ -182,6 +194,7 @@ FaultInjector::FaultInjector(const FaultScenario& scenario, const emulator::Plan
       emulator::PlantParameters probe = nominal_;
       emulator::SetRealPlantParameter(probe, "plant.mu_d0", spec.mu_d, where + ": mu_d");
       emulator::SetRealPlantParameter(probe, "plant.V_B", p0.V_B * spec.volume_factor, where + ": volume_factor");
+      CheckConstraints(probe, where);
       tracks_.push_back({i, w, steps_of(spec.ramp_s), [spec, p0](emulator::PlantParameters& p, double level) {
                            p.mu_d0 = p0.mu_d0 + (spec.mu_d - p0.mu_d0) * level;
                            p.V_B = p0.V_B * (1.0 + (spec.volume_factor - 1.0) * level);

@@ -135,7 +135,7 @@ DisturbanceFault ReadDisturbance(MapReader& r, const Fault& f) {
     if (d.period_s < d.width_s) r.Fail("'period' must not be shorter than 'width'");
   }
   if (d.shape == Shape::kRandom) {
-    d.count = static_cast<int>(r.Integer("count", 1, 1, 10000));
+    d.count = static_cast<int>(r.Integer(std::string(kIntegerFaultKeys[0]), 1, 1, 10000));
     d.amplitude_min_N = r.Quantity("amplitude_min", "N", 0, -1e6, 1e6);
   }
   const double edge_room = d.shape == Shape::kTrapezoid ? window : d.width_s;
@@ -267,7 +267,7 @@ BusFault ReadBus(MapReader& r) {
   switch (b.mode) {
     case BusFaultMode::kDrop:
       b.probability = r.Quantity("probability", "-", 1, 0, 1, true);
-      b.burst = static_cast<int>(r.Integer("burst", 1, 1, 1000000));
+      b.burst = static_cast<int>(r.Integer(std::string(kIntegerFaultKeys[1]), 1, 1, 1000000));
       break;
     case BusFaultMode::kDuplicate:
     case BusFaultMode::kReorder:
@@ -295,6 +295,31 @@ bool FaultScenario::HasBusFaults() const {
     if (std::holds_alternative<BusFault>(f.what)) return true;
   }
   return false;
+}
+
+void CheckAcceptanceFitsRun(const AcceptanceCriteria& criteria, double duration_s, const std::string& origin) {
+  if (criteria.settle_after_s >= duration_s) {
+    throw emulator::ConfigError(
+        origin + ": acceptance 'settle_after' = " + emulator::FormatNumber(criteria.settle_after_s) +
+        " s is not before the run's end at " + emulator::FormatNumber(duration_s) + " s: nothing would be judged");
+  }
+}
+
+void CheckScenarioFitsRun(const FaultScenario& scenario, double duration_s, bool controller_on_bus) {
+  for (const Fault& f : scenario.faults) {
+    const std::string where = scenario.origin + ": " + f.name;
+    if (f.bus_trigger && !controller_on_bus) {
+      throw emulator::ConfigError(where +
+                                  ": 'trigger: bus' waits for a FaultCommand from a controller on the bus, "
+                                  "and this run has none: the fault could never act");
+    }
+    if (!f.bus_trigger && f.start_s >= duration_s) {
+      throw emulator::ConfigError(where + ": 'start' = " + emulator::FormatNumber(f.start_s) +
+                                  " s is not before the run's end at " + emulator::FormatNumber(duration_s) +
+                                  " s: the fault could never act");
+    }
+  }
+  if (scenario.acceptance) CheckAcceptanceFitsRun(*scenario.acceptance, duration_s, scenario.origin);
 }
 
 double ParseQuantity(const std::string& raw, const std::string& si_unit, const std::string& where) {

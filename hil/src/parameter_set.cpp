@@ -117,6 +117,18 @@ void ApplyParameterOverride(ParameterSet& set, std::string_view assignment) {
   throw ConfigError(origin + ": unknown key '" + (section.empty() ? "" : section + ".") + key + "'");
 }
 
+bool IsIntegerParameter(std::string_view key) {
+  const auto dot = key.find('.');
+  const std::string_view section = dot == std::string_view::npos ? std::string_view() : key.substr(0, dot);
+  const std::string_view name = dot == std::string_view::npos ? key : key.substr(dot + 1);
+  for (const emulator::ParameterInfo& info : ParameterSchema()) {
+    if (info.key == name && (section.empty() || info.section == section)) {
+      return info.kind == emulator::ParameterInfo::Kind::kInteger;
+    }
+  }
+  return false;
+}
+
 void ValidateParameterSet(const ParameterSet& set) {
   emulator::ValidatePlantParameters(set.plant);
   controller_ref::ValidateControllerParameters(set.controller, set.plant);

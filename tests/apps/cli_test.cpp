@@ -229,6 +229,30 @@ TEST(CliTest, ImpossibleAcceptanceCriteriaAreRefusedBeforeTheRun) {
   EXPECT_EQ(RunHehpaEmu({"sim", "--scenario", dir / "fine.yaml", "--out", dir / "fine"}).exit_code, 0);
 }
 
+TEST(CliTest, FaultsThatCouldNeverActAreRefusedBeforeTheRun) {
+  // A fault starting after the run's end, or waiting for a bus trigger under sim (no controller is on
+  // a bus), was accepted without a word; a parameter fault above a cross-key constraint ran `ok`.
+  TempDir dir;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"faults: [{kind: pad_wear, shape: step, start: 0.2 s, mu_d: 0.3}]\n",
+       "faults[0]: 'start' = 0.2 s is not before the run's end at 0.1 s: the fault could never act"},
+      {"faults: [{kind: pad_wear, shape: step, trigger: bus, mu_d: 0.3}]\n",
+       "faults[0]: 'trigger: bus' waits for a FaultCommand from a controller on the bus"},
+      {"faults: [{kind: parameter, key: a_R, value: 0.5, start: 10 ms}]\n",
+       "at its target the parameters: 'plant.a_R' = 0.5 must be below 'plant.a_P' = 0.0189"},
+  };
+  for (const auto& [yaml, message] : cases) {
+    SCOPED_TRACE(yaml);
+    WriteFile(dir / "s.yaml", yaml);
+    const ProcessResult r = RunHehpaEmu({"sim", "--scenario", dir / "s.yaml", "--out", dir / "out"});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_TRUE(Contains(r.err, message)) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out/summary.json"));
+  }
+  WriteFile(dir / "s.yaml", "faults: [{kind: pad_wear, shape: step, start: 99 ms, mu_d: 0.3}]\n");
+  EXPECT_EQ(RunHehpaEmu({"sim", "--scenario", dir / "s.yaml", "--out", dir / "out"}).exit_code, 0);
+}
+
 TEST(CliTest, ParamsJsonPrintsTheEffectiveSet) {
   const ProcessResult r = RunHehpaEmu({"params", "--json", "--set", "mu_d0=0.471", "--duration", "0.2"});
   ASSERT_EQ(r.exit_code, 0) << r.err;

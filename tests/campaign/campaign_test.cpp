@@ -22,6 +22,7 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/fault_injection/campaign_spec.h"
 #include "hehpa/fault_injection/scenario.h"
+#include "hehpa/hil/parameter_set.h"
 #include "junit_reader.h"
 #include "test_support.h"
 
@@ -124,6 +125,51 @@ TEST(CampaignSpecTest, ValveElectronicsIsOnOrOff) {
           "valve_electronics: on\ncontroller: {command: 'fw --valve-electronics on', transport: can}\n", "c", "")
           .valve_electronics);
   EXPECT_THAT(ErrorOf("valve_electronics: maybe\n"), HasSubstr("'valve_electronics' expects true or false"));
+}
+
+// A range's values are whole numbers where the path takes them (seed, count, burst, an integer
+// parameter) and real numbers everywhere else, however its ends are written: [0, 1] in 3 steps for a
+// friction coefficient is 0, 0.5, 1, not 0, 1, 1.
+TEST(CampaignSpecTest, RangeValuesAreWholeNumbersOnlyWhereThePathTakesThem) {
+  const auto values_of = [](const std::string& yaml) {
+    const fault_injection::CampaignSpec spec = fault_injection::ParseCampaignSpec(
+        yaml, "c.yaml", "", CheckParameterOverrides, [](const std::string& key) { return IsIntegerParameter(key); });
+    std::vector<std::string> out;
+    for (std::int64_t i = 0; i < fault_injection::RunCount(spec); ++i) {
+      out.push_back(fault_injection::MaterializeRun(spec, i).values[0].second);
+    }
+    return out;
+  };
+  const std::string wear = "faults: [{kind: pad_wear, shape: ramp, ramp: 20 ms, mu_d: 0.3}]\nvary:\n";
+  EXPECT_EQ(values_of(wear + "  axes:\n    - {path: \"faults[0].mu_d\", range: [0, 1], steps: 3}\n"),
+            (std::vector<std::string>{"0", "0.5", "1"}));
+  EXPECT_EQ(values_of(wear + "  axes:\n    - {path: \"faults[0].ramp\", range: [5 ms, 60 ms], steps: 4}\n"),
+            (std::vector<std::string>{"5 ms", "23.333333333333332 ms", "41.666666666666664 ms", "60 ms"}));
+  EXPECT_EQ(values_of("vary:\n  axes:\n    - {path: seed, range: [1, 7], steps: 4}\n"),
+            (std::vector<std::string>{"1", "3", "5", "7"}));
+  EXPECT_EQ(values_of("vary:\n  axes:\n    - {path: set.solver.substeps, range: [1, 3], steps: 3}\n"),
+            (std::vector<std::string>{"1", "2", "3"}));
+  // At random: uniform over the whole numbers (both ends as likely as the rest), reals elsewhere, and
+  // never -0 beside 0.
+  std::map<std::string, int> seeds;
+  for (const std::string& v : values_of("vary:\n  mode: random\n  samples: 3000\n  axes:\n"
+                                        "    - {path: seed, range: [1, 3]}\n")) {
+    ++seeds[v];
+  }
+  ASSERT_EQ(seeds.size(), 3u);
+  for (const auto& [value, count] : seeds) EXPECT_NEAR(count, 1000, 120) << value;
+  const std::string bias =
+      "faults: [{kind: sensor, signal: p_B, mode: bias, value: 1 bar}]\nvary:\n  mode: random\n  samples: 200\n"
+      "  axes:\n    - {path: \"faults[0].value\", range: [-5 bar, 5 bar]}\n";
+  std::set<std::string> biases;
+  for (const std::string& v : values_of(bias)) biases.insert(v);
+  EXPECT_EQ(biases.size(), 200u);  // real values, not 11 whole bars
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: seed, range: [0.5, 3], steps: 2}\n"),
+              HasSubstr("'seed' takes whole numbers, so the ends must be whole numbers"));
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: seed, range: [1, 2], steps: 3}\n"),
+              HasSubstr("the range holds only 2 (the grid would repeat runs)"));
+  EXPECT_THAT(ErrorOf(wear + "  axes:\n    - {path: \"faults[0].mu_d\", range: [0.2, 0.2], steps: 3}\n"),
+              HasSubstr("has one value: give 'steps: 1'"));
 }
 
 TEST(CampaignSpecTest, RejectsBadSpecsNamingTheKeyAndValue) {
@@ -394,21 +440,36 @@ TEST_F(CampaignCliTest, SigintStopsStartingRunsLetsTheRunningFinishAndResumeCont
 
 TEST_F(CampaignCliTest, SpecWideErrorsAreRefusedAtLoadNotRunByRun) {
   // A spec's own parameter file, step or acceptance window that no run can use used to make every run
-  // `invalid` (exit 6) or pass every run unjudged; now exit 2 before anything runs.
+  // `invalid` (exit 6) or pass every run unjudged; an axis value that breaks a constraint only with
+  // the spec's own settings, a missing profile file or a fault that can never act reached the runs.
+  // Now each is exit 2 before anything runs, naming the run (or the probe) and the value.
+  const std::string seeds = "vary:\n  axes:\n    - {path: seed, values: [1, 2]}\n";
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"params: /nonexistent.json", "parameter file '/nonexistent.json': cannot open"},
-      {"step_us: 33", "is not a whole number of 33 us I/O steps"},
-      {"acceptance: {settle_after: 10 s, a_error_max: 1 m/s^2}",
+      {"params: /nonexistent.json\n" + seeds, "parameter file '/nonexistent.json': cannot open"},
+      {"step_us: 33\n" + seeds, "is not a whole number of 33 us I/O steps"},
+      {"acceptance: {settle_after: 10 s, a_error_max: 1 m/s^2}\n" + seeds,
        "acceptance 'settle_after' = 10 s is not before the run's end at 0.1 s"},
+      // a_R = 0.015 is below the reference a_P (0.0189) but not below this spec's 0.012.
+      {"set: {plant.a_P: 0.012}\nvary:\n  axes:\n    - {path: set.plant.a_R, values: [0.005, 0.015]}\n",
+       "run 1 (set.plant.a_R=0.015): parameters: 'plant.a_R' = 0.015 must be below 'plant.a_P' = 0.012"},
+      // Two random draws from [0.005, 0.0125] may all fall below 0.012: the range's end is probed.
+      {"set: {plant.a_P: 0.012}\nvary:\n  mode: random\n  samples: 2\n  axes:\n"
+       "    - {path: set.plant.a_R, range: [0.005, 0.0125]}\n",
+       "a probe (set.plant.a_R=0.0125): parameters: 'plant.a_R' = 0.0125 must be below"},
+      {"vary:\n  axes:\n    - {path: profile, values: [sine, /nonexistent.csv]}\n",
+       "run 1 (profile=/nonexistent.csv): CSV file '/nonexistent.csv': cannot open"},
+      {"faults: [{kind: pad_wear, shape: step, start: 1 s, mu_d: 0.3}]\n" + seeds,
+       "faults[0]: 'start' = 1 s is not before the run's end at 0.1 s: the fault could never act"},
+      {"faults: [{kind: pad_wear, shape: step, trigger: bus, mu_d: 0.3}]\n" + seeds,
+       "faults[0]: 'trigger: bus' waits for a FaultCommand from a controller on the bus"},
   };
-  for (const auto& [line, message] : cases) {
-    SCOPED_TRACE(line);
-    testing::WriteFile(dir_ / "bad.yaml",
-                       "name: bad\n" + line + "\nvary:\n  axes:\n    - {path: seed, values: [1, 2]}\n");
+  for (const auto& [spec, message] : cases) {
+    SCOPED_TRACE(spec);
+    testing::WriteFile(dir_ / "bad.yaml", "name: bad\n" + spec);
     const std::string out = dir_ / "bad";
     const auto r = testing::RunHehpaEmu({"campaign", dir_ / "bad.yaml", "--out", out, "--no-plots"});
     EXPECT_EQ(r.exit_code, 2) << r.err;
-    EXPECT_THAT(r.err, HasSubstr("checked on run 0 before any run"));
+    EXPECT_THAT(r.err, HasSubstr("checked before any run on "));
     EXPECT_THAT(r.err, HasSubstr(message));
     EXPECT_FALSE(std::filesystem::exists(out + "/results.jsonl"));
   }

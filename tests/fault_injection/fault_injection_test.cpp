@@ -484,5 +484,23 @@ TEST(FaultCliTest, EveryShippedScenarioLoadsAndValidates) {
   }
 }
 
+// A fault's target is held to the cross-key constraints --set is: a_R = 0.5 m above a_P is refused
+// when the scenario is bound, not run with a plant that has no meaning.
+TEST(ParameterFaultTest, TargetsAreHeldToTheCrossKeyConstraints) {
+  const auto error_of = [](const std::string& yaml) {
+    try {
+      BoundInjector b(yaml);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_THAT(error_of("faults:\n  - {kind: parameter, key: a_R, value: 0.5, start: 10 ms}\n"),
+              HasSubstr("t: faults[0]: at its target the parameters: 'plant.a_R' = 0.5 must be below 'plant.a_P'"));
+  EXPECT_THAT(error_of("faults:\n  - {kind: parameter, key: H_S, factor: 1e3, start: 10 ms}\n"),
+              HasSubstr("'plant.H_S'"));
+  EXPECT_EQ(error_of("faults:\n  - {kind: parameter, key: a_R, factor: 0.5, start: 10 ms}\n"), "");
+}
+
 }  // namespace
 }  // namespace hehpa

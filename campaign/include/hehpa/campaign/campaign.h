@@ -88,9 +88,10 @@ void CheckParameterOverrides(const std::vector<std::string>& overrides);
 /// A campaign spec file with every run's overrides checked. Throws ConfigError.
 fault_injection::CampaignSpec LoadCampaign(const std::string& path);
 
-/// The spec-wide settings a run is set up from (its parameter file, step and I/O cycle, profile, faults,
-/// acceptance window), checked on run 0 as a run would be: ConfigError (exit 2) before anything runs,
-/// instead of every run coming out `invalid`.
+/// The settings a run is set up from (the spec's parameter file and overrides, step and I/O cycle,
+/// profile, faults, acceptance window), checked by setting up each of fault_injection::ProbeRuns as it
+/// would run: every axis value against the cross-key constraints, the profile files, faults that
+/// could never act. ConfigError (exit 2) before anything runs, instead of runs coming out `invalid`.
 void CheckCampaignSetup(const fault_injection::CampaignSpec& spec, bool on_a_bus);
 
 /// One run from this process: the line results.jsonl gets for it. With `trace_path`, its trace too.

@@ -39,12 +39,16 @@ struct CampaignAxis {
   double lo = 0, hi = 0;
   std::string unit;      ///< the unit the range was written in ("ms"), appended to generated values
   int steps = 0;         ///< grid points of a range
-  bool integer = false;  ///< both ends written as integers: the values are whole numbers
+  bool integer = false;  ///< the path takes whole numbers (seed, count, burst, an integer parameter)
 };
 
 /// Checks parameter overrides ("section.key=value"), throwing ConfigError for a bad one. The parameter
 /// set is not this module's to know: the campaign runner passes hil's check.
 using OverrideCheck = std::function<void(const std::vector<std::string>& overrides)>;
+
+/// Whether a parameter key ("section.key" or "key") takes whole numbers; the campaign runner passes
+/// hil's schema. A range axis on such a key gives whole numbers; on any other key, real numbers.
+using IntegerParameterTest = std::function<bool(const std::string& key)>;
 
 /// `controller: {command, transport, mode, timeout}`: the runs go against a controller on the bus
 /// (the command line's --controller-cmd, --mode and --controller-timeout take precedence).
@@ -98,12 +102,20 @@ struct CampaignRun {
 /// `check_overrides`) its parameter overrides checked, so a bad axis value is reported before
 /// anything runs. Throws ConfigError.
 CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& origin, const std::string& base_dir,
-                               OverrideCheck check_overrides = nullptr);
-CampaignSpec LoadCampaignSpec(const std::string& path, OverrideCheck check_overrides = nullptr);
+                               OverrideCheck check_overrides = nullptr,
+                               const IntegerParameterTest& integer_parameter = nullptr);
+CampaignSpec LoadCampaignSpec(const std::string& path, OverrideCheck check_overrides = nullptr,
+                              const IntegerParameterTest& integer_parameter = nullptr);
 
 std::int64_t RunCount(const CampaignSpec& spec);
 /// Run `index` (0 <= index < RunCount). Throws ConfigError if its scenario or overrides are invalid.
 CampaignRun MaterializeRun(const CampaignSpec& spec, std::int64_t index);
+
+/// The runs that put every axis value to the test, the other axes as in run 0: on a grid each value
+/// of each axis (runs v * stride), at random each end of each range and each listed value (probes,
+/// with index -1: no run of the campaign). The spec's loader checks their scenarios and overrides; the
+/// campaign runner sets each up as it would run before running any. Throws ConfigError.
+std::vector<CampaignRun> ProbeRuns(const CampaignSpec& spec);
 
 /// "I/N": the I-th (0-based) of N disjoint slices; run i belongs to slice i mod N.
 struct Shard {

@@ -19,16 +19,22 @@
 //
 // Times are rounded to the I/O step: faults act at step boundaries.
 
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
 namespace hehpa::fault_injection {
 
 inline constexpr double kForever = std::numeric_limits<double>::infinity();
+
+/// The fault keys that take whole numbers (a random disturbance's `count`, a bus fault's `burst`):
+/// a campaign's range axis on one of them gives whole numbers.
+inline constexpr std::array<std::string_view, 2> kIntegerFaultKeys{"count", "burst"};
 
 /// How a value moves from its nominal to its faulted level.
 enum class Shape { kStep, kRamp, kTrapezoid, kPulse, kHalfSine, kTrain, kRandom };
@@ -135,6 +141,13 @@ struct FaultScenario {
 FaultScenario ParseFaultScenario(const std::string& yaml_text, const std::string& origin);
 /// Reads and parses a file. Throws ConfigError (unreadable file, invalid content).
 FaultScenario LoadFaultScenario(const std::string& path);
+
+/// Refuses criteria that would judge nothing in a run of `duration_s` (settle_after at or after its end).
+void CheckAcceptanceFitsRun(const AcceptanceCriteria& criteria, double duration_s, const std::string& origin);
+/// Refuses a scenario with a fault that could never act in the run it is given to: a time-triggered
+/// fault starting at or after the run's end, a bus-triggered one when no controller is on a bus to
+/// send its FaultCommand. Checks the scenario's acceptance criteria too. Throws ConfigError.
+void CheckScenarioFitsRun(const FaultScenario& scenario, double duration_s, bool controller_on_bus);
 
 /// A value with a unit, as scenario files write it: a bare number is SI; "30 ms", "2 bar",
 /// "0.5 bar/s" carry theirs, which must measure `si_unit` ("s", "N", "Pa", "m", "Pa s", "Pa/s",

@@ -41,6 +41,9 @@ void ApplyParameterFile(ParameterSet& set, const std::string& path);
 /// Applies one "key=value" override (key alone or "section.key"). Throws ConfigError.
 void ApplyParameterOverride(ParameterSet& set, std::string_view assignment);
 
+/// Whether a key (alone or "section.key", as an override names it) is an integer parameter.
+bool IsIntegerParameter(std::string_view key);
+
 /// Checks the constraints between keys, section by section (ranges of single keys are checked on
 /// assignment). Throws ConfigError naming both keys and values.
 void ValidateParameterSet(const ParameterSet& set);
