@@ -7,6 +7,7 @@ hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
 add_library(hehpa_emulator
   src/parameters.cpp
   src/parameter_schema.cpp
+  src/input_file.cpp
   src/plant_model.cpp
   src/plant_integrator.cpp
   src/rosenbrock_w.cpp
@@ -19,7 +20,7 @@ add_library(hehpa_emulator
   src/fast_serial_vector.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")
 add_library(hehpa::emulator ALIAS hehpa_emulator)
-hehpa_cold_sources(src/parameters.cpp src/parameter_schema.cpp)
+hehpa_cold_sources(src/parameters.cpp src/parameter_schema.cpp src/input_file.cpp)
 # The model and the integrator never read errno: sqrt becomes one instruction without a call for the
 # errno branch. Results are unchanged bit for bit (only errno is not set).
 set_source_files_properties(src/plant_model.cpp src/rosenbrock_w.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)

@@ -8,19 +8,26 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-${FUZZ_SECONDS:-30}}
 (cd "$root" && cmake --preset fuzz >/dev/null)
-fuzzers=(can_frame_fuzzer schema_fuzzer scenario_fuzzer)
+fuzzers=(can_frame_fuzzer schema_fuzzer scenario_fuzzer parameter_fuzzer csv_fuzzer campaign_axis_fuzzer)
 (cd "$root" && cmake --build --preset fuzz -j "$(nproc)" --target "${fuzzers[@]}")
 # Each fuzzer is one process on one core: they run side by side, as many at once as there are cores.
 run_fuzzer() {
   local fuzzer=$1
   local corpus="$root/build/fuzz/corpus/$fuzzer"
   mkdir -p "$corpus"
-  # The scenario fuzzer starts from the shipped scenarios and campaigns.
-  if [ "$fuzzer" = scenario_fuzzer ]; then
-    for seed in "$root"/profiles/scenarios/*.yaml "$root"/profiles/campaigns/*.yaml; do
-      cp "$seed" "$corpus/seed-$(basename "$(dirname "$seed")")-$(basename "$seed")"
-    done
-  fi
+  # Seeds: the shipped scenarios and campaigns, parameter files, and two small tables (the CSV
+  # fuzzer's first byte picks the reader: even a profile, odd valve inputs).
+  case "$fuzzer" in
+    scenario_fuzzer)
+      for seed in "$root"/profiles/scenarios/*.yaml "$root"/profiles/campaigns/*.yaml; do
+        cp "$seed" "$corpus/seed-$(basename "$(dirname "$seed")")-$(basename "$seed")"
+      done ;;
+    parameter_fuzzer)
+      for seed in "$root"/params/*.json; do cp "$seed" "$corpus/seed-$(basename "$seed")"; done ;;
+    csv_fuzzer)
+      printf '0# a profile\nt[s],a_T[m/s^2]\n0,0\n0.01,6\n0.02,-3.5e0\n' >"$corpus/seed-profile"
+      printf '1t[s],u_s[V],u_PC[V]\n0,0,5\n1e-3, 2.5 ,4\n' >"$corpus/seed-valves" ;;
+  esac
   (cd "$root/build/fuzz" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     "./tests/fuzz/$fuzzer" -max_total_time="$seconds" -max_len=4096 -timeout=30 -print_final_stats=1 "$corpus" \
     >"$root/build/fuzz/$fuzzer.log" 2>&1) && echo 0 >"$root/build/fuzz/$fuzzer.rc" || echo 1 >"$root/build/fuzz/$fuzzer.rc"

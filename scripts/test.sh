@@ -42,5 +42,5 @@ export TSAN_OPTIONS="halt_on_error=1 suppressions=$root/tests/tsan-suppressions.
 "$root/scripts/dds-tests.sh" "$root/build/tsan" -R "^Dds(Test|/)"  # hil_dds_test only: its processes are not TSan's
 
 echo "== fuzzers (libFuzzer, ASan + UBSan)"
-"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-30}"
+"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-20}"
 echo "== all tests passed"

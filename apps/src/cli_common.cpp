@@ -25,7 +25,9 @@ void ParameterOptions::AddTo(CLI::App& command, bool with_duration) {
   command.add_option("--params", params_file, "parameter file (JSON, layout of params/hehpa_reference.json)");
   command.add_option("--set", overrides, "override one parameter: key=value or section.key=value (repeatable)")
       ->allow_extra_args(false);
-  if (with_duration) command.add_option("--duration", duration_text, "run duration [s] (default scenario.t_end)");
+  if (with_duration) {
+    duration_option = command.add_option("--duration", duration_text, "run duration [s] (default scenario.t_end)");
+  }
   // sim and run own the plant (with a duration); hehpa-ctrl only sees its bus.
   command
       .add_option("--step-us", step_us,
@@ -36,10 +38,10 @@ void ParameterOptions::AddTo(CLI::App& command, bool with_duration) {
 
 hil::ParameterSet ParameterOptions::Load() const {
   std::optional<double> duration;
-  if (!duration_text.empty()) {
+  if (!duration_text.empty() || (duration_option != nullptr && duration_option->count() > 0)) {
     duration = emulator::ParseNumber(duration_text);
     if (!duration || !std::isfinite(*duration) || *duration <= 0 || *duration > 3600) {
-      throw emulator::ConfigError("--duration " + duration_text + ": must be a number of seconds in (0, 3600]");
+      throw emulator::ConfigError("--duration '" + duration_text + "': must be a number of seconds in (0, 3600]");
     }
   }
   return hil::LoadParameterSet(params_file, overrides, duration);

@@ -36,7 +36,8 @@ inline const CLI::Validator kPositiveFinite(
 struct ParameterOptions {
   std::string params_file;
   std::vector<std::string> overrides;
-  std::string duration_text;  ///< kept as text so "nan" is caught with the flag named
+  std::string duration_text;               ///< kept as text so "nan" is caught with the flag named
+  CLI::Option* duration_option = nullptr;  ///< given (even as '') or not
   int step_us = 100;
 
   void AddTo(CLI::App& command, bool with_duration);

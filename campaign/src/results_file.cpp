@@ -46,7 +46,7 @@ void ResultsFile::Append(const json& line) {
   }
 }
 
-std::vector<json> ReadCampaignResults(const std::string& path, bool repair) {
+std::vector<json> ReadCampaignResults(const std::string& path, bool repair, std::int64_t run_count) {
   std::vector<json> lines;
   const int fd = open(path.c_str(), repair ? O_RDWR | O_CLOEXEC : O_RDONLY | O_CLOEXEC);
   if (fd < 0) {
@@ -83,6 +83,12 @@ std::vector<json> ReadCampaignResults(const std::string& path, bool repair) {
     } catch (const json::exception&) {
       throw emulator::ConfigError("results file '" + path + "': line " + std::to_string(number) +
                                   " is not a run's result");
+    }
+    const std::int64_t run = lines.back()["run"].get<std::int64_t>();
+    if (run_count >= 0 && (run < 0 || run >= run_count)) {
+      throw emulator::ConfigError("results file '" + path + "': line " + std::to_string(number) + " is for run " +
+                                  std::to_string(run) + ", and the campaign's runs are 0 to " +
+                                  std::to_string(run_count - 1));
     }
     start = end + 1;
   }

@@ -689,7 +689,7 @@ bool RunCampaign(const CampaignOptions& options) {
   std::set<std::int64_t> done;
   std::vector<json> kept;
   std::size_t killed = 0;
-  for (json& l : ReadCampaignResults(results_path.string(), /*repair=*/true)) {
+  for (json& l : ReadCampaignResults(results_path.string(), /*repair=*/true, total)) {
     if (l.value("verdict", "") == "killed") {
       ++killed;
       continue;
@@ -728,7 +728,7 @@ bool RunCampaign(const CampaignOptions& options) {
   ReplaySetup replay;
   replay.flags = ReplayFlags(options);
   replay.environment = EnvironmentFor(options, 0, 0);
-  const std::vector<json> lines = ReadCampaignResults(results_path.string(), false);
+  const std::vector<json> lines = ReadCampaignResults(results_path.string(), false, total);
   const bool passed =
       WriteReport(options.out_dir, &spec, lines, in_shard, wall_s, options.worst, options.plotter, replay);
   if (!options.junit_path.empty()) {
@@ -752,7 +752,8 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
                                   info.value("spec", "?") + ", " + info.value("controller", json()).dump() +
                                   ") than '" + shard_dirs.front() + "'");
     }
-    for (json& line : ReadCampaignResults((fs::path(shard_dir) / "results.jsonl").string(), false)) {
+    for (json& line : ReadCampaignResults((fs::path(shard_dir) / "results.jsonl").string(), false,
+                                          info.value("runs", std::int64_t{-1}))) {
       const std::int64_t run = line["run"].get<std::int64_t>();
       const auto [it, inserted] = merged.emplace(run, line);
       if (!inserted) {

@@ -168,8 +168,8 @@ ParameterFault ReadParameter(MapReader& r, const Fault& f) {
     const emulator::ParameterInfo* info = emulator::PlantSection().Find(p.key);
     const std::string unit = info != nullptr ? info->unit : "-";
     const std::string text = r.Scalar("value");
-    p.value = ParseQuantity(text, UnitTable().contains(unit) ? unit : "-", "'value'");
     try {
+      p.value = ParseQuantity(text, UnitTable().contains(unit) ? unit : "-", "'value'");
       emulator::SetRealPlantParameter(probe, "plant." + p.key, p.value, "'value'");  // within the parameter's own range
     } catch (const emulator::ConfigError& e) {
       r.Fail(e.what());
@@ -362,6 +362,10 @@ static FaultScenario ParseScenarioDocument(const std::string& yaml_text, const s
   if (top.Has("faults")) {
     const YAML::Node list = root["faults"];
     if (!list.IsSequence() && !list.IsNull()) top.Fail("'faults' expects a list");
+    if (list.IsSequence() && list.size() > kMaxFaults) {
+      top.Fail("'faults' has " + std::to_string(list.size()) + " faults; at most " + std::to_string(kMaxFaults) +
+               " per scenario (the trace's faults column has a bit for each)");
+    }
     for (std::size_t i = 0; list.IsSequence() && i < list.size(); ++i) {
       const YAML::Node node = list[i];
       std::string where = origin + ": faults[" + std::to_string(i) + "]";

@@ -22,6 +22,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/input_file.h"
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/fault_injection/scenario.h"
 
@@ -86,18 +87,9 @@ inline YAML::Node LoadStrictYaml(const std::string& text, const std::string& ori
   return root;
 }
 
-// The whole of a scenario or campaign file; `what` names it in errors ("scenario file"). A FIFO or a
-// device is refused rather than read forever.
+// The whole of a scenario or campaign file; `what` names it in errors ("scenario file").
 inline std::string ReadTextFile(const std::string& path, const std::string& what) {
-  std::error_code error;
-  if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error)) {
-    throw emulator::ConfigError(what + " '" + path + "': not a regular file");
-  }
-  std::ifstream in(path);
-  if (!in) throw emulator::ConfigError(what + " '" + path + "': cannot be read: " + std::strerror(errno));
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
+  return emulator::ReadInputFile(path, what, emulator::kMaxSettingsFileBytes);
 }
 
 // The fallback of a required key.
@@ -116,9 +108,12 @@ class MapReader {
     if (!node_.IsMap()) Fail("expects a map of keys");
   }
   [[noreturn]] void Fail(const std::string& message) const {
-    const auto mark = node_.Mark();
-    throw emulator::ConfigError(where_ + (mark.line >= 0 ? " (line " + std::to_string(mark.line + 1) + ")" : "") +
-                                ": " + message);
+    throw emulator::ConfigError(where_ + LineOf(node_) + ": " + message);
+  }
+  // " (line N)" of a node, or "" where yaml-cpp has none (a node built in memory).
+  static std::string LineOf(const YAML::Node& node) {
+    const auto mark = node.Mark();
+    return mark.line >= 0 ? " (line " + std::to_string(mark.line + 1) + ")" : "";
   }
   bool Has(const std::string& key) {
     known_.insert(key);
@@ -139,7 +134,7 @@ class MapReader {
       return fallback;
     }
     const std::string text = Scalar(key);
-    const double value = ParseQuantity(text, unit, where_ + ": '" + key + "'");
+    const double value = ParseQuantity(text, unit, where_ + LineOf(node_[key]) + ": '" + key + "'");
     if (!(lo_open ? value > lo : value >= lo) || !(value <= hi)) {
       Fail("'" + key + "' = " + text + " is out of range " + (lo_open ? "(" : "[") + emulator::FormatNumber(lo) + ", " +
            emulator::FormatNumber(hi) + "]" + (unit == "-" ? "" : " " + unit));
@@ -151,10 +146,11 @@ class MapReader {
     const std::string text = Scalar(key);
     long long value = 0;
     const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (ec != std::errc() || end != text.data() + text.size() || text.empty()) {
+    const bool integer = end == text.data() + text.size() && !text.empty();
+    if ((ec != std::errc() && ec != std::errc::result_out_of_range) || !integer) {
       Fail("'" + key + "' expects an integer, got '" + text + "'");
     }
-    if (value < lo || value > hi) {
+    if (ec == std::errc::result_out_of_range || value < lo || value > hi) {
       Fail("'" + key + "' = " + text + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
     }
     return value;

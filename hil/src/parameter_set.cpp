@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "hehpa/hil/parameter_set.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/input_file.h"
 
 namespace hehpa::hil {
 namespace {
@@ -69,17 +71,11 @@ const std::vector<emulator::ParameterInfo>& ParameterSchema() {
 }
 
 void ApplyParameterFile(ParameterSet& set, const std::string& path) {
-  const std::string origin = "parameter file '" + path + "'";
-  std::error_code error;
-  if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error)) {
-    throw ConfigError(origin + ": not a regular file");  // a device or a FIFO would never end
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(origin + ": cannot open: " + std::strerror(errno));
-  std::stringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw ConfigError(origin + ": cannot read: " + std::strerror(errno));
-  const nlohmann::json document = emulator::ParseStrictJson(text.str(), origin);
+  ApplyParameterJson(set, emulator::ReadInputFile(path, "parameter file"), "parameter file '" + path + "'");
+}
+
+void ApplyParameterJson(ParameterSet& set, const std::string& text, const std::string& origin) {
+  const nlohmann::json document = emulator::ParseStrictJson(text, origin);
   if (!document.is_object()) throw ConfigError(origin + ": the top level must be an object of sections");
   const std::vector<Section> sections = Sections(set);
   for (const auto& [name, keys] : document.items()) {
@@ -102,6 +98,14 @@ void ApplyParameterOverride(ParameterSet& set, std::string_view assignment) {
   if (equals == std::string_view::npos || equals == 0) throw ConfigError(origin + ": expected key=value");
   std::string key(assignment.substr(0, equals));
   const std::string text(assignment.substr(equals + 1));
+  // 'm_P= 80' was read as 80 while 'm_P =80' named no key: neither is taken.
+  const auto spaced = [](std::string_view t) {
+    return !t.empty() &&
+           (std::isspace(static_cast<unsigned char>(t.front())) || std::isspace(static_cast<unsigned char>(t.back())));
+  };
+  if (spaced(key) || spaced(text) || text.empty()) {
+    throw ConfigError(origin + ": expected key=value, without spaces around '=' and with a value");
+  }
   std::string section;
   if (const auto dot = key.find('.'); dot != std::string::npos) {
     section = key.substr(0, dot);

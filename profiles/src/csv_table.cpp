@@ -5,8 +5,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <string_view>
 
 #include "hehpa/emulator/errors.h"
@@ -34,14 +32,7 @@ std::vector<std::string_view> SplitCells(std::string_view line) {
 
 }  // namespace
 
-CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string>& header_cells) {
-  std::error_code error;
-  if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error)) {
-    throw emulator::ConfigError("CSV file '" + path + "': not a regular file");  // a device or a FIFO never ends
-  }
-  std::ifstream in(path);
-  if (!in) throw emulator::ConfigError("CSV file '" + path + "': cannot open: " + std::strerror(errno));
-
+CsvColumns ReadCsvColumns(std::istream& in, const std::string& name, const std::vector<std::string>& header_cells) {
   std::string line;
   int line_number = 0;
   std::vector<std::size_t> selected;  // index of each requested column in the file
@@ -53,7 +44,7 @@ CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string
     const std::string_view text = Trim(line);
     if (text.empty() || text.front() == '#') continue;
     const auto cells = SplitCells(text);
-    const std::string where = "CSV file '" + path + "' line " + std::to_string(line_number);
+    const std::string where = name + " line " + std::to_string(line_number);
     if (selected.empty()) {
       for (const auto& wanted : header_cells) {
         std::size_t index = 0;
@@ -89,9 +80,9 @@ CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string
     }
     result.line_numbers.push_back(line_number);
   }
-  if (in.bad()) throw emulator::ConfigError("CSV file '" + path + "': read error: " + std::strerror(errno));
-  if (selected.empty()) throw emulator::ConfigError("CSV file '" + path + "': no header line");
-  if (result.line_numbers.empty()) throw emulator::ConfigError("CSV file '" + path + "': no data rows");
+  if (in.bad()) throw emulator::ConfigError(name + ": read error: " + std::strerror(errno));
+  if (selected.empty()) throw emulator::ConfigError(name + ": no header line");
+  if (result.line_numbers.empty()) throw emulator::ConfigError(name + ": no data rows");
   return result;
 }
 

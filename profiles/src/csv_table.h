@@ -3,6 +3,7 @@
 // A minimal CSV reader for numeric tables with a `name[unit]` header: selects columns by header cell,
 // parses every selected cell as a finite number, and names file, line, column and value on error.
 
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -13,8 +14,8 @@ struct CsvColumns {
   std::vector<int> line_numbers;             // source line of each row, for later error messages
 };
 
-/// Reads `path` and returns the requested columns. Lines that are empty or start with '#' are
-/// skipped. Throws ConfigError.
-CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string>& header_cells);
+/// Reads a table from `in` and returns the requested columns; `name` names it in errors ("CSV file
+/// 'p.csv'"). Lines that are empty or start with '#' are skipped. Throws ConfigError.
+CsvColumns ReadCsvColumns(std::istream& in, const std::string& name, const std::vector<std::string>& header_cells);
 
 }  // namespace hehpa::profiles

@@ -4,9 +4,11 @@
 #include <numbers>
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 
 #include "csv_table.h"
 #include "hehpa/emulator/errors.h"
+#include "hehpa/emulator/input_file.h"
 #include "hehpa/emulator/number_format.h"
 
 namespace hehpa::profiles {
@@ -51,7 +53,13 @@ TabulatedAccelerationProfile::TabulatedAccelerationProfile(std::vector<double> t
 }
 
 TabulatedAccelerationProfile TabulatedAccelerationProfile::FromCsv(const std::string& path, double v0, double x0) {
-  CsvColumns csv = ReadCsvColumns(path, {"t[s]", "a_T[m/s^2]"});
+  std::ifstream in = emulator::OpenInputFile(path, "CSV file", emulator::kMaxTableFileBytes);
+  return FromCsv(in, path, v0, x0);
+}
+
+TabulatedAccelerationProfile TabulatedAccelerationProfile::FromCsv(std::istream& in, const std::string& path, double v0,
+                                                                   double x0) {
+  CsvColumns csv = ReadCsvColumns(in, "CSV file '" + path + "'", {"t[s]", "a_T[m/s^2]"});
   const auto& t = csv.columns[0];
   const auto where = [&](std::size_t row) {
     return "CSV profile '" + path + "' line " + std::to_string(csv.line_numbers[row]);
@@ -64,6 +72,17 @@ TabulatedAccelerationProfile TabulatedAccelerationProfile::FromCsv(const std::st
     if (!(t[k] > t[k - 1])) {
       throw emulator::ConfigError(where(k) + ", column 't[s]': " + emulator::FormatNumber(t[k]) +
                                   " is not after the previous row's " + emulator::FormatNumber(t[k - 1]));
+    }
+  }
+  // Finite rows can still overflow v_T and x_T into inf and the tracking errors into NaN, which the
+  // figures skip: a run of a_T = 1e300 came out `ok` with no RMS at all.
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (std::abs(csv.columns[1][k]) > kMaxTabulatedAcceleration) {
+      throw emulator::ConfigError(where(k) + ", column 'a_T[m/s^2]': " + emulator::FormatNumber(csv.columns[1][k]) +
+                                  " is outside [-1e4, 1e4] m/s^2");
+    }
+    if (t[k] > kMaxTabulatedTime) {
+      throw emulator::ConfigError(where(k) + ", column 't[s]': " + emulator::FormatNumber(t[k]) + " is after 1e5 s");
     }
   }
   return TabulatedAccelerationProfile(std::move(csv.columns[0]), std::move(csv.columns[1]), v0, x0);
@@ -94,7 +113,13 @@ std::unique_ptr<AccelerationProfile> MakeAccelerationProfile(const std::string& 
 double TrapezoidDisturbance::ForceAt(double t) const { return pulse_.At(t); }
 
 ValveInputSchedule ValveInputSchedule::FromCsv(const std::string& path, const emulator::PlantParameters& plant) {
-  const CsvColumns csv = ReadCsvColumns(path, {"t[s]", "u_s[V]", "u_PC[V]"});
+  std::ifstream in = emulator::OpenInputFile(path, "CSV file", emulator::kMaxTableFileBytes);
+  return FromCsv(in, path, plant);
+}
+
+ValveInputSchedule ValveInputSchedule::FromCsv(std::istream& in, const std::string& path,
+                                               const emulator::PlantParameters& plant) {
+  const CsvColumns csv = ReadCsvColumns(in, "CSV file '" + path + "'", {"t[s]", "u_s[V]", "u_PC[V]"});
   ValveInputSchedule schedule;
   const auto& t = csv.columns[0];
   for (std::size_t k = 0; k < t.size(); ++k) {

@@ -110,8 +110,8 @@ TEST(CliTest, UsageAndConfigurationErrorsExitWith2AndNameTheCulprit) {
       {{"sim", "--out", out, "--params", dir / "missing.json"}, "missing.json"},
       {{"sim", "--out", out, "--params", dir / "bad.json"}, "plant.m_P"},
       {{"sim", "--out", out, "--params", dir / "broken.json"}, "not valid JSON"},
-      {{"sim", "--out", out, "--duration", "nan"}, "--duration nan"},
-      {{"sim", "--out", out, "--duration", "-1"}, "--duration -1"},
+      {{"sim", "--out", out, "--duration", "nan"}, "--duration 'nan'"},
+      {{"sim", "--out", out, "--duration", "-1"}, "--duration '-1'"},
       {{"sim", "--out", out, "--step-us", "0"}, "--step-us"},
       {{"sim", "--out", out, "--step-us", "40"}, "controller.T_s"},
       {{"sim", "--out", out, "--duration", "0.00015"}, "whole number"},
@@ -251,6 +251,35 @@ TEST(CliTest, FaultsThatCouldNeverActAreRefusedBeforeTheRun) {
   }
   WriteFile(dir / "s.yaml", "faults: [{kind: pad_wear, shape: step, start: 99 ms, mu_d: 0.3}]\n");
   EXPECT_EQ(RunHehpaEmu({"sim", "--scenario", dir / "s.yaml", "--out", dir / "out"}).exit_code, 0);
+}
+
+TEST(CliTest, BadValuesGetAMessageNamingTheFlagOrFileTheLineAndTheValue) {
+  TempDir dir;
+  const auto refused = [&](const std::vector<std::string>& args, const std::string& message) {
+    SCOPED_TRACE(args.empty() ? "" : args.back());
+    const ProcessResult r = RunHehpaEmu(args);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_TRUE(Contains(r.err, message)) << r.err;
+  };
+  // 'm_P= 80' was read as 80 (and 'm_P =80' named no key); '--duration ""' ran the default 0.1 s.
+  refused({"sim", "--set", "m_P= 80", "--out", dir / "a"}, "without spaces around '='");
+  refused({"sim", "--set", "m_P=", "--out", dir / "a"}, "--set m_P=: expected key=value");
+  refused({"sim", "--duration", "", "--out", dir / "a"}, "--duration '': must be a number of seconds in (0, 3600]");
+  // 1e400 overflowed to "inf bit/s".
+  refused({"bus-load", "--bitrate", "1e400"}, "--bitrate: must be a finite number above 0, not '1e400'");
+  // A seed past the range is out of range, not "not an integer"; unit errors name the line.
+  WriteFile(dir / "seed.yaml", "seed: 18446744073709551615\n");
+  refused({"sim", "--scenario", dir / "seed.yaml", "--out", dir / "a"},
+          "(line 1): 'seed' = 18446744073709551615 is out of range [0, 9223372036854775807]");
+  WriteFile(dir / "unit.yaml", "faults:\n  - kind: pad_wear\n    shape: step\n    start: 20 bar\n    mu_d: 0.3\n");
+  refused({"sim", "--scenario", dir / "unit.yaml", "--out", dir / "a"},
+          "faults[0] (pad_wear) (line 4): 'start' = '20 bar': unit 'bar' does not measure s");
+  WriteFile(dir / "nan.yaml", "faults:\n  - kind: parameter\n    key: beta_E\n    value: .nan\n");
+  refused({"sim", "--scenario", dir / "nan.yaml", "--out", dir / "a"}, "(line 2): 'value' = .nan is not finite");
+  // A finite a_T of 1e300 overflowed v_T and x_T, and the run came out `ok` with no RMS.
+  WriteFile(dir / "huge.csv", "t[s],a_T[m/s^2]\n0,0\n0.05,1e300\n");
+  refused({"sim", "--profile", dir / "huge.csv", "--out", dir / "a"},
+          "huge.csv' line 3, column 'a_T[m/s^2]': 1e+300 is outside [-1e4, 1e4] m/s^2");
 }
 
 TEST(CliTest, ParamsJsonPrintsTheEffectiveSet) {

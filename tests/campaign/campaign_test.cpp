@@ -189,7 +189,8 @@ TEST(CampaignSpecTest, RejectsBadSpecsNamingTheKeyAndValue) {
   EXPECT_THAT(ErrorOf("vary:\n  mode: random\n  axes:\n    - {path: seed, values: [1]}\n"),
               HasSubstr("needs 'samples'"));
   EXPECT_THAT(ErrorOf("acceptance:\n  a_error_max: 3 bar\n"), HasSubstr("unit 'bar' does not measure m/s^2"));
-  EXPECT_THAT(ErrorOf("scenario: /nonexistent.yaml\n"), HasSubstr("'/nonexistent.yaml': cannot be read"));
+  EXPECT_THAT(ErrorOf("scenario: /nonexistent.yaml\n"),
+              HasSubstr("'/nonexistent.yaml': cannot open: No such file or directory"));
   EXPECT_THROW(fault_injection::ParseShard("3/3"), ConfigError);
   EXPECT_THROW(fault_injection::ParseShard("1"), ConfigError);
   EXPECT_EQ(fault_injection::ParseShard("2/5").index, 2);
@@ -274,6 +275,18 @@ TEST_F(CampaignCliTest, ShardsAddUpToTheWholeCampaignRunForRun) {
   ASSERT_EQ(r.exit_code, 6) << r.err;
   EXPECT_EQ(ResultsByRun(dir_ / "merged"), ResultsByRun(dir_ / "all"));
   EXPECT_THAT(r.out, HasSubstr("18 of 18 runs"));
+}
+
+TEST_F(CampaignCliTest, AResultsLineForARunTheCampaignDoesNotHaveIsRefused) {
+  // A line for run 5000 of an 18-run campaign was counted in the report ("19 of 18 runs").
+  const std::string out = dir_ / "foreign";
+  ASSERT_NE(testing::RunHehpaEmu({"campaign", spec_, "--out", out, "--no-plots"}).exit_code, 2);
+  ASSERT_EQ(ReadCampaignResults(out + "/results.jsonl", false).size(), 18u);
+  const std::string before = testing::ReadFile(out + "/results.jsonl");
+  testing::WriteFile(out + "/results.jsonl", before + "{\"run\":5000,\"verdict\":\"pass\"}\n");
+  const auto r = testing::RunHehpaEmu({"campaign", spec_, "--resume", "--out", out, "--no-plots"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("line 19 is for run 5000, and the campaign's runs are 0 to 17"));
 }
 
 TEST_F(CampaignCliTest, ResumeAfterKillNineRunsEachMissingRunExactlyOnce) {

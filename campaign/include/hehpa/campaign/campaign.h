@@ -112,7 +112,9 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
                       const std::string& junit_path = {});
 
 /// The lines of a results file, in file order; a torn last line (a kill in mid-write) is dropped and,
-/// with `repair`, cut off the file. Throws ConfigError for a line that is not a result.
-std::vector<nlohmann::ordered_json> ReadCampaignResults(const std::string& path, bool repair);
+/// with `repair`, cut off the file. Throws ConfigError for a line that is not a result, or (with
+/// `run_count` >= 0) whose run is not one of the campaign's 0 .. run_count - 1.
+std::vector<nlohmann::ordered_json> ReadCampaignResults(const std::string& path, bool repair,
+                                                        std::int64_t run_count = -1);
 
 }  // namespace hehpa::campaign

@@ -25,9 +25,6 @@
 
 namespace hehpa::fault_injection {
 
-/// At most this many faults per scenario: the trace's `faults` column is a bit mask held in a double.
-inline constexpr std::size_t kMaxFaults = 52;
-
 struct FaultEvent {
   std::int64_t step = 0;
   double t = 0;

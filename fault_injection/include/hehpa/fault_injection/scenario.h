@@ -20,6 +20,7 @@
 // Times are rounded to the I/O step: faults act at step boundaries.
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -31,6 +32,9 @@
 namespace hehpa::fault_injection {
 
 inline constexpr double kForever = std::numeric_limits<double>::infinity();
+
+/// At most this many faults per scenario: the trace's `faults` column is a bit mask held in a double.
+inline constexpr std::size_t kMaxFaults = 52;
 
 /// The fault keys that take whole numbers (a random disturbance's `count`, a bus fault's `burst`):
 /// a campaign's range axis on one of them gives whole numbers.

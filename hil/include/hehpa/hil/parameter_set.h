@@ -35,8 +35,11 @@ const std::vector<emulator::ParameterInfo>& ParameterSchema();
 /// Applies a parameter file over `set`: sections (plant, controller, scenario, solver, sensors) of
 /// keys, each either a bare value or an object with "value" and optionally "unit" (must match the
 /// schema), "range" (must match), "source", "note". Keys a file leaves out keep their value. A path
-/// that is not a regular file is refused. Throws ConfigError naming the file, key and value.
+/// that is not a regular file, or over emulator::kMaxSettingsFileBytes, is refused. Throws ConfigError
+/// naming the file, key and value.
 void ApplyParameterFile(ParameterSet& set, const std::string& path);
+/// The same for a parameter file's text; `origin` names it in errors.
+void ApplyParameterJson(ParameterSet& set, const std::string& text, const std::string& origin);
 
 /// Applies one "key=value" override (key alone or "section.key"). Throws ConfigError.
 void ApplyParameterOverride(ParameterSet& set, std::string_view assignment);

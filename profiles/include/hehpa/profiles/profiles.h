@@ -3,6 +3,7 @@
 // Acceleration reference profiles, the composite disturbance, and recorded valve inputs (spec
 // section 3). Each reference profile gives a_T and its exact integrals v_T, x_T from (v0, x0).
 
+#include <istream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -41,6 +42,10 @@ class PulseProfile final : public AccelerationProfile {
   ScenarioParameters s_;
 };
 
+/// The bounds of a tabulated profile's cells: a_T within +-1e4 m/s^2 (1000 g), t up to 1e5 s.
+inline constexpr double kMaxTabulatedAcceleration = 1e4;  // [m/s^2]
+inline constexpr double kMaxTabulatedTime = 1e5;          // [s]
+
 /// a_T from a table (t[s], a_T[m/s^2]), linear between rows and held after the last; v_T and x_T are
 /// its exact integrals.
 class TabulatedAccelerationProfile final : public AccelerationProfile {
@@ -49,6 +54,8 @@ class TabulatedAccelerationProfile final : public AccelerationProfile {
   /// Reads a CSV with columns t[s] and a_T[m/s^2] (others ignored). Throws ConfigError naming the
   /// file, line, column and value.
   static TabulatedAccelerationProfile FromCsv(const std::string& path, double v0, double x0);
+  /// The same from a stream; `path` names it in errors.
+  static TabulatedAccelerationProfile FromCsv(std::istream& in, const std::string& path, double v0, double x0);
   emulator::ReferenceSample At(double t) const override;
 
  private:
@@ -79,7 +86,10 @@ class ValveInputSchedule {
  public:
   /// Reads a CSV with columns t[s], u_s[V], u_PC[V] (others ignored, so a trace.csv replays as is).
   /// The first row must be at t = 0, times strictly increasing, voltages within the plant's ranges.
+  /// A path that is not a regular file, or over emulator::kMaxTableFileBytes, is refused.
   static ValveInputSchedule FromCsv(const std::string& path, const emulator::PlantParameters& plant);
+  /// The same from a stream; `path` names it in errors.
+  static ValveInputSchedule FromCsv(std::istream& in, const std::string& path, const emulator::PlantParameters& plant);
   emulator::ValveInputs At(double t) const;
   std::size_t size() const { return t_.size(); }
 
