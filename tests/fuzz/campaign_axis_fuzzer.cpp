@@ -19,9 +19,18 @@
 
 namespace {
 
-const char* const kPaths[] = {"seed",          "controller",        "profile",           "disturbance",
-                              "faults[0].mu_d", "faults[0].ramp",    "faults[1].count",   "faults[1].amplitude",
-                              "faults[2].value", "set.plant.a_R",    "set.solver.substeps", "faults[9].mu_d"};
+const char* const kPaths[] = {"seed",
+                              "controller",
+                              "profile",
+                              "disturbance",
+                              "faults[0].mu_d",
+                              "faults[0].ramp",
+                              "faults[1].count",
+                              "faults[1].amplitude",
+                              "faults[2].value",
+                              "set.plant.a_R",
+                              "set.solver.substeps",
+                              "faults[9].mu_d"};
 const char* const kUnits[] = {"", "ms", "s", "bar", "N", "Pa", "kN", "degC"};
 
 std::string Number(FuzzedDataProvider& in) {
