@@ -194,7 +194,7 @@ TEST(VcanCampaignTest, BusFaultAxesActOnEachRunsBus) {
   const ProcessResult in_process =
       RunHehpaEmu({"campaign", dir / "loss.yaml", "--worst", "0", "--no-plots", "--out", dir / "in-process"});
   EXPECT_EQ(in_process.exit_code, 2);
-  EXPECT_THAT(in_process.err, HasSubstr("checked on run 0 before any run"));
+  EXPECT_THAT(in_process.err, HasSubstr("checked before any run on run 0"));
   EXPECT_THAT(in_process.err, HasSubstr("bus faults need a transport"));
 }
 
