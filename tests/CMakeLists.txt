@@ -37,7 +37,7 @@ hehpa_add_test(controller_ref_test LIBRARIES hehpa::hil SOURCES controller_ref/c
 hehpa_add_test(profiles_test LIBRARIES hehpa::hil SOURCES profiles/profiles_test.cpp)
 hehpa_add_test(hil_test LIBRARIES hehpa::hil SOURCES
   hil/parameter_set_test.cpp hil/bus_fault_gate_test.cpp hil/async_sink_test.cpp hil/protocol_test.cpp hil/link_cases.cpp
-  hil/session_test.cpp hil/trace_csv_test.cpp)
+  hil/session_test.cpp hil/trace_csv_test.cpp hil/metrics_test.cpp)
 hehpa_add_test(campaign_test LIBRARIES hehpa::campaign SOURCES campaign/campaign_test.cpp)
 hehpa_add_test(apps_test LIBRARIES nlohmann_json::nlohmann_json SOURCES apps/cli_test.cpp apps/golden_test.cpp)
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <new>
 #include <memory>
 #include <vector>
 
@@ -52,6 +53,9 @@ int RunHehpaEmu(int argc, char** argv) {
     return kExitBusPeer;
   } catch (const PlotError& e) {
     std::cerr << "hehpa-emu: plots: " << e.what() << "\n";
+    return kExitOtherError;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "hehpa-emu: out of memory (a trace or a campaign too large for this machine's memory?)\n";
     return kExitOtherError;
   } catch (const std::exception& e) {
     std::cerr << "hehpa-emu: " << e.what() << "\n";

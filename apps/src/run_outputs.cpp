@@ -26,8 +26,12 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
   std::unique_ptr<hil::CsvTraceWriter> writer;
   if (options.trace == "full")
     writer = std::make_unique<hil::CsvTraceWriter>((dir / "trace.csv").string(), controller_internal_columns);
-  hil::MetricsRecorder metrics;
-  metrics.Reserve(static_cast<std::size_t>(emulator::StepCount(config.duration_s, config.step_ns)) + 1);
+  // The verdict, by the campaign's evaluator: the scenario's criteria, or the default ones.
+  const std::optional<fault_injection::AcceptanceCriteria>& scenario_criteria =
+      config.faults != nullptr ? config.faults->scenario().acceptance : std::nullopt;
+  const fault_injection::AcceptanceCriteria criteria =
+      scenario_criteria.value_or(fault_injection::AcceptanceCriteria{});
+  hil::MetricsRecorder metrics(hil::PlanMetrics(set, config.step_ns, config.disturbance, criteria.settle_after_s));
   std::vector<hil::TraceSink*> sinks = {&metrics};
   // In real time the trace is formatted and written on a thread of its own, off the step loop.
   std::unique_ptr<hil::AsyncTraceSink> async_writer;
@@ -47,7 +51,7 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
                                   config.valve_electronics};
   RunOutputs outputs;
   outputs.description = description;
-  outputs.figures = hil::ComputeRunFigures(description, set, metrics);
+  outputs.figures = hil::ComputeRunFigures(metrics);
   outputs.summary = hil::SummarizeRun(description, outputs.figures, result);
   outputs.result = result;
   if (config.faults != nullptr) {
@@ -55,12 +59,7 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
                                           {"seed", config.faults->scenario().seed},
                                           {"faults", config.faults->scenario().faults.size()}};
   }
-  // The verdict, by the campaign's evaluator: the scenario's criteria, or the default ones.
-  const std::optional<fault_injection::AcceptanceCriteria>& scenario_criteria =
-      config.faults != nullptr ? config.faults->scenario().acceptance : std::nullopt;
-  const fault_injection::AcceptanceCriteria criteria =
-      scenario_criteria.value_or(fault_injection::AcceptanceCriteria{});
-  const hil::AcceptanceFigures acceptance = hil::ComputeAcceptanceFigures(metrics, result, criteria.settle_after_s);
+  const hil::AcceptanceFigures acceptance = hil::ComputeAcceptanceFigures(metrics, result);
   outputs.failed = hil::FailedCriteria(criteria, acceptance, result);
   outputs.judged = scenario_criteria.has_value();
   if (outputs.judged) {

@@ -167,7 +167,12 @@ bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec
     for (int i = 0; i < worst && i < static_cast<int>(ranked.size()); ++i) {
       const std::int64_t run = ranked[static_cast<std::size_t>(i)]->value("run", std::int64_t{-1});
       const std::string verdict = ranked[static_cast<std::size_t>(i)]->value("verdict", "");
-      if (run < 0 || verdict == "crashed" || verdict.rfind("controller_", 0) == 0) continue;
+      // Runs that did not end by themselves (a crash, a hang, a kill from outside) are not run again
+      // here, in the campaign's own process and without a timeout: their replay command is printed.
+      if (run < 0 || verdict == "crashed" || verdict == "timeout" || verdict == "killed" ||
+          verdict.rfind("controller_", 0) == 0) {
+        continue;
+      }
       const fs::path dir = fs::path(out_dir) / "worst" / ("run-" + std::to_string(run));
       fs::create_directories(dir);
       try {

@@ -445,8 +445,8 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
   hil::SessionConfig& config = setup.config;
   const auto& profile = setup.profile;
   hil::ScenarioBinding& faults = setup.faults;
-  hil::MetricsRecorder metrics;
-  metrics.Reserve(static_cast<std::size_t>(emulator::StepCount(config.duration_s, config.step_ns)) + 1);
+  hil::MetricsRecorder metrics(
+      hil::PlanMetrics(set, config.step_ns, config.disturbance, spec.acceptance.settle_after_s));
   std::vector<hil::TraceSink*> sinks = {&metrics};
   std::unique_ptr<hil::CsvTraceWriter> writer;
   if (!trace_path.empty()) {
@@ -539,7 +539,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
   }
   if (writer) writer->Close();
 
-  const hil::AcceptanceFigures f = hil::ComputeAcceptanceFigures(metrics, result, spec.acceptance.settle_after_s);
+  const hil::AcceptanceFigures f = hil::ComputeAcceptanceFigures(metrics, result);
   const json figures = hil::AcceptanceFiguresToJson(f);
   const std::vector<std::string> failed = hil::FailedCriteria(spec.acceptance, f, result);
   if (controller_verdict) {

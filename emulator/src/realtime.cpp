@@ -5,6 +5,7 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -34,6 +35,54 @@ double Rank(const std::vector<double>& sorted, double q) {
 Percentiles ComputePercentiles(std::vector<double>& samples) {
   std::sort(samples.begin(), samples.end());
   return {Rank(samples, 0.5), Rank(samples, 0.99), Rank(samples, 0.999), samples.empty() ? 0.0 : samples.back()};
+}
+
+DurationHistogram::DurationHistogram() : counts_(Bucket(std::int64_t{1} << (kTopBit + 1)) + 1) {}
+
+std::size_t DurationHistogram::Bucket(std::int64_t ns) {
+  constexpr std::int64_t kExact = std::int64_t{2} << kSubBits;  // 2048: one bucket per nanosecond
+  ns = std::clamp<std::int64_t>(ns, 0, (std::int64_t{1} << (kTopBit + 1)) - 1);
+  if (ns < kExact) return static_cast<std::size_t>(ns);
+  const int top = std::bit_width(static_cast<std::uint64_t>(ns)) - 1;  // >= kSubBits + 1
+  const int shift = top - kSubBits;
+  return static_cast<std::size_t>(kExact + (top - kSubBits - 1) * (std::int64_t{1} << kSubBits) +
+                                  ((ns >> shift) - (std::int64_t{1} << kSubBits)));
+}
+
+std::int64_t DurationHistogram::LowerEnd(std::size_t bucket) {
+  constexpr std::int64_t kExact = std::int64_t{2} << kSubBits;
+  const auto b = static_cast<std::int64_t>(bucket);
+  if (b < kExact) return b;
+  const std::int64_t octave = (b - kExact) >> kSubBits;  // 0: [2048, 4096)
+  const std::int64_t sub = (b - kExact) & ((std::int64_t{1} << kSubBits) - 1);
+  return ((std::int64_t{1} << kSubBits) + sub) << (octave + 1);
+}
+
+void DurationHistogram::Add(std::int64_t ns) {
+  ++counts_[Bucket(ns)];
+  ++count_;
+  max_ns_ = std::max(max_ns_, ns);
+}
+
+void DurationHistogram::Clear() {
+  std::fill(counts_.begin(), counts_.end(), 0);
+  count_ = 0;
+  max_ns_ = 0;
+}
+
+Percentiles DurationHistogram::PercentilesUs() const {
+  if (count_ == 0) return {};
+  // The value of nearest rank ceil(q n) (1-based), as Rank does over the sorted samples.
+  const auto at_rank = [&](double q) {
+    const auto rank = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(q * static_cast<double>(count_))));
+    std::int64_t seen = 0;
+    for (std::size_t b = 0; b < counts_.size(); ++b) {
+      seen += static_cast<std::int64_t>(counts_[b]);
+      if (seen >= rank) return static_cast<double>(std::min(LowerEnd(b), max_ns_)) / 1e3;
+    }
+    return static_cast<double>(max_ns_) / 1e3;
+  };
+  return {at_rank(0.5), at_rank(0.99), at_rank(0.999), static_cast<double>(max_ns_) / 1e3};
 }
 
 void CheckCpuAvailable(int cpu, const std::string& option) {
@@ -82,11 +131,6 @@ RealtimeEnvironment PrepareRealtimeProcess(int priority, int cpu) {
 
 RealtimePacer::RealtimePacer(std::int64_t period_ns, std::int64_t spin_ns) : period_ns_(period_ns), spin_ns_(spin_ns) {}
 
-void RealtimePacer::Reserve(std::size_t steps) {
-  wake_latency_us_.reserve(steps);
-  execution_us_.reserve(steps);
-}
-
 void RealtimePacer::Start() {
   // A lead-in before step 0, so the first deadline is not lost to start-up: a few paced sleeps warm
   // the timer path (the first clock_nanosleep of a process wakes tens of microseconds late).
@@ -98,8 +142,8 @@ void RealtimePacer::Start() {
     }
   }
   start_ns_ = MonotonicNs() + std::max<std::int64_t>(period_ns_, kLeadInNs / 2);
-  wake_latency_us_.clear();  // keeps the reserved capacity
-  execution_us_.clear();
+  wake_latency_.Clear();
+  execution_.Clear();
   overruns_ = 0;
 }
 
@@ -112,13 +156,13 @@ std::int64_t RealtimePacer::WaitForStep(std::int64_t k) {
   woke_ns_ = MonotonicNs();
   while (woke_ns_ < deadline) woke_ns_ = MonotonicNs();  // the spin (none when spin_ns is 0)
   const std::int64_t late = woke_ns_ - deadline;
-  wake_latency_us_.push_back(static_cast<double>(late) / 1e3);
+  wake_latency_.Add(late);
   return late;
 }
 
 bool RealtimePacer::EndStep(std::int64_t k) {
   const std::int64_t done = MonotonicNs();
-  execution_us_.push_back(static_cast<double>(done - woke_ns_) / 1e3);
+  execution_.Add(done - woke_ns_);
   const bool overrun = done > start_ns_ + (k + 1) * period_ns_;
   if (overrun) ++overruns_;
   return overrun;
@@ -126,11 +170,10 @@ bool RealtimePacer::EndStep(std::int64_t k) {
 
 RealtimePacer::Statistics RealtimePacer::ComputeStatistics() const {
   Statistics s;
-  s.steps = static_cast<std::int64_t>(execution_us_.size());
+  s.steps = execution_.count();
   s.overruns = overruns_;
-  std::vector<double> wake = wake_latency_us_, execution = execution_us_;
-  s.wake_latency_us = ComputePercentiles(wake);
-  s.execution_us = ComputePercentiles(execution);
+  s.wake_latency_us = wake_latency_.PercentilesUs();
+  s.execution_us = execution_.PercentilesUs();
   return s;
 }
 

@@ -7,8 +7,6 @@
 #include <nlohmann/json.hpp>
 
 #include "hehpa/emulator/plant_model.h"
-#include "hehpa/emulator/step_clock.h"
-#include "hehpa/profiles/profiles.h"
 
 namespace hehpa::hil {
 namespace {
@@ -34,66 +32,55 @@ std::string RunStatus(const SessionResult& result) {
                                        : "ok";
 }
 
-RunFigures ComputeRunFigures(const RunDescription& run, const ParameterSet& parameters,
-                             const MetricsRecorder& metrics) {
-  const auto& s = metrics.series();
-  const auto& scenario = parameters.scenario;
-  const double M = emulator::PlantModel(parameters.plant).MovingMass();
-  const double t_last = s.t.empty() ? 0.0 : s.t.back();
-  const double t_stop = t_last + emulator::StepSeconds(run.step_ns);  // windows are half-open: [from, until)
+RunFigures ComputeRunFigures(const MetricsRecorder& metrics) {
+  const MetricsPlan& plan = metrics.plan();
+  const double t_last = metrics.rows() == 0 ? 0.0 : metrics.last_t();
+  const double t_stop = t_last + plan.step_s;  // windows are half-open: [from, until)
   RunFigures figures;
   // Settling is looked at before the disturbance: after it, recovery is reported instead.
-  const bool disturbed = run.disturbance && scenario.dist_amp != 0 && scenario.dist_t0 < t_stop;
-  const double settle_until = disturbed ? scenario.dist_t0 : t_stop;
-  figures.settle_until_s = settle_until;
-  std::vector<double> supply_error(s.p_S);
-  for (double& p : supply_error) p -= parameters.plant.p_ST;
+  const bool disturbed = plan.disturbance && plan.disturbance->onset_s < t_stop;
+  figures.settle_until_s = disturbed ? plan.settle_until_s : t_stop;
 
-  const auto loop = [&](const char* name, const char* unit, const std::vector<double>& error,
-                        const std::vector<double>* reference, double fixed_scale) {
+  const auto loop = [&](const char* name, const char* unit, MetricsRecorder::Loop which) {
+    const LoopAccumulator& accumulated = metrics.loop(which);
     LoopFigures l;
     l.name = name;
     l.unit = unit;
-    const ErrorStats st = ComputeErrorStats(error);
+    const ErrorStats st = accumulated.error.Stats();
     if (st.count > 0) {
       l.error = st;
-      double scale = fixed_scale;
-      if (reference != nullptr) {
-        for (std::size_t k = 0; k < s.t.size() && s.t[k] < settle_until; ++k) {
-          scale = std::max(scale, std::abs((*reference)[k]));
-        }
-      }
-      if (scale > 0) {
-        l.settling_band = 0.05 * scale;
-        l.settling_time_s = TimeToStayWithin(s.t, error, *l.settling_band, 0.0, settle_until);
+      if (accumulated.fixed) {
+        l.settling_band = 0.05 * plan.p_ST;
+        l.settling_time_s = accumulated.fixed->Result();
+      } else if (accumulated.records && accumulated.reference_scale > 0) {
+        l.settling_band = 0.05 * accumulated.reference_scale;
+        l.settling_time_s = accumulated.records->TimeToStayWithin(*l.settling_band);
       }
     }
     figures.tracking.push_back(l);
   };
-  loop("acceleration", "m/s^2", s.a_error, &s.a_T, 0.0);
-  loop("velocity", "m/s", s.v_error, nullptr, 0.0);
-  loop("position", "m", s.x_error, nullptr, 0.0);
-  loop("brake_pressure", "Pa", s.p_B_error, &s.p_BT, 0.0);
-  loop("servo_spool", "m", s.x_SV_error, &s.chi_SVT, 0.0);
-  loop("supply_pressure", "Pa", supply_error, nullptr, parameters.plant.p_ST);
-  loop("pc_spool", "m", s.x_PC_error, &s.chi_PCT, 0.0);
+  loop("acceleration", "m/s^2", MetricsRecorder::kAcceleration);
+  loop("velocity", "m/s", MetricsRecorder::kVelocity);
+  loop("position", "m", MetricsRecorder::kPosition);
+  loop("brake_pressure", "Pa", MetricsRecorder::kBrakePressure);
+  loop("servo_spool", "m", MetricsRecorder::kServoSpool);
+  loop("supply_pressure", "Pa", MetricsRecorder::kSupplyPressure);
+  loop("pc_spool", "m", MetricsRecorder::kPcSpool);
 
   if (disturbed) {
-    const profiles::TrapezoidDisturbance disturbance(scenario);
     DisturbanceFigures d;
-    d.onset_s = disturbance.onset();
-    d.release_s = disturbance.fall_start();
-    d.band_m_s2 = 0.1 * std::abs(scenario.dist_amp) / M;
-    d.recovery_s = TimeToStayWithin(s.t, s.a_error, d.band_m_s2, d.onset_s, std::min(d.release_s, t_stop));
-    if (d.release_s < t_stop) d.release_recovery_s = TimeToStayWithin(s.t, s.a_error, d.band_m_s2, d.release_s, t_stop);
+    d.onset_s = plan.disturbance->onset_s;
+    d.release_s = plan.disturbance->release_s;
+    d.band_m_s2 = plan.disturbance->band_m_s2;
+    d.recovery_s = metrics.recovery()->Result();
+    if (d.release_s < t_stop) d.release_recovery_s = metrics.release_recovery()->Result();
     figures.disturbance = d;
   }
   return figures;
 }
 
-json SummarizeRun(const RunDescription& run, const ParameterSet& parameters, const MetricsRecorder& metrics,
-                  const SessionResult& result) {
-  return SummarizeRun(run, ComputeRunFigures(run, parameters, metrics), result);
+json SummarizeRun(const RunDescription& run, const MetricsRecorder& metrics, const SessionResult& result) {
+  return SummarizeRun(run, ComputeRunFigures(metrics), result);
 }
 
 json SummarizeRun(const RunDescription& run, const RunFigures& figures, const SessionResult& result) {

@@ -94,7 +94,6 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
   if (config.realtime) {
     result.realtime_environment = emulator::PrepareRealtimeProcess(/*priority=*/80, config.cpu);
     pacer.emplace(config.io_ns(), config.spin_ns);
-    pacer->Reserve(static_cast<std::size_t>(steps / io_steps) + 1);
   }
 
   RunContext context;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // hehpa-emu as a user runs it: outputs, exit codes, determinism, replay.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -326,6 +327,25 @@ TEST(CliTest, NoisySensorsAreDeterministicToo) {
   EXPECT_EQ(ReadFile(dir / "a/trace.csv"), ReadFile(dir / "b/trace.csv"));
   ASSERT_EQ(RunHehpaEmu({"sim", "--out", dir / "ideal"}).exit_code, 0);
   EXPECT_NE(ReadFile(dir / "a/trace.csv"), ReadFile(dir / "ideal/trace.csv"));  // the noise acted
+}
+
+TEST(CliTest, MemoryIsBoundedByTheTraceNotByTheRunsLength) {
+  // The metrics kept 13 doubles a step (and reserved them up front): 2 min at 10 kHz with --trace off
+  // took 135 MB, an hour 3.4 GB. They are accumulated now: 4 MB.
+  TempDir dir;
+  const ProcessResult r = RunHehpaEmu({"sim", "--duration", "120", "--trace", "off", "--out", dir / "long"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  rusage usage{};
+  ASSERT_EQ(getrusage(RUSAGE_CHILDREN, &usage), 0);
+#if defined(__SANITIZE_ADDRESS__)
+  constexpr long kBoundKiB = 1024 * 1024;  // ASan's shadow memory and quarantine: the release build holds the line
+#else
+  constexpr long kBoundKiB = 50 * 1024;  // the bound for an hour-long run
+#endif
+  EXPECT_LT(usage.ru_maxrss, kBoundKiB) << "peak RSS [KiB]";
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "long/summary.json"));
+  EXPECT_EQ(summary["run"]["rows"], 1'200'001);
+  EXPECT_TRUE(summary["tracking"]["acceleration"]["rms"].is_number());
 }
 
 TEST(CliTest, RealtimeSimReportsLatencyAndExecutionPercentiles) {

@@ -338,11 +338,13 @@ TEST_F(CampaignCliTest, ACrashingRunIsRecordedAsFailedAndTheRestCarryOn) {
 }
 
 TEST_F(CampaignCliTest, RunsPastTheirTimeoutAreKilledAndFreshWorkersTakeTheRest) {
-  // 5 s runs (a few hundred ms each) under a 50 ms timeout, on 2 workers: each run's worker is killed,
-  // the run recorded as a timeout, and a new worker takes the next run until all four are done.
-  testing::WriteFile(dir_ / "long.yaml",
-                     "name: long\nduration: 5 s\nvary:\n  axes:\n    - {path: controller, values: [ftsmc, smc]}\n    - "
-                     "{path: seed, values: [1, 2]}\n");
+  // 60 s runs (about a second each: a 5 s run could finish inside the timeout on a fast machine) under
+  // a 50 ms timeout, on 2 workers: each run's worker is killed, the run recorded as a timeout, and a
+  // new worker takes the next run until all four are done.
+  testing::WriteFile(
+      dir_ / "long.yaml",
+      "name: long\nduration: 60 s\nvary:\n  axes:\n    - {path: controller, values: [ftsmc, smc]}\n    - "
+      "{path: seed, values: [1, 2]}\n");
   const auto r = testing::RunHehpaEmu(
       {"campaign", dir_ / "long.yaml", "-j", "2", "--run-timeout", "0.05", "--out", dir_ / "t", "--no-plots"});
   EXPECT_EQ(r.exit_code, 6) << r.err;
@@ -351,6 +353,8 @@ TEST_F(CampaignCliTest, RunsPastTheirTimeoutAreKilledAndFreshWorkersTakeTheRest)
   for (const auto& [run, line] : results) {
     EXPECT_EQ(line["verdict"], "timeout") << run;
     EXPECT_THAT(line["message"].get<std::string>(), HasSubstr("killed after 0.05 s"));
+    // The report does not run a hung run again in its own process (without a timeout) for its trace.
+    EXPECT_FALSE(std::filesystem::exists(std::filesystem::path(dir_ / "t") / "worst" / ("run-" + std::to_string(run))));
   }
 }
 

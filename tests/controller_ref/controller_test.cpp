@@ -23,6 +23,7 @@ struct Rows final : TraceSink {
 };
 
 struct ClosedLoopRun {
+  ClosedLoopRun(const ParameterSet& set, bool disturbance) : metrics(PlanMetrics(set, 100'000, disturbance)) {}
   Rows rows;
   MetricsRecorder metrics;
   SessionResult result;
@@ -30,7 +31,7 @@ struct ClosedLoopRun {
 
 ClosedLoopRun RunClosedLoop(ControllerKind kind, const AccelerationProfile& profile, bool disturbance,
                             const ParameterSet& set = ReferenceParameters()) {
-  ClosedLoopRun run;
+  ClosedLoopRun run(set, disturbance);
   SessionConfig config;
   config.duration_s = set.scenario.t_end;
   config.disturbance = disturbance;
@@ -66,7 +67,7 @@ TEST(ControllerTest, FtsmcRecoversFromTheDisturbanceFasterThanSmc) {
   RunDescription description{"sine", "", true, set.scenario.t_end, 100'000, 100'000, "", {}};
   const auto recovery = [&](ControllerKind kind) {
     const ClosedLoopRun run = RunClosedLoop(kind, profile, true);
-    return SummarizeRun(description, set, run.metrics, run.result)["disturbance"]["recovery_s"];
+    return SummarizeRun(description, run.metrics, run.result)["disturbance"]["recovery_s"];
   };
   const auto ftsmc = recovery(ControllerKind::kFtsmc);
   const auto smc = recovery(ControllerKind::kSmc);

@@ -197,15 +197,10 @@ ClosedLoopRun RunClosedLoop(const ParameterSet& set, ControllerKind kind, bool p
   const profiles::AccelerationProfile& profile =
       pulse ? static_cast<const profiles::AccelerationProfile&>(pulse_profile) : sine;
   Recorder recorder;
-  MetricsRecorder metrics;
+  MetricsRecorder metrics(PlanMetrics(set, config.step_ns, config.disturbance));
   const SessionResult result = RunSession(set, config, profile, controller, {&recorder, &metrics});
   EXPECT_FALSE(result.solver_failed);
-  RunDescription run;
-  run.profile = pulse ? "pulse" : "sine";
-  run.controller = std::string(controller_ref::ToString(kind));
-  run.duration_s = config.duration_s;
-  run.step_ns = run.io_ns = config.step_ns;
-  return {recorder.states, ComputeRunFigures(run, set, metrics), result.solver};
+  return {recorder.states, ComputeRunFigures(metrics), result.solver};
 }
 
 TEST(IntegratorTest, ClosedLoopRunsAtTheDefaultsMatchATightCvodeSolution) {

@@ -2,6 +2,8 @@
 // Virtual sensors: ideal by default, and each effect (period, noise, range, quantization, latency).
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <cmath>
 
 #include "hehpa/emulator/parameters.h"
@@ -105,6 +107,39 @@ TEST(RealtimeTest, PercentilesAreNearestRank) {
   EXPECT_EQ(p.p99, 990);
   EXPECT_EQ(p.p999, 999);
   EXPECT_EQ(p.max, 1000);
+}
+
+// The pacer's histogram: exact below 2048 ns, within 1/1024 above, nearest rank as ComputePercentiles.
+TEST(RealtimeTest, DurationHistogramPercentilesAreNearestRankWithinATenthOfAPercent) {
+  std::mt19937_64 rng(3);
+  std::lognormal_distribution<double> latency(std::log(3000.0), 1.0);
+  for (const bool small : {true, false}) {
+    DurationHistogram histogram;
+    std::vector<double> samples_us;
+    for (int i = 0; i < 100'000; ++i) {
+      const auto ns = small ? static_cast<std::int64_t>(rng() % 2048) : static_cast<std::int64_t>(latency(rng));
+      histogram.Add(ns);
+      samples_us.push_back(static_cast<double>(ns) / 1e3);
+    }
+    const Percentiles exact = ComputePercentiles(samples_us);
+    const Percentiles binned = histogram.PercentilesUs();
+    EXPECT_EQ(histogram.count(), 100'000);
+    EXPECT_EQ(binned.max, exact.max);
+    for (const auto& [b, e] : {std::pair{binned.p50, exact.p50}, {binned.p99, exact.p99}, {binned.p999, exact.p999}}) {
+      if (small) {
+        EXPECT_EQ(b, e);
+      } else {
+        EXPECT_LE(b, e);
+        EXPECT_GE(b, e * (1 - 1.0 / 1024) - 1e-9);
+      }
+    }
+  }
+  DurationHistogram huge;
+  huge.Add(std::int64_t{1} << 50);  // past the top: counted in the last bucket, max exact
+  huge.Add(-5);                     // never negative: counted as 0
+  EXPECT_EQ(huge.count(), 2);
+  EXPECT_EQ(huge.PercentilesUs().max, static_cast<double>(std::int64_t{1} << 50) / 1e3);
+  EXPECT_EQ(huge.PercentilesUs().p50, 0.0);
 }
 
 }  // namespace

@@ -2,7 +2,7 @@
 #pragma once
 // Wall-clock pacing of the fixed-step runtime: each step starts at its absolute deadline on
 // CLOCK_MONOTONIC (clock_nanosleep with TIMER_ABSTIME, so lateness does not accumulate), and the
-// wake-up latency and execution time of every step are recorded.
+// wake-up latency and execution time of every step are counted in fixed-size histograms.
 
 #include <cstdint>
 #include <string>
@@ -15,6 +15,27 @@ struct Percentiles {
 };
 /// Nearest-rank percentiles of `samples` (sorted in place).
 Percentiles ComputePercentiles(std::vector<double>& samples);
+
+/// Durations [ns] counted in buckets: exact below 2048 ns, within 1/1024 (0.1 %) above, up to
+/// 2^41 ns (36 min; longer ones count there). Its memory is fixed (256 KB), so a run of any length
+/// records every step in it, and recording never allocates.
+class DurationHistogram {
+ public:
+  DurationHistogram();
+  void Add(std::int64_t ns);
+  void Clear();
+  std::int64_t count() const { return count_; }
+  /// Nearest-rank percentiles in microseconds, each the lower end of its bucket; the max is exact.
+  Percentiles PercentilesUs() const;
+
+ private:
+  static constexpr int kSubBits = 10;  // 1024 buckets per power of two
+  static constexpr int kTopBit = 40;
+  static std::size_t Bucket(std::int64_t ns);
+  static std::int64_t LowerEnd(std::size_t bucket);
+  std::vector<std::uint64_t> counts_;
+  std::int64_t count_ = 0, max_ns_ = 0;
+};
 
 /// What PrepareRealtimeProcess could get: memory locked (mlockall) and SCHED_FIFO, or why not.
 struct RealtimeEnvironment {
@@ -51,8 +72,6 @@ class RealtimePacer {
     Percentiles execution_us;
   };
   Statistics ComputeStatistics() const;
-  /// Room for `steps` samples, so recording never allocates inside the loop.
-  void Reserve(std::size_t steps);
 
  private:
   std::int64_t period_ns_;
@@ -60,8 +79,8 @@ class RealtimePacer {
   std::int64_t start_ns_ = 0;
   std::int64_t woke_ns_ = 0;
   std::int64_t overruns_ = 0;
-  std::vector<double> wake_latency_us_;
-  std::vector<double> execution_us_;
+  DurationHistogram wake_latency_;
+  DurationHistogram execution_;
 };
 
 }  // namespace hehpa::emulator

@@ -42,7 +42,7 @@ struct DisturbanceFigures {
   std::optional<double> recovery_s, release_recovery_s;  ///< empty: not back within the band
 };
 
-/// What summary.json reports of a run's tracking, computed once from the recorded series.
+/// What summary.json reports of a run's tracking, from the metrics accumulated over its rows.
 struct RunFigures {
   std::vector<LoopFigures>
       tracking;  ///< acceleration, velocity, position, brake_pressure, servo_spool, supply_pressure, pc_spool
@@ -51,7 +51,8 @@ struct RunFigures {
   const LoopFigures* Loop(std::string_view name) const;
 };
 
-RunFigures ComputeRunFigures(const RunDescription& run, const ParameterSet& parameters, const MetricsRecorder& metrics);
+/// The figures of the rows `metrics` took (its plan says what the run was).
+RunFigures ComputeRunFigures(const MetricsRecorder& metrics);
 
 /// "ok", "solver_failure", "overrun" (a real-time run halted at a missed deadline) or "stopped" (the
 /// valve source ended it).
@@ -61,8 +62,8 @@ std::string RunStatus(const SessionResult& result);
 /// statistics and wall time (status "ok" or "solver_failure" with the failure's flag, time and step;
 /// "overrun" when a real-time run halted at a missed deadline, "stopped" when the valve source ended it),
 /// real-time statistics and the run's events.
-nlohmann::ordered_json SummarizeRun(const RunDescription& run, const ParameterSet& parameters,
-                                    const MetricsRecorder& metrics, const SessionResult& result);
+nlohmann::ordered_json SummarizeRun(const RunDescription& run, const MetricsRecorder& metrics,
+                                    const SessionResult& result);
 /// The same from figures computed already.
 nlohmann::ordered_json SummarizeRun(const RunDescription& run, const RunFigures& figures, const SessionResult& result);
 
