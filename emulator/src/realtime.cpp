@@ -43,7 +43,7 @@ std::size_t DurationHistogram::Bucket(std::int64_t ns) {
   constexpr std::int64_t kExact = std::int64_t{2} << kSubBits;  // 2048: one bucket per nanosecond
   ns = std::clamp<std::int64_t>(ns, 0, (std::int64_t{1} << (kTopBit + 1)) - 1);
   if (ns < kExact) return static_cast<std::size_t>(ns);
-  const int top = std::bit_width(static_cast<std::uint64_t>(ns)) - 1;  // >= kSubBits + 1
+  const int top = static_cast<int>(std::bit_width(static_cast<std::uint64_t>(ns))) - 1;  // >= kSubBits + 1
   const int shift = top - kSubBits;
   return static_cast<std::size_t>(kExact + (top - kSubBits - 1) * (std::int64_t{1} << kSubBits) +
                                   ((ns >> shift) - (std::int64_t{1} << kSubBits)));

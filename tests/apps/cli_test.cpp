@@ -338,9 +338,9 @@ TEST(CliTest, MemoryIsBoundedByTheTraceNotByTheRunsLength) {
   rusage usage{};
   ASSERT_EQ(getrusage(RUSAGE_CHILDREN, &usage), 0);
 #if defined(__SANITIZE_ADDRESS__)
-  constexpr long kBoundKiB = 1024 * 1024;  // ASan's shadow memory and quarantine: the release build holds the line
+  constexpr long kBoundKiB = 1024L * 1024;  // ASan's shadow memory and quarantine: the release build holds the line
 #else
-  constexpr long kBoundKiB = 50 * 1024;  // the bound for an hour-long run
+  constexpr long kBoundKiB = 50L * 1024;  // the bound for an hour-long run
 #endif
   EXPECT_LT(usage.ru_maxrss, kBoundKiB) << "peak RSS [KiB]";
   const auto summary = nlohmann::json::parse(ReadFile(dir / "long/summary.json"));
