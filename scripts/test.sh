@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
 # Sets up, builds, and runs the whole test suite: the release build (and its SocketCAN tests on vcan0,
-# in User Mode Linux where this kernel has no CAN, its DDS tests in a private network namespace, and a
+# in User Mode Linux where this kernel has no CAN, a soak of random frames on vcan0, its DDS tests in a private network namespace, and a
 # campaign through a private single-node Slurm),
 # the same tests under AddressSanitizer + UndefinedBehaviorSanitizer, the threaded tests under
 # ThreadSanitizer, and the fuzzers for a bounded time. Any failure or sanitizer finding fails it.
@@ -21,6 +21,8 @@ echo "== static analysis (.clang-tidy, on the release build's compile_commands.j
 
 echo "== SocketCAN tests on vcan0"
 "$root/scripts/vcan-tests.sh" "$root/build/release"
+echo "== vcan soak: random frames during a lockstep run"
+"$root/scripts/vcan-soak.sh" "${SOAK_FRAMES:-5000}" "$root/build/release"
 
 echo "== DDS tests"
 "$root/scripts/dds-tests.sh" "$root/build/release"
