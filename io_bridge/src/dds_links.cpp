@@ -141,7 +141,15 @@ class DdsEntities {
     waitset = Check(dds_create_waitset(participant), "dds_create_waitset");
   }
   ~DdsEntities() {
-    dds_delete(participant);  // and every entity under it
+    // Readers and writers first, then the waitset, then the participant. Deleting the participant
+    // alone could free the waitset before a reader whose deadline event was firing signalled it:
+    // Cyclone's event thread then called into freed memory (a SIGSEGV under ASan, about 1 run in 250
+    // of a controller falling silent). Deleting a reader waits for its running event.
+    for (const dds_entity_t entity : {sensors, reference, status, diagnostics, command, tick, control, fault_command}) {
+      if (entity > 0) dds_delete(entity);
+    }
+    if (waitset > 0) dds_delete(waitset);
+    dds_delete(participant);  // and the topics under it
     Domains().Release(options_.domain_id);
   }
   DdsEntities(const DdsEntities&) = delete;
