@@ -30,7 +30,7 @@ class CampaignCommand final : public Subcommand {
     command_->add_flag("--resume", options_.resume, "run exactly the runs OUT/results.jsonl has no line for");
     command_->add_option("--shard", options_.shard, "I/N: only the I-th (from 0) of N disjoint slices");
     command_->add_option("--replay", options_.replay, "run only this run, with its trace and plots, into OUT")
-        ->check(CLI::NonNegativeNumber);
+        ->check(cli::kNonNegativeWhole);
     command_->add_option("--run-timeout", options_.run_timeout_s, "seconds before a run is killed as hung")
         ->check(cli::kPositiveFinite);
     command_

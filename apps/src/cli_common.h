@@ -2,6 +2,7 @@
 #pragma once
 // Pieces the command lines of hehpa-emu and hehpa-ctrl share.
 
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -31,6 +32,19 @@ inline const CLI::Validator kPositiveFinite(
       return {};
     },
     "POSITIVE");
+
+/// A whole number, 0 or more, for indices and CPU numbers (CLI::NonNegativeNumber's message printed
+/// its upper bound, DBL_MAX, as 309 digits).
+inline const CLI::Validator kNonNegativeWhole(
+    [](std::string& text) -> std::string {
+      long long value = 0;
+      const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+      if (text.empty() || ec != std::errc() || end != text.data() + text.size() || value < 0) {
+        return "must be a whole number, 0 or more, not '" + text + "'";
+      }
+      return {};
+    },
+    "N>=0");
 
 /// Options every command that builds a parameter set shares.
 struct ParameterOptions {

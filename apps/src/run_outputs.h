@@ -91,7 +91,7 @@ struct RunOptions {
         .add_option("--cpu", cpu,
                     "real time: pin the plant's thread to this CPU (sched_setaffinity), e.g. one isolated with "
                     "isolcpus; default: not pinned")
-        ->check(CLI::NonNegativeNumber);
+        ->check(cli::kNonNegativeWhole);
   }
 
   /// The scenario of --scenario (validated up front), if any. Throws ConfigError if its criteria

@@ -268,6 +268,11 @@ TEST(CliTest, BadValuesGetAMessageNamingTheFlagOrFileTheLineAndTheValue) {
   refused({"sim", "--duration", "", "--out", dir / "a"}, "--duration '': must be a number of seconds in (0, 3600]");
   // 1e400 overflowed to "inf bit/s".
   refused({"bus-load", "--bitrate", "1e400"}, "--bitrate: must be a finite number above 0, not '1e400'");
+  // CLI11's NonNegativeNumber printed its bound, DBL_MAX, as 309 digits.
+  refused({"sim", "--cpu", "-1", "--out", dir / "a"}, "--cpu: must be a whole number, 0 or more, not '-1'");
+  refused({"campaign", "spec.yaml", "--replay", "2.5", "--out", dir / "c"},
+          "--replay: must be a whole number, 0 or more, not '2.5'");
+  EXPECT_LT(RunHehpaEmu({"campaign", "spec.yaml", "--replay", "-3", "--out", dir / "c"}).err.size(), 200u);
   // A seed past the range is out of range, not "not an integer"; unit errors name the line.
   WriteFile(dir / "seed.yaml", "seed: 18446744073709551615\n");
   refused({"sim", "--scenario", dir / "seed.yaml", "--out", dir / "a"},
