@@ -5,11 +5,6 @@
 // and the value.
 
 #include <cctype>
-#include <cerrno>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <charconv>
 #include <cmath>
 #include <limits>
