@@ -56,6 +56,18 @@ add_test(NAME VcanRunTest.GivesTheInterfacesTheCallersDirectoryAndEnvironmentAnd
 set_tests_properties(VcanRunTest.GivesTheInterfacesTheCallersDirectoryAndEnvironmentAndReturnsTheStatus
                      PROPERTIES TIMEOUT 300)
 
+# About 2800 bad inputs by class (flags, --set, parameter files, scenarios, CSV, campaign specs, result
+# files, output paths): each must be a clean error (its exit code, a message naming what was wrong)
+# that leaves an earlier run's outputs as they were; under ASan a crash is a sanitizer report.
+# Under the sanitizers a process start costs about 0.2 s: every 8th case of each large class there.
+if(HEHPA_SANITIZE)
+  set(hostile_sample --every 8)
+endif()
+add_test(NAME HostileInputTest.EveryBadInputIsACleanErrorThatLosesNothing
+         COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/apps/hostile_inputs.py" "$<TARGET_FILE:hehpa-emu>"
+                 "$<TARGET_FILE:hehpa-ctrl>" "${PROJECT_SOURCE_DIR}" --jobs 2 ${hostile_sample})
+set_tests_properties(HostileInputTest.EveryBadInputIsACleanErrorThatLosesNothing PROPERTIES TIMEOUT 900)
+
 # The module graph (docs/architecture.md): every include points inward, and the check can fail.
 add_test(NAME LayeringTest.EveryIncludePointsInward COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-layering.sh")
 add_test(NAME LayeringTest.SiblingAndOutwardIncludesFail COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-layering.sh" --self-test)

@@ -82,7 +82,8 @@ class BenchCommand final : public Subcommand {
     command_ = app.add_subcommand("bench", "time the closed-loop step and the whole scenario");
     parameters_.AddTo(*command_, true);
     command_->add_flag("--json", as_json_, "one JSON object");
-    command_->add_option("--repeats", repeats_, "runs of the scenario (per method)")->check(CLI::Range(1, 100000));
+    command_->add_option("--repeats", repeats_, "runs of the scenario (per method)")
+        ->transform(cli::WholeIn(1, 100000));
     command_->add_flag("--no-cvode", no_cvode_, "do not time CVODE beside the configured method");
   }
 

@@ -21,11 +21,11 @@ class BusLoadCommand final : public Subcommand {
  public:
   void Register(CLI::App& app) override {
     command_ = app.add_subcommand("bus-load", "the bus contract's load at its cycle times, classic CAN and CAN FD");
-    command_->add_option("--bitrate", bitrate_, "nominal bit rate [bit/s]")->required()->check(cli::kPositiveFinite);
+    command_->add_option("--bitrate", bitrate_, "nominal bit rate [bit/s]")->required()->check(cli::PositiveUpTo(1e9));
     command_->add_option("--data-bitrate", data_bitrate_, "CAN FD data-phase bit rate [bit/s]")
-        ->check(cli::kPositiveFinite);
+        ->check(cli::PositiveUpTo(1e9));
     command_->add_option("--io-us", io_us_, "at this I/O cycle [us] (default: the schema's, 100)")
-        ->check(CLI::Range(1, 1000000));
+        ->transform(cli::WholeIn(1, 1000000));
     command_
         ->add_option("--valve-electronics", valve_electronics_,
                      "on: the contract with spool setpoints (ValveSetpoint) instead of voltages (ValveCommand)")

@@ -22,40 +22,48 @@ class CampaignCommand final : public Subcommand {
     command_ = app.add_subcommand(
         "campaign", "run a fault campaign: every run of SPEC.yaml on N worker processes, results and a report in OUT");
     command_->add_option("spec", options_.spec_path, "campaign spec (YAML)")->required();
-    command_->add_option("--out", options_.out_dir, "output directory (results.jsonl, report.html, ...)")->required();
+    command_->add_option("--out", options_.out_dir, "output directory (results.jsonl, report.html, ...)")
+        ->required()
+        ->check(cli::kNonEmpty);
     command_
         ->add_option("--jobs,-j", options_.jobs,
                      "worker processes (default 2; with --controller-cmd one per --can interface)")
-        ->check(CLI::Range(1, 4096));
+        ->transform(cli::WholeIn(1, 4096));
     command_->add_flag("--resume", options_.resume, "run exactly the runs OUT/results.jsonl has no line for");
-    command_->add_option("--shard", options_.shard, "I/N: only the I-th (from 0) of N disjoint slices");
+    command_->add_option("--shard", options_.shard, "I/N: only the I-th (from 0) of N disjoint slices")
+        ->check(cli::kNonEmpty);
     command_->add_option("--replay", options_.replay, "run only this run, with its trace and plots, into OUT")
-        ->check(cli::kNonNegativeWhole);
+        ->transform(cli::WholeIn(0, 9999999));
     command_->add_option("--run-timeout", options_.run_timeout_s, "seconds before a run is killed as hung")
-        ->check(cli::kPositiveFinite);
+        ->check(cli::PositiveUpTo(1e6));
     command_
         ->add_option("--stop-grace", options_.stop_grace_s,
                      "seconds the running runs get to finish after a SIGINT/SIGTERM before they are killed")
-        ->check(cli::kPositiveFinite);
+        ->check(cli::PositiveUpTo(1e6));
     command_->add_option("--worst", options_.worst, "worst runs replayed with traces for the report")
-        ->check(CLI::Range(0, 100));
+        ->transform(cli::WholeIn(0, 100));
     command_->add_flag("--no-plots", no_plots_, "no PNGs in the report (no python3 needed)");
-    command_->add_option("--junit", options_.junit_path,
-                         "also write the results as JUnit XML to this file (one testcase per run), for CI systems");
+    command_
+        ->add_option("--junit", options_.junit_path,
+                     "also write the results as JUnit XML to this file (one testcase per run), for CI systems")
+        ->check(cli::kNonEmpty);
     command_->add_flag("--bus-quantization", options_.bus_quantization,
                        "in-process runs: quantize commands and sensors as the bus codecs do");
     dds_.AddTo(*command_);
-    command_->add_option("--controller-cmd", options_.controller.command,
-                         "run each run against this controller on the bus: a /bin/sh command line started per run, "
-                         "with {iface} {dds_domain} {step_us} {params} {profile} {controller} {run} {seed} {run_dir} "
-                         "{spec_dir} replaced (default: the spec's controller.command)");
+    command_
+        ->add_option("--controller-cmd", options_.controller.command,
+                     "run each run against this controller on the bus: a /bin/sh command line started per run, "
+                     "with {iface} {dds_domain} {step_us} {params} {profile} {controller} {run} {seed} {run_dir} "
+                     "{spec_dir} replaced (default: the spec's controller.command)")
+        ->check(cli::kNonEmpty);
     command_->add_flag("--controller-attach", options_.controller.attach,
                        "run against a controller that stays up on the one --can interface (hehpa-ctrl --serve, a "
                        "box): runs one after another, each started by its Control(start)");
     command_
         ->add_option("--can", options_.controller.can_interfaces,
                      "IFACE[,IFACE...]: with --controller-cmd, one CAN interface per worker")
-        ->delimiter(',');
+        ->delimiter(',')
+        ->check(cli::kNonEmpty);
     mode_option_ =
         command_->add_option("--mode", mode_, "with --controller-cmd: lockstep (default; deterministic) or realtime")
             ->check(CLI::IsMember({"lockstep", "realtime"}));
@@ -64,7 +72,7 @@ class CampaignCommand final : public Subcommand {
             ->add_option("--controller-timeout", options_.controller.timeout_s,
                          "seconds the plant waits for the controller's start, and in lockstep for each tick, before "
                          "the run is controller_timeout (or controller_crashed if it ended)")
-            ->check(cli::kPositiveFinite);
+            ->check(cli::PositiveUpTo(1e6));
   }
 
   int Run(char** argv) override {
@@ -119,9 +127,10 @@ class MergeCommand final : public Subcommand {
   void Register(CLI::App& app) override {
     command_ = app.add_subcommand("merge", "join the results of a campaign's shards and report");
     command_->add_option("shards", inputs_, "the shards' --out folders")->required();
-    command_->add_option("--out", out_, "output directory")->required();
+    command_->add_option("--out", out_, "output directory")->required()->check(cli::kNonEmpty);
     command_->add_flag("--no-plots", no_plots_, "no PNGs in the report");
-    command_->add_option("--junit", junit_, "also write the merged results as JUnit XML to this file");
+    command_->add_option("--junit", junit_, "also write the merged results as JUnit XML to this file")
+        ->check(cli::kNonEmpty);
   }
 
   int Run(char** /*argv*/) override {

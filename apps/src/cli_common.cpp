@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -22,7 +23,8 @@
 namespace hehpa::apps::cli {
 
 void ParameterOptions::AddTo(CLI::App& command, bool with_duration) {
-  command.add_option("--params", params_file, "parameter file (JSON, layout of params/hehpa_reference.json)");
+  command.add_option("--params", params_file, "parameter file (JSON, layout of params/hehpa_reference.json)")
+      ->check(cli::kNonEmpty);
   command.add_option("--set", overrides, "override one parameter: key=value or section.key=value (repeatable)")
       ->allow_extra_args(false);
   if (with_duration) {
@@ -33,13 +35,13 @@ void ParameterOptions::AddTo(CLI::App& command, bool with_duration) {
       .add_option("--step-us", step_us,
                   with_duration ? "the plant's fixed integration step [us]"
                                 : "the plant's I/O cycle [us] (its --io-us, else its --step-us)")
-      ->check(CLI::Range(1, 1000000));
+      ->transform(cli::WholeIn(1, 1000000));
 }
 
 hil::ParameterSet ParameterOptions::Load() const {
   std::optional<double> duration;
   if (!duration_text.empty() || (duration_option != nullptr && duration_option->count() > 0)) {
-    duration = emulator::ParseNumber(duration_text);
+    if (!HasOuterSpace(duration_text)) duration = emulator::ParseNumber(duration_text);
     if (!duration || !std::isfinite(*duration) || *duration <= 0 || *duration > 3600) {
       throw emulator::ConfigError("--duration '" + duration_text + "': must be a number of seconds in (0, 3600]");
     }
@@ -48,12 +50,13 @@ hil::ParameterSet ParameterOptions::Load() const {
 }
 
 void CanOptions::AddTo(CLI::App& command, bool required) {
-  auto* option = command.add_option("--can", interface, "SocketCAN interface (vcan0, can0)");
+  auto* option = command.add_option("--can", interface, "SocketCAN interface (vcan0, can0)")->check(cli::kNonEmpty);
   if (required) option->required();
   command.add_flag("--can-fd", fd,
                    "CAN FD (the interface must carry it): frames with bit-rate switch, the sensors and the reference "
                    "packed in one frame each (SensorsFd, ReferenceFd); both ends must be given it");
-  command.add_option("--can-log", log_path, "write every frame sent and received in candump -L format");
+  command.add_option("--can-log", log_path, "write every frame sent and received in candump -L format")
+      ->check(cli::kNonEmpty);
 }
 
 std::unique_ptr<io_bridge::CanController> CanOptions::Open() const {
@@ -66,9 +69,11 @@ std::unique_ptr<io_bridge::CanController> CanOptions::Open() const {
 
 void DdsCliOptions::AddTo(CLI::App& command) {
   command.add_flag("--dds", enabled, "publish and subscribe on DDS topics (Cyclone DDS)");
-  command.add_option("--dds-domain", domain_id, "DDS domain id")->check(CLI::Range(0, 230));
-  command.add_option("--dds-config", config_path,
-                     "Cyclone DDS configuration XML (default: CYCLONEDDS_URI if set, else loopback only)");
+  command.add_option("--dds-domain", domain_id, "DDS domain id")->transform(cli::WholeIn(0, 230));
+  command
+      .add_option("--dds-config", config_path,
+                  "Cyclone DDS configuration XML (default: CYCLONEDDS_URI if set, else loopback only)")
+      ->check(cli::kNonEmpty);
   command.add_flag("--ros2-names", ros2_names, "ROS 2 names: topics rt/hehpa/..., types hehpa::msg::dds_::Name_");
 }
 
@@ -103,6 +108,14 @@ io_bridge::DdsOptions DdsCliOptions::Resolve() const {
 }
 
 bool ParseCommandLine(CLI::App& app, int argc, char** argv, const char* program, int& exit_code) {
+  // CLI11 answers a misspelt subcommand with "A subcommand is required".
+  const std::vector<CLI::App*> subcommands = app.get_subcommands([](CLI::App*) { return true; });
+  if (argc > 1 && argv[1][0] != '-' && !subcommands.empty() &&
+      std::none_of(subcommands.begin(), subcommands.end(), [&](CLI::App* s) { return s->check_name(argv[1]); })) {
+    std::cerr << program << ": unknown subcommand '" << argv[1] << "'\nRun '" << program << " --help' for usage.\n";
+    exit_code = kExitUsageError;
+    return true;
+  }
   try {
     app.parse(argc, argv);
     return false;

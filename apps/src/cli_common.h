@@ -2,6 +2,7 @@
 #pragma once
 // Pieces the command lines of hehpa-emu and hehpa-ctrl share.
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -23,28 +24,50 @@ namespace hehpa::apps::cli {
 
 using json = nlohmann::ordered_json;
 
-/// A finite number above 0, for durations, timeouts and rates (CLI::PositiveNumber lets "nan" through,
-/// which would turn a timeout off).
-inline const CLI::Validator kPositiveFinite(
-    [](std::string& text) -> std::string {
-      const std::optional<double> value = emulator::ParseNumber(text);
-      if (!value || !std::isfinite(*value) || *value <= 0) return "must be a finite number above 0, not '" + text + "'";
-      return {};
-    },
-    "POSITIVE");
+/// True if text has a space or tab at either end ("--duration ' 1'"): refused rather than trimmed, as
+/// `--set 'm_P= 80'` is, so that a value is taken only as written.
+inline bool HasOuterSpace(const std::string& text) {
+  return !text.empty() && (std::isspace(static_cast<unsigned char>(text.front())) != 0 ||
+                           std::isspace(static_cast<unsigned char>(text.back())) != 0);
+}
 
-/// A whole number, 0 or more, for indices and CPU numbers (CLI::NonNegativeNumber's message printed
-/// its upper bound, DBL_MAX, as 309 digits).
-inline const CLI::Validator kNonNegativeWhole(
-    [](std::string& text) -> std::string {
-      long long value = 0;
-      const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-      if (text.empty() || ec != std::errc() || end != text.data() + text.size() || value < 0) {
-        return "must be a whole number, 0 or more, not '" + text + "'";
-      }
-      return {};
-    },
-    "N>=0");
+/// A path, an interface, a command: given, it is not empty (`--scenario ''` ran without one).
+inline const CLI::Validator kNonEmpty(
+    [](std::string& text) -> std::string { return text.empty() ? "must not be empty" : std::string(); }, "");
+
+/// A number in (0, max], for durations, timeouts and rates (CLI::PositiveNumber lets "nan" through,
+/// which would turn a timeout off, and 1e23 s is a timeout turned off too).
+inline CLI::Validator PositiveUpTo(double max) {
+  const std::string range = "(0, " + emulator::FormatNumber(max) + "]";
+  return CLI::Validator(
+      [max, range](std::string& text) -> std::string {
+        const std::optional<double> value = HasOuterSpace(text) ? std::nullopt : emulator::ParseNumber(text);
+        if (!value || !std::isfinite(*value) || *value <= 0 || *value > max) {
+          return "must be a number in " + range + ", not '" + text + "'";
+        }
+        return {};
+      },
+      "in " + range);
+}
+
+/// A whole number in [lo, hi] in decimal digits. CLI11 reads integers with strtoll base 0, so alone it
+/// takes "010" as 8 and "0x10" as 16, and it says "1.5 not in range 1 to 10"; the text is rewritten
+/// in canonical decimal before CLI11 converts it (so it is given with ->transform, not ->check, whose
+/// validators work on a copy).
+inline CLI::Validator WholeIn(long long lo, long long hi) {
+  const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  return CLI::Validator(
+      [lo, hi, range](std::string& text) -> std::string {
+        long long value = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        if (text.empty() || ec != std::errc() || end != text.data() + text.size() || value < lo || value > hi) {
+          return "must be a whole number in " + range + ", not '" + text + "'";
+        }
+        text = std::to_string(value);
+        return {};
+      },
+      "in " + range);
+}
 
 /// Options every command that builds a parameter set shares.
 struct ParameterOptions {

@@ -26,7 +26,7 @@ class DbcCommand final : public Subcommand {
         ->add_option("--io-us", io_us_,
                      "the I/O cycle the cycle times are written for (GenMsgCycleTime, CycleTime_us); default the "
                      "schema's bus.io_cycle_us (100)")
-        ->check(cli::kPositiveFinite);
+        ->transform(cli::WholeIn(1, 1000000));
   }
   int Run(char** /*argv*/) override {
     const io_bridge::BusSchema& schema = io_bridge::BusSchema::Builtin();
@@ -48,8 +48,10 @@ class IdlCommand final : public Subcommand {
  public:
   void Register(CLI::App& app) override {
     command_ = app.add_subcommand("idl", "print the bus contract as DDS IDL (io_bridge/hehpa.idl)");
-    command_->add_option("--ros2-dir", ros2_dir_,
-                         "also write the ROS 2 message files (io_bridge/ros2/hehpa/msg/*.msg) into this folder");
+    command_
+        ->add_option("--ros2-dir", ros2_dir_,
+                     "also write the ROS 2 message files (io_bridge/ros2/hehpa/msg/*.msg) into this folder")
+        ->check(cli::kNonEmpty);
   }
   int Run(char** /*argv*/) override {
     if (!ros2_dir_.empty()) {

@@ -1,7 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 // hehpa-ctrl: the reference controller as its own process on the bus, the box a user's firmware
 // replaces.
+#include <charconv>
+#include <cstdint>
 #include <iostream>
+#include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,7 +52,7 @@ int RunHehpaCtrl(int argc, char** argv) {
                  "loops only and send spool setpoints (ValveSetpoint) instead of voltages")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--timeout", timeout_s, "give up after this many seconds without a sample from the plant")
-      ->check(cli::kPositiveFinite);
+      ->check(cli::PositiveUpTo(1e6));
   app.add_flag("--round-trip", round_trip,
                "benchmark: time each command to the plant's next sensor sample and print percentiles as JSON");
   app.add_flag("--serve", serve,
@@ -61,6 +65,29 @@ int RunHehpaCtrl(int argc, char** argv) {
   if (cli::ParseCommandLine(app, argc, argv, "hehpa-ctrl", exit_code)) return exit_code;
 
   try {
+    hil::ControllerNodeOptions options;
+    for (const std::string& text : fault_commands) {
+      // STEP:FAULT or STEP:FAULT:stop, in decimal
+      const auto first = text.find(':');
+      const auto second = first == std::string::npos ? std::string::npos : text.find(':', first + 1);
+      const std::string step = text.substr(0, first);
+      const std::string fault = first == std::string::npos ? "" : text.substr(first + 1, second - first - 1);
+      const std::string action = second == std::string::npos ? "start" : text.substr(second + 1);
+      const auto whole = [](const std::string& s, long long max) -> std::optional<long long> {
+        long long value = 0;
+        const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+        if (s.empty() || ec != std::errc() || end != s.data() + s.size() || value < 0 || value > max) return {};
+        return value;
+      };
+      const std::optional<long long> step_number = whole(step, std::numeric_limits<std::int64_t>::max());
+      const std::optional<long long> fault_number = whole(fault, 51);
+      if (!step_number || !fault_number || (action != "start" && action != "stop")) {
+        throw emulator::ConfigError("--fault-command '" + text +
+                                    "' expects STEP:FAULT or STEP:FAULT:stop (STEP a sample number, FAULT 0..51)");
+      }
+      options.fault_commands.emplace_back(*step_number,
+                                          io_bridge::FaultCommand{static_cast<int>(*fault_number), action == "start"});
+    }
     const hil::ParameterSet set = parameters.Load();
     std::unique_ptr<profiles::AccelerationProfile> profile;
     if (reference == "profile") profile = profiles::MakeAccelerationProfile(profile_name, set.scenario);
@@ -83,27 +110,8 @@ int RunHehpaCtrl(int argc, char** argv) {
     } catch (const io_bridge::TransportError& e) {
       throw emulator::ConfigError(e.what());
     }
-    hil::ControllerNodeOptions options;
     options.kind =
         controller == "ftsmc" ? controller_ref::ControllerKind::kFtsmc : controller_ref::ControllerKind::kSmc;
-    for (const std::string& text : fault_commands) {
-      // STEP:FAULT or STEP:FAULT:stop
-      const auto first = text.find(':');
-      const auto second = first == std::string::npos ? std::string::npos : text.find(':', first + 1);
-      const std::string step = text.substr(0, first);
-      const std::string fault = first == std::string::npos ? "" : text.substr(first + 1, second - first - 1);
-      const std::string action = second == std::string::npos ? "start" : text.substr(second + 1);
-      const auto whole = [](const std::string& s) {
-        return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
-      };
-      if (!whole(step) || !whole(fault) || fault.size() > 2 || std::stoi(fault) > 51 ||
-          (action != "start" && action != "stop")) {
-        throw emulator::ConfigError("--fault-command '" + text +
-                                    "' expects STEP:FAULT or STEP:FAULT:stop (FAULT 0..51)");
-      }
-      options.fault_commands.emplace_back(std::stoll(step),
-                                          io_bridge::FaultCommand{std::stoi(fault), action == "start"});
-    }
     options.step_ns = parameters.step_ns();
     options.idle_timeout_s = timeout_s;
     options.measure_round_trip = round_trip;

@@ -50,16 +50,16 @@ class RunCommand final : public Subcommand {
         ->add_option("--watchdog-ms", watchdog_ms_,
                      "command watchdog [ms] (default 2.5 command periods: the I/O step, or ValveCommand's "
                      "cycle time if longer)")
-        ->check(cli::kPositiveFinite);
+        ->check(cli::PositiveUpTo(1e9));
     command_->add_option("--start-timeout", start_timeout_s_, "seconds to wait for Control(start)")
-        ->check(cli::kPositiveFinite);
+        ->check(cli::PositiveUpTo(1e6));
     command_
         ->add_option("--lockstep-timeout", lockstep_timeout_s_,
                      "seconds to wait for a tick before the controller counts as lost")
-        ->check(cli::kPositiveFinite);
+        ->check(cli::PositiveUpTo(1e6));
     command_->add_option("--bitrate", bitrate_, "the bench bus's bit rate: warn above 70% load")
-        ->check(cli::kPositiveFinite);
-    command_->add_option("--data-bitrate", data_bitrate_, "CAN FD data-phase bit rate")->check(cli::kPositiveFinite);
+        ->check(cli::PositiveUpTo(1e9));
+    command_->add_option("--data-bitrate", data_bitrate_, "CAN FD data-phase bit rate")->check(cli::PositiveUpTo(1e9));
   }
 
   int Run(char** argv) override {

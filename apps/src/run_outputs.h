@@ -61,20 +61,27 @@ struct RunOptions {
 
   void AddTo(CLI::App& command) {
     parameters.AddTo(command, true);
-    command.add_option("--profile", profile, "sine, pulse, or a CSV file with columns t[s],a_T[m/s^2]");
+    command.add_option("--profile", profile, "sine, pulse, or a CSV file with columns t[s],a_T[m/s^2]")
+        ->check(cli::kNonEmpty);
     command.add_option("--disturbance", disturbance, "composite disturbance Phi_D: on or off")
         ->check(CLI::IsMember({"on", "off"}));
-    command.add_option("--out", out_dir, "output directory (trace.csv, summary.json, plots/)")->required();
-    command.add_option("--scenario", scenario_file,
-                       "fault scenario (YAML): disturbances, drifts, sensor and bus faults, acceptance criteria");
-    command.add_option("--junit", junit_path,
-                       "also write the verdict as JUnit XML to this file (pass/fail by the scenario's acceptance "
-                       "criteria), for CI systems");
+    command.add_option("--out", out_dir, "output directory (trace.csv, summary.json, plots/)")
+        ->required()
+        ->check(cli::kNonEmpty);
+    command
+        .add_option("--scenario", scenario_file,
+                    "fault scenario (YAML): disturbances, drifts, sensor and bus faults, acceptance criteria")
+        ->check(cli::kNonEmpty);
+    command
+        .add_option("--junit", junit_path,
+                    "also write the verdict as JUnit XML to this file (pass/fail by the scenario's acceptance "
+                    "criteria), for CI systems")
+        ->check(cli::kNonEmpty);
     command
         .add_option("--io-us", io_us,
                     "I/O cycle [us]: sensors sampled, commands applied (and on a bus frames exchanged) every N us, "
                     "a whole multiple of --step-us (default: the step)")
-        ->check(CLI::Range(1, 1000000));
+        ->transform(cli::WholeIn(1, 1000000));
     command
         .add_option("--valve-electronics", valve_electronics,
                     "on: the valves close their own spool position loops at the plant's step (the reference "
@@ -86,12 +93,12 @@ struct RunOptions {
     command.add_option("--on-overrun", on_overrun, "real time: halt at the first missed deadline, or warn")
         ->check(CLI::IsMember({"halt", "warn"}));
     command.add_option("--spin-us", spin_us, "real time: sleep until this long before each deadline, then spin")
-        ->check(CLI::Range(0, 1000000));
+        ->transform(cli::WholeIn(0, 1000000));
     command
         .add_option("--cpu", cpu,
                     "real time: pin the plant's thread to this CPU (sched_setaffinity), e.g. one isolated with "
                     "isolcpus; default: not pinned")
-        ->check(cli::kNonNegativeWhole);
+        ->transform(cli::WholeIn(0, 1023));
   }
 
   /// The scenario of --scenario (validated up front), if any. Throws ConfigError if its criteria

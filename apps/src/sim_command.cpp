@@ -26,8 +26,10 @@ class SimCommand final : public Subcommand {
     run_.AddTo(*command_);
     command_->add_option("--controller", controller_, "ftsmc, smc, or none (open loop)")
         ->check(CLI::IsMember({"ftsmc", "smc", "none"}));
-    command_->add_option("--valve-input", valve_input_,
-                         "CSV with columns t[s],u_s[V],u_PC[V], each row held until the next (--controller none)");
+    command_
+        ->add_option("--valve-input", valve_input_,
+                     "CSV with columns t[s],u_s[V],u_PC[V], each row held until the next (--controller none)")
+        ->check(cli::kNonEmpty);
     command_->add_option("--mode", mode_, "free (as fast as possible) or realtime (paced by the wall clock)")
         ->check(CLI::IsMember({"free", "realtime"}));
     command_->add_flag("--bus-quantization", bus_quantization_,

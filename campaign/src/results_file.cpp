@@ -4,7 +4,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <iterator>
 #include <cstring>
 
 #include "hehpa/campaign/campaign.h"
@@ -83,6 +85,12 @@ std::vector<json> ReadCampaignResults(const std::string& path, bool repair, std:
     } catch (const json::exception&) {
       throw emulator::ConfigError("results file '" + path + "': line " + std::to_string(number) +
                                   " is not a run's result");
+    }
+    const json verdict = lines.back().value("verdict", json());
+    if (!verdict.is_string() || std::none_of(std::begin(kVerdicts), std::end(kVerdicts),
+                                             [&](const char* v) { return verdict.get<std::string>() == v; })) {
+      throw emulator::ConfigError("results file '" + path + "': line " + std::to_string(number) + " has verdict " +
+                                  verdict.dump() + ", not one a run is given");
     }
     const std::int64_t run = lines.back()["run"].get<std::int64_t>();
     if (run_count >= 0 && (run < 0 || run >= run_count)) {

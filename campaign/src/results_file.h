@@ -10,6 +10,10 @@
 
 namespace hehpa::campaign {
 
+/// Every verdict a results line may carry (README: Campaigns).
+inline constexpr const char* kVerdicts[] = {
+    "pass", "fail", "invalid", "crashed", "killed", "timeout", "controller_crashed", "controller_timeout"};
+
 class ResultsFile {
  public:
   /// Throws ConfigError if the file cannot be opened.

@@ -427,8 +427,7 @@ void CheckCampaignSetup(const fault_injection::CampaignSpec& spec, bool on_a_bus
     try {
       const RunSetup setup(spec, probe, on_a_bus);
     } catch (const emulator::ConfigError& e) {
-      std::string values;
-      for (const auto& [path, value] : probe.values) values += (values.empty() ? "" : ", ") + path + "=" + value;
+      const std::string values = fault_injection::DescribeValues(probe);
       throw emulator::ConfigError("campaign spec, checked before any run on " +
                                   (probe.index >= 0 ? "run " + std::to_string(probe.index) : std::string("a probe")) +
                                   (values.empty() ? "" : " (" + values + ")") + ": " + e.what());
@@ -742,7 +741,13 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
   if (shard_dirs.empty()) throw emulator::ConfigError("merge needs the shards' result folders");
   std::map<std::int64_t, json> merged;
   json first_info;
+  std::set<fs::path> seen;
   for (const std::string& shard_dir : shard_dirs) {
+    std::error_code error;
+    const fs::path canonical = fs::weakly_canonical(shard_dir, error);
+    if (!error && !seen.insert(canonical).second) {
+      throw emulator::ConfigError("merge: '" + shard_dir + "' is given twice: each shard is merged once");
+    }
     const json info = hil::ReadJsonFile(fs::path(shard_dir) / "campaign.json");
     if (first_info.is_null()) {
       first_info = info;

@@ -27,6 +27,48 @@ std::ifstream OpenInputFile(const std::string& path, const std::string& what, st
   return in;
 }
 
+void CheckUtf8Text(std::string_view text, const std::string& origin) {
+  std::size_t line = 1;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto byte = static_cast<unsigned char>(text[i]);
+    if (byte < 0x80) {
+      if (byte < 0x20 && byte != '\t' && byte != '\n' && byte != '\r') {
+        throw ConfigError(origin + " (line " + std::to_string(line) + "): control character " + std::to_string(byte) +
+                          " in the text (a binary file?)");
+      }
+      if (byte == 0x7f) throw ConfigError(origin + " (line " + std::to_string(line) + "): control character 127");
+      line += byte == '\n' ? 1 : 0;
+      ++i;
+      continue;
+    }
+    // The length of the sequence from its lead byte, and the range of its first continuation byte
+    // (which rules out overlong forms, surrogates and code points above U+10FFFF).
+    std::size_t length = 0;
+    unsigned char lo = 0x80, hi = 0xbf;
+    if (byte >= 0xc2 && byte <= 0xdf) {
+      length = 2;
+    } else if (byte >= 0xe0 && byte <= 0xef) {
+      length = 3;
+      if (byte == 0xe0) lo = 0xa0;
+      if (byte == 0xed) hi = 0x9f;
+    } else if (byte >= 0xf0 && byte <= 0xf4) {
+      length = 4;
+      if (byte == 0xf0) lo = 0x90;
+      if (byte == 0xf4) hi = 0x8f;
+    }
+    bool valid = length > 0 && i + length <= text.size();
+    for (std::size_t k = 1; valid && k < length; ++k) {
+      const auto next = static_cast<unsigned char>(text[i + k]);
+      valid = k == 1 ? next >= lo && next <= hi : next >= 0x80 && next <= 0xbf;
+    }
+    if (!valid) {
+      throw ConfigError(origin + " (line " + std::to_string(line) + "): not UTF-8 text (byte " + std::to_string(byte) +
+                        " at offset " + std::to_string(i) + ")");
+    }
+    i += length;
+  }
+}
+
 std::string ReadInputFile(const std::string& path, const std::string& what, std::uintmax_t max_bytes) {
   std::ifstream in = OpenInputFile(path, what, max_bytes);
   std::string text;
@@ -39,6 +81,7 @@ std::string ReadInputFile(const std::string& path, const std::string& what, std:
     }
   }
   if (in.bad()) throw ConfigError(what + " '" + path + "': cannot read: " + std::strerror(errno));
+  CheckUtf8Text(text, what + " '" + path + "'");
   return text;
 }
 

@@ -278,7 +278,7 @@ void SectionSchema::AssignText(const FieldsOf& fields, const ParameterInfo& info
       } else if (text == "false" || text == "off" || text == "0") {
         value = false;
       } else {
-        throw ConfigError(origin + ": " + name + " expects true or false, got '" + text + "'");
+        throw ConfigError(origin + ": " + name + " expects true or false (or on/off, 1/0), got '" + text + "'");
       }
       break;
     case Kind::kChoice: value = text; break;

@@ -81,6 +81,9 @@ CampaignAxis ReadAxis(const YAML::Node& node, const std::string& where, bool ran
     if (!values.IsSequence() || values.size() == 0) r.Fail("'values' expects a non-empty list");
     for (const auto& v : values) {
       if (!v.IsScalar()) r.Fail("'values' expects plain values");
+      if (std::find(axis.values.begin(), axis.values.end(), v.Scalar()) != axis.values.end()) {
+        r.FailKey("values", "'values' lists '" + v.Scalar() + "' twice: every run would be run twice");
+      }
       axis.values.push_back(v.Scalar());
     }
   } else {
@@ -188,7 +191,7 @@ static CampaignSpec ParseCampaignDocument(const std::string& yaml_text, const st
   if (has_file && has_inline) r.Fail("give 'scenario' (a file) or 'faults' (inline), not both");
   if (has_file) {
     const std::string file = Resolve(base_dir, r.Scalar("scenario"));
-    spec.scenario_yaml = detail::ReadTextFile(file, "scenario");
+    spec.scenario_yaml = emulator::ReadInputFile(file, "scenario");
     // Its own errors, named by its file; its criteria stand when the spec gives none.
     spec.acceptance =
         ParseFaultScenario(spec.scenario_yaml, "scenario '" + file + "'").acceptance.value_or(spec.acceptance);
@@ -252,7 +255,7 @@ CampaignSpec ParseCampaignSpec(const std::string& yaml_text, const std::string& 
 
 CampaignSpec LoadCampaignSpec(const std::string& path, OverrideCheck check_overrides,
                               const IntegerParameterTest& integer_parameter) {
-  const std::string text = detail::ReadTextFile(path, "campaign spec");
+  const std::string text = emulator::ReadInputFile(path, "campaign spec");
   CampaignSpec spec = ParseCampaignSpec(text, "campaign spec '" + path + "'", fs::path(path).parent_path().string(),
                                         std::move(check_overrides), integer_parameter);
   spec.path = path;
@@ -343,18 +346,23 @@ static CampaignRun MaterializeValues(const CampaignSpec& spec, std::int64_t inde
   YAML::Emitter out;
   out << scenario;
   run.scenario_yaml = out.c_str();
-  run.scenario = ParseFaultScenario(
-      run.scenario_yaml, where + " (" + [&] {
-        std::string v;
-        for (const auto& [p, x] : run.values) v += (v.empty() ? "" : ", ") + p + "=" + x;
-        return v;
-      }() + ")");
+  run.scenario = ParseFaultScenario(run.scenario_yaml, where + " (" + DescribeValues(run) + ")");
   run.seed = run.scenario.seed;
   if (spec.check_overrides) {
-    spec.check_overrides(std::vector<std::string>(
-        run.overrides.begin() + static_cast<std::ptrdiff_t>(spec.overrides.size()), run.overrides.end()));
+    try {
+      spec.check_overrides(std::vector<std::string>(
+          run.overrides.begin() + static_cast<std::ptrdiff_t>(spec.overrides.size()), run.overrides.end()));
+    } catch (const emulator::ConfigError& e) {
+      throw emulator::ConfigError(where + " (" + DescribeValues(run) + "): " + e.what());
+    }
   }
   return run;
+}
+
+std::string DescribeValues(const CampaignRun& run) {
+  std::string text;
+  for (const auto& [path, value] : run.values) text += (text.empty() ? "" : ", ") + path + "=" + value;
+  return text;
 }
 
 CampaignRun MaterializeRun(const CampaignSpec& spec, std::int64_t index) {

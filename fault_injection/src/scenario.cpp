@@ -76,7 +76,7 @@ const std::map<std::string, std::pair<std::string, double>>& UnitTable() {
       {"m/s", {"m/s", 1}},     {"mm/s", {"m/s", 1e-3}}, {"m/s^2", {"m/s^2", 1}},   {"g", {"m/s^2", 9.80665}},
       {"m/s^3", {"m/s^3", 1}}, {"Pa s", {"Pa s", 1}},   {"mPa s", {"Pa s", 1e-3}}, {"cP", {"Pa s", 1e-3}},
       {"m^3", {"m^3", 1}},     {"cm^3", {"m^3", 1e-6}}, {"Hz", {"Hz", 1}},         {"kHz", {"Hz", 1e3}},
-      {"degC", {"degC", 1}},   {"-", {"-", 1}},
+      {"degC", {"degC", 1}},   {"K", {"K", 1}},         {"-", {"-", 1}},
   };
   return table;
 }
@@ -96,7 +96,7 @@ E Choice(MapReader& r, const std::string& key, std::optional<E> fallback, std::i
     if (text == NameOf(e)) return e;
     list += (list.empty() ? "" : ", ") + std::string(NameOf(e));
   }
-  r.Fail("'" + key + "' = '" + text + "' is not one of: " + list);
+  r.FailKey(key, "'" + key + "' = '" + text + "' is not one of: " + list);
 }
 
 Shape ReadShape(MapReader& r, std::optional<Shape> fallback, std::initializer_list<Shape> allowed) {
@@ -105,7 +105,7 @@ Shape ReadShape(MapReader& r, std::optional<Shape> fallback, std::initializer_li
 
 double ReadRamp(MapReader& r, Shape shape, const Fault& f) {
   if (shape != Shape::kRamp) {
-    if (r.Has("ramp")) r.Fail("'ramp' applies to shape ramp only");
+    if (r.Has("ramp")) r.FailKey("ramp", "'ramp' applies to shape ramp only");
     return 0;
   }
   const double ramp = r.Quantity("ramp", "s", f.end_s - f.start_s, 0, 1e6, /*lo_open=*/true);
@@ -128,11 +128,12 @@ DisturbanceFault ReadDisturbance(MapReader& r, const Fault& f) {
   }
   if (d.shape == Shape::kTrain || d.shape == Shape::kRandom) {
     d.width_s = r.Quantity("width", "s", kNoValueForRequired(), 0, 1e6, true);
-    if (d.width_s > window) r.Fail("'width' = " + emulator::FormatNumber(d.width_s) + " s is longer than the window");
+    if (d.width_s > window)
+      r.FailKey("width", "'width' = " + emulator::FormatNumber(d.width_s) + " s is longer than the window");
   }
   if (d.shape == Shape::kTrain) {
     d.period_s = r.Quantity("period", "s", kNoValueForRequired(), 0, 1e6, true);
-    if (d.period_s < d.width_s) r.Fail("'period' must not be shorter than 'width'");
+    if (d.period_s < d.width_s) r.FailKey("period", "'period' must not be shorter than 'width'");
   }
   if (d.shape == Shape::kRandom) {
     d.count = static_cast<int>(r.Integer(std::string(kIntegerFaultKeys[0]), 1, 1, 10000));
@@ -140,7 +141,7 @@ DisturbanceFault ReadDisturbance(MapReader& r, const Fault& f) {
   }
   const double edge_room = d.shape == Shape::kTrapezoid ? window : d.width_s;
   if (2 * d.rise_s > edge_room + 1e-15)
-    r.Fail("'rise' = " + emulator::FormatNumber(d.rise_s) + " s: two edges do not fit the pulse");
+    r.FailKey("rise", "'rise' = " + emulator::FormatNumber(d.rise_s) + " s: two edges do not fit the pulse");
   return d;
 }
 
@@ -148,14 +149,14 @@ ParameterFault ReadParameter(MapReader& r, const Fault& f) {
   ParameterFault p;
   p.key = r.Scalar("key");
   if (p.key.rfind("plant.", 0) != 0 && p.key.find('.') != std::string::npos) {
-    r.Fail("'key' = '" + p.key + "': only plant parameters can be faulted");
+    r.FailKey("key", "'key' = '" + p.key + "': only plant parameters can be faulted");
   }
   if (p.key.rfind("plant.", 0) == 0) p.key = p.key.substr(6);
   emulator::PlantParameters probe = emulator::ReferencePlantParameters();
   try {
     emulator::RealPlantParameter(probe, "plant." + p.key, "'key'");
   } catch (const emulator::ConfigError& e) {
-    r.Fail(e.what());
+    r.FailKey("key", e.what());
   }
   p.shape = ReadShape(r, Shape::kStep, {Shape::kStep, Shape::kRamp});
   p.ramp_s = ReadRamp(r, p.shape, f);
@@ -172,7 +173,7 @@ ParameterFault ReadParameter(MapReader& r, const Fault& f) {
       p.value = ParseQuantity(text, UnitTable().contains(unit) ? unit : "-", "'value'");
       emulator::SetRealPlantParameter(probe, "plant." + p.key, p.value, "'value'");  // within the parameter's own range
     } catch (const emulator::ConfigError& e) {
-      r.Fail(e.what());
+      r.FailKey("value", e.what());
     }
   }
   return p;
@@ -191,7 +192,7 @@ ViscosityFault ReadViscosity(MapReader& r, const Fault& f) {
     v.temperature_to_C = r.Quantity("temperature_to", "degC", 0, -40, 150);
     v.temperature_from_C = r.Quantity("temperature_from", "degC", 40, -40, 150);
     v.reference_temperature_C = r.Quantity("reference_temperature", "degC", 40, -40, 150);
-    v.andrade_B_K = r.Quantity("andrade_B", "-", 3466, 0, 1e5, true);
+    v.andrade_B_K = r.Quantity("andrade_B", "K", 3466, 0, 1e5, true);
   }
   return v;
 }
@@ -229,7 +230,7 @@ SensorFault ReadSensor(MapReader& r) {
     if (signal == emulator::kSensorChannels[i].name) s.channel = static_cast<int>(i);
     list += (list.empty() ? "" : ", ") + std::string(emulator::kSensorChannels[i].name);
   }
-  if (s.channel < 0) r.Fail("'signal' = '" + signal + "' is not one of: " + list);
+  if (s.channel < 0) r.FailKey("signal", "'signal' = '" + signal + "' is not one of: " + list);
   const std::string unit = ChannelUnits().at(signal);
   s.mode = Choice<SensorFaultMode>(
       r, "mode", std::nullopt,
@@ -402,11 +403,13 @@ static FaultScenario ParseScenarioDocument(const std::string& yaml_text, const s
       } else if (kind == "bus") {
         f.what = ReadBus(reader);
       } else {
-        r.Fail("'kind' = '" + kind + "' is not one of: disturbance, parameter, viscosity, pad_wear, sensor, bus");
+        r.FailKey("kind",
+                  "'kind' = '" + kind + "' is not one of: disturbance, parameter, viscosity, pad_wear, sensor, bus");
       }
       reader.RejectUnknownKeys();
       for (const Fault& earlier : scenario.faults) {
-        if (earlier.name == f.name) reader.Fail("'name' = '" + f.name + "' is the name of an earlier fault too");
+        if (earlier.name == f.name)
+          reader.FailKey("name", "'name' = '" + f.name + "' is the name of an earlier fault too");
       }
       scenario.faults.push_back(std::move(f));
     }
@@ -426,7 +429,7 @@ FaultScenario ParseFaultScenario(const std::string& yaml_text, const std::string
 }
 
 FaultScenario LoadFaultScenario(const std::string& path) {
-  return ParseFaultScenario(detail::ReadTextFile(path, "scenario file"), "scenario '" + path + "'");
+  return ParseFaultScenario(emulator::ReadInputFile(path, "scenario file"), "scenario '" + path + "'");
 }
 
 std::string_view ToString(Shape shape) { return NameOf(shape); }

@@ -56,6 +56,7 @@ inline void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& orig
 inline YAML::Node LoadStrictYaml(const std::string& text, const std::string& origin) {
   // A second document starts at a `---` line after content. Found in the text: yaml-cpp's LoadAll
   // can loop forever on malformed input (the scenario fuzzer found one), its Load reads only the first.
+  emulator::CheckUtf8Text(text, origin);
   bool content = false;
   std::size_t line_number = 0;
   for (std::size_t start = 0; start < text.size();) {
@@ -82,11 +83,6 @@ inline YAML::Node LoadStrictYaml(const std::string& text, const std::string& ori
   return root;
 }
 
-// The whole of a scenario or campaign file; `what` names it in errors ("scenario file").
-inline std::string ReadTextFile(const std::string& path, const std::string& what) {
-  return emulator::ReadInputFile(path, what, emulator::kMaxSettingsFileBytes);
-}
-
 // The fallback of a required key.
 constexpr double kRequired() { return std::numeric_limits<double>::quiet_NaN(); }
 
@@ -105,6 +101,12 @@ class MapReader {
   [[noreturn]] void Fail(const std::string& message) const {
     throw emulator::ConfigError(where_ + LineOf(node_) + ": " + message);
   }
+  // As Fail, at the line of the key's value where it is given (a block map's keys have lines of their own).
+  [[noreturn]] void FailKey(const std::string& key, const std::string& message) const {
+    const YAML::Node value = node_[key];
+    const std::string line = value.IsDefined() ? LineOf(value) : std::string();
+    throw emulator::ConfigError(where_ + (line.empty() ? LineOf(node_) : line) + ": " + message);
+  }
   // " (line N)" of a node, or "" where yaml-cpp has none (a node built in memory).
   static std::string LineOf(const YAML::Node& node) {
     const auto mark = node.Mark();
@@ -118,7 +120,7 @@ class MapReader {
     const YAML::Node value = node_[key];
     known_.insert(key);
     if (!value.IsDefined()) Fail("'" + key + "' is required");
-    if (!value.IsScalar()) Fail("'" + key + "' expects a value, got " + (value.IsMap() ? "a map" : "a list"));
+    if (!value.IsScalar()) FailKey(key, "'" + key + "' expects a value, got " + (value.IsMap() ? "a map" : "a list"));
     return value.Scalar();
   }
   // A quantity in `unit`, in [lo, hi] (open ends where asked); `fallback` if absent (NaN: required).
@@ -131,8 +133,9 @@ class MapReader {
     const std::string text = Scalar(key);
     const double value = ParseQuantity(text, unit, where_ + LineOf(node_[key]) + ": '" + key + "'");
     if (!(lo_open ? value > lo : value >= lo) || !(value <= hi)) {
-      Fail("'" + key + "' = " + text + " is out of range " + (lo_open ? "(" : "[") + emulator::FormatNumber(lo) + ", " +
-           emulator::FormatNumber(hi) + "]" + (unit == "-" ? "" : " " + unit));
+      FailKey(key, "'" + key + "' = " + text + " is out of range " + (lo_open ? "(" : "[") +
+                       emulator::FormatNumber(lo) + ", " + emulator::FormatNumber(hi) + "]" +
+                       (unit == "-" ? "" : " " + unit));
     }
     return value;
   }
@@ -143,10 +146,11 @@ class MapReader {
     const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
     const bool integer = end == text.data() + text.size() && !text.empty();
     if ((ec != std::errc() && ec != std::errc::result_out_of_range) || !integer) {
-      Fail("'" + key + "' expects an integer, got '" + text + "'");
+      FailKey(key, "'" + key + "' expects an integer, got '" + text + "'");
     }
     if (ec == std::errc::result_out_of_range || value < lo || value > hi) {
-      Fail("'" + key + "' = " + text + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      FailKey(key,
+              "'" + key + "' = " + text + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
     }
     return value;
   }
@@ -165,19 +169,19 @@ class MapReader {
       if (text == a) return text;
       list += (list.empty() ? "" : ", ") + std::string(a);
     }
-    Fail("'" + key + "' = '" + text + "' is not one of: " + list);
+    FailKey(key, "'" + key + "' = '" + text + "' is not one of: " + list);
   }
   bool Boolean(const std::string& key, bool fallback) {
     if (!Has(key)) return fallback;
     const std::string text = Scalar(key);
     if (text == "true" || text == "on" || text == "yes") return true;
     if (text == "false" || text == "off" || text == "no") return false;
-    Fail("'" + key + "' expects true or false, got '" + text + "'");
+    FailKey(key, "'" + key + "' expects true or false, got '" + text + "'");
   }
   void RejectUnknownKeys() const {
     for (const auto& entry : node_) {
       const std::string key = entry.first.Scalar();
-      if (!known_.contains(key)) Fail("unknown key '" + key + "'");
+      if (!known_.contains(key)) FailKey(key, "unknown key '" + key + "'");
     }
   }
 

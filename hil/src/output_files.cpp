@@ -2,6 +2,7 @@
 #include "hehpa/hil/output_files.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -15,7 +16,39 @@
 
 namespace hehpa::hil {
 
+namespace {
+
+// A target that exists and is not a regular file (/dev/stdout, a FIFO, /dev/full) is written in place:
+// renaming a temporary file over it would replace the device or pipe with a file.
+void WriteInPlace(const std::filesystem::path& path, const std::string& text) {
+  const auto fail = [&](const char* what) {
+    throw emulator::SetupError("writing '" + path.string() + "' failed: " + what + ": " + std::strerror(errno));
+  };
+  const int fd = open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) fail("open");
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int saved = n < 0 ? errno : EIO;
+      close(fd);
+      errno = saved;
+      fail("write");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (close(fd) != 0) fail("close");
+}
+
+}  // namespace
+
 void WriteTextFile(const std::filesystem::path& path, const std::string& text) {
+  struct stat target = {};
+  if (stat(path.c_str(), &target) == 0 && !S_ISREG(target.st_mode)) {
+    WriteInPlace(path, text);
+    return;
+  }
   const std::string temporary = path.string() + ".tmp." + std::to_string(getpid());
   const auto fail = [&](const char* what) {
     const std::string reason = std::strerror(errno);

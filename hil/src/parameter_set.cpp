@@ -3,6 +3,7 @@
 
 #include <cctype>
 #include <functional>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -87,6 +88,17 @@ void ApplyParameterJson(ParameterSet& set, const std::string& text, const std::s
   }
 }
 
+namespace {
+
+// "section.key" as its section and key; "key" as no section and the key.
+std::pair<std::string_view, std::string_view> SplitKey(std::string_view key) {
+  const auto dot = key.find('.');
+  if (dot == std::string_view::npos) return {std::string_view(), key};
+  return {key.substr(0, dot), key.substr(dot + 1)};
+}
+
+}  // namespace
+
 void ApplyParameterOverride(ParameterSet& set, std::string_view assignment) {
   const std::string origin = "--set " + std::string(assignment);
   const auto equals = assignment.find('=');
@@ -101,25 +113,22 @@ void ApplyParameterOverride(ParameterSet& set, std::string_view assignment) {
   if (spaced(key) || spaced(text) || text.empty()) {
     throw ConfigError(origin + ": expected key=value, without spaces around '=' and with a value");
   }
-  std::string section;
-  if (const auto dot = key.find('.'); dot != std::string::npos) {
-    section = key.substr(0, dot);
-    key = key.substr(dot + 1);
+  const auto [section, name] = SplitKey(key);
+  if (name.empty() || (section.empty() && key.find('.') != std::string::npos)) {
+    throw ConfigError(origin + ": expected key=value or section.key=value");
   }
   for (const Section& s : Sections(set)) {
     if (!section.empty() && s.schema.name() != section) continue;
-    if (const emulator::ParameterInfo* info = s.schema.Find(key)) {
+    if (const emulator::ParameterInfo* info = s.schema.Find(std::string(name))) {
       s.schema.AssignText(s.fields, *info, text, origin);
       return;
     }
   }
-  throw ConfigError(origin + ": unknown key '" + (section.empty() ? "" : section + ".") + key + "'");
+  throw ConfigError(origin + ": unknown key '" + key + "'");
 }
 
 bool IsIntegerParameter(std::string_view key) {
-  const auto dot = key.find('.');
-  const std::string_view section = dot == std::string_view::npos ? std::string_view() : key.substr(0, dot);
-  const std::string_view name = dot == std::string_view::npos ? key : key.substr(dot + 1);
+  const auto [section, name] = SplitKey(key);
   for (const emulator::ParameterInfo& info : ParameterSchema()) {
     if (info.key == name && (section.empty() || info.section == section)) {
       return info.kind == emulator::ParameterInfo::Kind::kInteger;

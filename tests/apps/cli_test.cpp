@@ -212,6 +212,26 @@ TEST(CliTest, SimJudgesByTheScenariosAcceptanceCriteriaAndWritesJUnit) {
   EXPECT_TRUE(Contains(ReadFile(dir / "plain.xml"), "tests=\"1\" failures=\"0\" errors=\"0\""));
 }
 
+TEST(CliTest, AnOutputPathThatIsNotARegularFileIsWrittenInPlace) {
+  // Renaming the temporary file over the target replaced /dev/full, a FIFO or /dev/stdout with a file.
+  TempDir dir;
+  const std::string fifo = dir / "junit.fifo";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
+  testing::BackgroundProcess reader("/bin/cat", {fifo});
+  const ProcessResult r = RunHehpaEmu({"sim", "--duration", "0.005", "--out", dir / "out", "--junit", fifo});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(Contains(reader.Wait().out, "<testsuite")) << "the XML went through the FIFO";
+  struct stat after = {};
+  ASSERT_EQ(stat(fifo.c_str(), &after), 0);
+  EXPECT_TRUE(S_ISFIFO(after.st_mode)) << "the FIFO is still a FIFO";
+  // A write error there is exit 1 naming the file and errno.
+  const ProcessResult full = RunHehpaEmu({"sim", "--duration", "0.005", "--out", dir / "o2", "--junit", "/dev/full"});
+  EXPECT_EQ(full.exit_code, 1) << full.err;
+  EXPECT_TRUE(Contains(full.err, "writing '/dev/full' failed: write: No space left on device")) << full.err;
+  ASSERT_EQ(stat("/dev/full", &after), 0);
+  EXPECT_TRUE(S_ISCHR(after.st_mode));
+}
+
 TEST(CliTest, ImpossibleAcceptanceCriteriaAreRefusedBeforeTheRun) {
   // settle_after at or past the run's end judged nothing (every run passed with a_error_max 0); a
   // supply band upside down failed every run.
@@ -267,11 +287,24 @@ TEST(CliTest, BadValuesGetAMessageNamingTheFlagOrFileTheLineAndTheValue) {
   refused({"sim", "--set", "m_P=", "--out", dir / "a"}, "--set m_P=: expected key=value");
   refused({"sim", "--duration", "", "--out", dir / "a"}, "--duration '': must be a number of seconds in (0, 3600]");
   // 1e400 overflowed to "inf bit/s".
-  refused({"bus-load", "--bitrate", "1e400"}, "--bitrate: must be a finite number above 0, not '1e400'");
+  refused({"bus-load", "--bitrate", "1e400"}, "--bitrate: must be a number in (0, 1e+09], not '1e400'");
+  // 1e23 s turned the watchdog off as surely as nan did.
+  refused({"campaign", "spec.yaml", "--run-timeout", "1e23", "--out", dir / "c"},
+          "--run-timeout: must be a number in (0, 1e+06], not '1e23'");
   // CLI11's NonNegativeNumber printed its bound, DBL_MAX, as 309 digits.
-  refused({"sim", "--cpu", "-1", "--out", dir / "a"}, "--cpu: must be a whole number, 0 or more, not '-1'");
+  refused({"sim", "--cpu", "-1", "--out", dir / "a"}, "--cpu: must be a whole number in [0, 1023], not '-1'");
   refused({"campaign", "spec.yaml", "--replay", "2.5", "--out", dir / "c"},
-          "--replay: must be a whole number, 0 or more, not '2.5'");
+          "--replay: must be a whole number in [0, 9999999], not '2.5'");
+  // CLI11 reads integers with strtoll base 0: "010" was an 8 us step, "0x10" 16; " 1" was trimmed.
+  refused({"sim", "--step-us", "0x10", "--out", dir / "a"},
+          "--step-us: must be a whole number in [1, 1000000], not '0x10'");
+  refused({"sim", "--duration", " 0.01", "--out", dir / "a"}, "--duration ' 0.01': must be a number of seconds");
+  refused({"sim", "--scenario", "", "--out", dir / "a"}, "--scenario: must not be empty");
+  refused({"nosuch"}, "unknown subcommand 'nosuch'");
+  const ProcessResult ten =
+      RunHehpaEmu({"sim", "--step-us", "010", "--duration", "0.001", "--trace", "off", "--out", dir / "ten"});
+  ASSERT_EQ(ten.exit_code, 0) << ten.err;  // 010 is ten microseconds, as written
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "ten/summary.json"))["run"]["step_us"], 10.0);
   EXPECT_LT(RunHehpaEmu({"campaign", "spec.yaml", "--replay", "-3", "--out", dir / "c"}).err.size(), 200u);
   // A seed past the range is out of range, not "not an integer"; unit errors name the line.
   WriteFile(dir / "seed.yaml", "seed: 18446744073709551615\n");
@@ -281,7 +314,12 @@ TEST(CliTest, BadValuesGetAMessageNamingTheFlagOrFileTheLineAndTheValue) {
   refused({"sim", "--scenario", dir / "unit.yaml", "--out", dir / "a"},
           "faults[0] (pad_wear) (line 4): 'start' = '20 bar': unit 'bar' does not measure s");
   WriteFile(dir / "nan.yaml", "faults:\n  - kind: parameter\n    key: beta_E\n    value: .nan\n");
-  refused({"sim", "--scenario", dir / "nan.yaml", "--out", dir / "a"}, "(line 2): 'value' = .nan is not finite");
+  refused({"sim", "--scenario", dir / "nan.yaml", "--out", dir / "a"}, "(line 4): 'value' = .nan is not finite");
+  // Not UTF-8 text: yaml-cpp took it, and writing the fault's name to JSON later ended in exit 1.
+  WriteFile(dir / "binary.yaml", "faults:\n  - name: \xff\xfe\n    kind: pad_wear\n");
+  refused({"sim", "--scenario", dir / "binary.yaml", "--out", dir / "a"}, "(line 2): not UTF-8 text");
+  WriteFile(dir / "nul.json", std::string("{\"plant\": {\"m_P\": 80}}") + '\0');
+  refused({"sim", "--params", dir / "nul.json", "--out", dir / "a"}, "(line 1): control character 0");
   // A finite a_T of 1e300 overflowed v_T and x_T, and the run came out `ok` with no RMS.
   WriteFile(dir / "huge.csv", "t[s],a_T[m/s^2]\n0,0\n0.05,1e300\n");
   refused({"sim", "--profile", dir / "huge.csv", "--out", dir / "a"},
@@ -376,9 +414,9 @@ TEST(CliTest, RealtimeCpuPinsThePlantsThreadOrNamesTheAllowedCpus) {
   ASSERT_EQ(pinned.exit_code, 0) << pinned.err;
   EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "pinned/summary.json"))["realtime"]["cpu"], 0);
   const ProcessResult absent =
-      RunHehpaEmu({"sim", "--mode", "realtime", "--cpu", "4000", "--duration", "0.01", "--out", dir / "absent"});
+      RunHehpaEmu({"sim", "--mode", "realtime", "--cpu", "1000", "--duration", "0.01", "--out", dir / "absent"});
   EXPECT_EQ(absent.exit_code, 2) << absent.err;
-  EXPECT_TRUE(Contains(absent.err, "--cpu 4000: not a CPU this process may run on (allowed: 0")) << absent.err;
+  EXPECT_TRUE(Contains(absent.err, "--cpu 1000: not a CPU this process may run on (allowed: 0")) << absent.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "absent/summary.json"));
   const ProcessResult free_run = RunHehpaEmu({"sim", "--cpu", "0", "--duration", "0.01", "--out", dir / "free"});
   EXPECT_EQ(free_run.exit_code, 2) << free_run.err;

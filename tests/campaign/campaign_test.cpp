@@ -110,6 +110,9 @@ TEST(CampaignSpecTest, AControllerOnTheBusIsAMapWithItsCommandAndTransport) {
   EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - {path: seed, values: [1, 2]}\n    - {path: seed, values: [3]}\n"),
               HasSubstr("vary.axes[1]: 'path' = 'seed' is vary.axes[0]'s path too"));
   EXPECT_THAT(ErrorOf("name: a\nname: b\n"), HasSubstr("key 'name' appears twice"));
+  // A value listed twice ran every run twice.
+  EXPECT_THAT(ErrorOf("vary:\n  axes:\n    - path: seed\n      values: [1, 2, 1]\n"),
+              HasSubstr("vary.axes[0] (line 4): 'values' lists '1' twice"));
   EXPECT_THAT(ErrorOf("controller: {command: fw}\n"), HasSubstr("controller (line 1): 'transport' is required"));
   EXPECT_THAT(ErrorOf("controller: {command: fw, transport: lin}\n"), HasSubstr("'transport' = 'lin' is not one of"));
   EXPECT_THAT(ErrorOf("controller: {transport: can}\n"), HasSubstr("'command' is required"));
@@ -275,6 +278,11 @@ TEST_F(CampaignCliTest, ShardsAddUpToTheWholeCampaignRunForRun) {
   ASSERT_EQ(r.exit_code, 6) << r.err;
   EXPECT_EQ(ResultsByRun(dir_ / "merged"), ResultsByRun(dir_ / "all"));
   EXPECT_THAT(r.out, HasSubstr("18 of 18 runs"));
+  // One shard given twice (here through another spelling of its path) was merged with itself.
+  const auto twice = testing::RunHehpaEmu(
+      {"merge", "--out", dir_ / "twice", "--no-plots", dir_ / "shard0", dir_.path().string() + "/./shard0"});
+  EXPECT_EQ(twice.exit_code, 2) << twice.err;
+  EXPECT_THAT(twice.err, HasSubstr("shard0' is given twice"));
 }
 
 TEST_F(CampaignCliTest, AResultsLineForARunTheCampaignDoesNotHaveIsRefused) {
@@ -287,6 +295,11 @@ TEST_F(CampaignCliTest, AResultsLineForARunTheCampaignDoesNotHaveIsRefused) {
   const auto r = testing::RunHehpaEmu({"campaign", spec_, "--resume", "--out", out, "--no-plots"});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_THAT(r.err, HasSubstr("line 19 is for run 5000, and the campaign's runs are 0 to 17"));
+  // A line with a verdict no run is given was counted as a failure, and --resume skipped its run.
+  testing::WriteFile(out + "/results.jsonl", before + "{\"run\":3,\"verdict\":\"maybe\"}\n");
+  const auto maybe = testing::RunHehpaEmu({"campaign", spec_, "--resume", "--out", out, "--no-plots"});
+  EXPECT_EQ(maybe.exit_code, 2) << maybe.err;
+  EXPECT_THAT(maybe.err, HasSubstr("line 19 has verdict \"maybe\", not one a run is given"));
 }
 
 TEST_F(CampaignCliTest, ResumeAfterKillNineRunsEachMissingRunExactlyOnce) {

@@ -168,7 +168,7 @@ TEST(ScenarioTest, RejectsBadInputNamingTheKeyAndValue) {
   EXPECT_THAT(error_of("faults: [1, 2\n"), HasSubstr("not valid YAML"));
   EXPECT_THAT(error_of("fault: []\n"), HasSubstr("unknown key 'fault'"));
   EXPECT_THAT(error_of(header + "    amplitude: 1\n    bogus: 1\n"),
-              HasSubstr("s.yaml: faults[0] (disturbance) (line 2)"));
+              HasSubstr("s.yaml: faults[0] (disturbance) (line 6): unknown key 'bogus'"));  // the key's own line
   EXPECT_THAT(error_of("acceptance: {a_error_max: 2 bar}\n"), HasSubstr("'a_error_max' = '2 bar'"));
   EXPECT_THAT(error_of("acceptance: {a_eror_max: 2}\n"), HasSubstr("s.yaml: acceptance (line 1): unknown key"));
 }

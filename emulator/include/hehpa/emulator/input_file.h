@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <fstream>
 #include <string>
+#include <string_view>
 
 namespace hehpa::emulator {
 
@@ -19,7 +20,13 @@ inline constexpr std::uintmax_t kMaxTableFileBytes = std::uintmax_t{1} << 30;  /
 /// file that is missing, unreadable, not a regular file or larger than `max_bytes`.
 std::ifstream OpenInputFile(const std::string& path, const std::string& what, std::uintmax_t max_bytes);
 
-/// The whole of an input file, checked as OpenInputFile does. Throws ConfigError.
+/// Throws ConfigError naming `origin` and the line when `text` is not UTF-8 text: a NUL byte, another
+/// control character than tab, newline and carriage return, or a malformed UTF-8 sequence (YAML and
+/// JSON allow none; yaml-cpp takes them, and a name carrying one cannot be written to JSON later).
+void CheckUtf8Text(std::string_view text, const std::string& origin);
+
+/// The whole of an input file, checked as OpenInputFile does, and as text by CheckUtf8Text. Throws
+/// ConfigError.
 std::string ReadInputFile(const std::string& path, const std::string& what,
                           std::uintmax_t max_bytes = kMaxSettingsFileBytes);
 

@@ -111,6 +111,9 @@ std::int64_t RunCount(const CampaignSpec& spec);
 /// Run `index` (0 <= index < RunCount). Throws ConfigError if its scenario or overrides are invalid.
 CampaignRun MaterializeRun(const CampaignSpec& spec, std::int64_t index);
 
+/// A run's axis values as text, "path=value, path=value", for messages.
+std::string DescribeValues(const CampaignRun& run);
+
 /// The runs that put every axis value to the test, the other axes as in run 0: on a grid each value
 /// of each axis (runs v * stride), at random each end of each range and each listed value (probes,
 /// with index -1: no run of the campaign). The spec's loader checks their scenarios and overrides; the

@@ -11,7 +11,8 @@
 
 namespace hehpa::hil {
 
-/// Throws emulator::SetupError naming the file and the error (a full disk, a missing directory).
+/// Throws emulator::SetupError naming the file and the error (a full disk, a missing directory). A
+/// target that exists and is not a regular file (/dev/stdout, a FIFO) is written in place, unrenamed.
 void WriteTextFile(const std::filesystem::path& path, const std::string& text);
 /// value.dump(1) and a newline.
 void WriteJsonFile(const std::filesystem::path& path, const nlohmann::ordered_json& value);
