@@ -7,7 +7,7 @@
   <version>0.1.0</version>
   <description>Messages of the HEHPA-HIL plant emulator's bus contract</description>
   <maintainer email="hehpa-hil@example.org">HEHPA-HIL</maintainer>
-  <license>same as HEHPA-HIL</license>
+  <license>Apache-2.0</license>
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
   <exec_depend>rosidl_default_runtime</exec_depend>
