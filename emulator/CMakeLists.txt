@@ -4,6 +4,13 @@ hehpa_embed_file("${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
                  "${PROJECT_SOURCE_DIR}/params/hehpa_reference.json" ReferenceParametersJson
                  NAMESPACE hehpa::emulator::embedded)
 
+# The version and source commit (emulator/build_info.h), regenerated at every build.
+add_custom_target(hehpa_build_info
+  COMMAND "${CMAKE_COMMAND}" -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
+          -DVERSION=${PROJECT_VERSION} -DBUILD_TYPE=${CMAKE_BUILD_TYPE} -P "${PROJECT_SOURCE_DIR}/cmake/HehpaBuildInfo.cmake"
+  BYPRODUCTS "${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp"
+  COMMENT "build info (version, commit)")
+
 add_library(hehpa_emulator
   src/parameters.cpp
   src/parameter_schema.cpp
@@ -18,8 +25,10 @@ add_library(hehpa_emulator
   src/realtime.cpp
   src/eigen_dense_solver.cpp
   src/fast_serial_vector.cpp
-  "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp")
+  "${CMAKE_CURRENT_BINARY_DIR}/reference_parameters_json.cpp"
+  "${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp")
 add_library(hehpa::emulator ALIAS hehpa_emulator)
+add_dependencies(hehpa_emulator hehpa_build_info)
 hehpa_cold_sources(src/parameters.cpp src/parameter_schema.cpp src/input_file.cpp)
 # The model and the integrator never read errno: sqrt becomes one instruction without a call for the
 # errno branch. Results are unchanged bit for bit (only errno is not set).

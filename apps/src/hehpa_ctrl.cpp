@@ -13,6 +13,7 @@
 #include "hehpa/apps/cli.h"
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/hil/controller_node.h"
+#include "hehpa/emulator/build_info.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/emulator/realtime.h"
@@ -26,6 +27,8 @@ int RunHehpaCtrl(int argc, char** argv) {
   CLI::App app{
       "HEHPA-HIL reference controller as a bus node: reads the plant's sensor frames, sends valve commands "
       "(and lockstep ticks)"};
+  app.set_version_flag("--version", emulator::VersionLine("hehpa-ctrl"),
+                       "print the version, the source commit and the build type, and exit");
   cli::ParameterOptions parameters;
   cli::CanOptions can_options;
   cli::DdsCliOptions dds_options;

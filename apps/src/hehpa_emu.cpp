@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <new>
 #include <memory>
@@ -15,6 +16,7 @@
 #include "hehpa/apps/cli.h"
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/apps/plots.h"
+#include "hehpa/emulator/build_info.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/hil/plant_bus_node.h"
 
@@ -24,6 +26,8 @@ int RunHehpaEmu(int argc, char** argv) {
   std::signal(SIGPIPE, SIG_IGN);  // a closed pipe is a write error to report, not a silent death
   CLI::App app{"HEHPA-HIL: plant emulator of the hybrid electro-hydraulic/pneumatic actuator"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", emulator::VersionLine(std::filesystem::path(argv[0]).filename().string()),
+                       "print the version, the source commit and the build type, and exit");
   std::vector<std::unique_ptr<Subcommand>> commands;
   for (auto make : {MakeSimCommand, MakeRunCommand, MakeParamsCommand, MakeBenchCommand, MakeBusLoadCommand,
                     MakeDbcCommand, MakeIdlCommand, MakeCampaignCommand, MakeMergeCommand}) {

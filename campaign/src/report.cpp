@@ -234,11 +234,9 @@ bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec
   }
   if (shown == 40) terminal += "  ... (all of it in " + (fs::path(out_dir) / "report.txt").string() + ")\n";
 
-  json report = {{"campaign", spec ? spec->name : ""},
-                 {"runs", expected_runs},
-                 {"results", lines.size()},
-                 {"verdicts", verdicts},
-                 {"wall_s", wall_s}};
+  json report = {{"tool", hil::ToolJson()}, {"campaign", spec ? spec->name : ""},
+                 {"runs", expected_runs},   {"results", lines.size()},
+                 {"verdicts", verdicts},    {"wall_s", wall_s}};
   json worst_json = json::array();
   for (std::size_t i = 0; i < ranked.size() && i < 10; ++i) worst_json.push_back(*ranked[i]);
   report["worst"] = worst_json;

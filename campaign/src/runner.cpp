@@ -53,11 +53,8 @@ using Clock = std::chrono::steady_clock;
 json BaseLine(const fault_injection::CampaignRun& run) {
   json values = json::object();
   for (const auto& [path, value] : run.values) values[path] = value;
-  return {{"run", run.index},
-          {"values", values},
-          {"seed", run.seed},
-          {"controller", run.controller},
-          {"profile", run.profile}};
+  return {{"run", run.index},       {"values", values},       {"seed", run.seed}, {"controller", run.controller},
+          {"profile", run.profile}, {"tool", hil::ToolJson()}};
 }
 
 // ----- the workers -----
@@ -88,7 +85,7 @@ std::string RunResultLine(const fault_injection::CampaignSpec& spec, std::int64_
     const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, index);
     return ExecuteCampaignRun(spec, run, {}, environment).dump();
   } catch (const std::exception& e) {
-    return json({{"run", index}, {"verdict", "invalid"}, {"message", e.what()}}).dump();
+    return json({{"run", index}, {"verdict", "invalid"}, {"message", e.what()}, {"tool", hil::ToolJson()}}).dump();
   }
 }
 
@@ -323,11 +320,8 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
 }
 
 json CampaignInfo(const fault_injection::CampaignSpec& spec, const fault_injection::Shard& shard) {
-  return {{"spec", fs::absolute(spec.path).string()},
-          {"digest", spec.digest},
-          {"name", spec.name},
-          {"runs", fault_injection::RunCount(spec)},
-          {"shard", shard.ToString()}};
+  return {{"spec", fs::absolute(spec.path).string()}, {"digest", spec.digest},     {"name", spec.name},
+          {"runs", fault_injection::RunCount(spec)},  {"shard", shard.ToString()}, {"tool", hil::ToolJson()}};
 }
 
 }  // namespace
@@ -763,8 +757,10 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
       const auto [it, inserted] = merged.emplace(run, line);
       if (!inserted) {
         json a = it->second, b = line;
-        a.erase("wall_ms");
-        b.erase("wall_ms");
+        for (const char* key : {"wall_ms", "tool"}) {  // shards built from another commit may agree
+          a.erase(key);
+          b.erase(key);
+        }
         if (a != b)
           throw emulator::ConfigError("merge: run " + std::to_string(run) + " has different results in two shards");
       }

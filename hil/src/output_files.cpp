@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hehpa/emulator/build_info.h"
 #include "hehpa/emulator/errors.h"
 
 namespace hehpa::hil {
@@ -65,6 +66,11 @@ void WriteTextFile(const std::filesystem::path& path, const std::string& text) {
     fail("write");
   }
   if (std::rename(temporary.c_str(), path.c_str()) != 0) fail("rename");
+}
+
+nlohmann::ordered_json ToolJson() {
+  const emulator::BuildInfo& b = emulator::Build();
+  return {{"name", "hehpa-hil"}, {"version", b.version}, {"commit", b.commit}, {"build_type", b.build_type}};
 }
 
 void WriteJsonFile(const std::filesystem::path& path, const nlohmann::ordered_json& value) {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hehpa/emulator/plant_model.h"
+#include "hehpa/hil/output_files.h"
 
 namespace hehpa::hil {
 namespace {
@@ -85,6 +86,7 @@ json SummarizeRun(const RunDescription& run, const MetricsRecorder& metrics, con
 
 json SummarizeRun(const RunDescription& run, const RunFigures& figures, const SessionResult& result) {
   json out;
+  out["tool"] = ToolJson();
   out["status"] = RunStatus(result);
   if (!result.stop_reason.empty()) out["stop_reason"] = result.stop_reason;
   if (result.solver_failed) {

@@ -12,6 +12,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <regex>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -210,6 +212,35 @@ TEST(CliTest, SimJudgesByTheScenariosAcceptanceCriteriaAndWritesJUnit) {
   EXPECT_EQ(plain.exit_code, 0) << plain.err;
   EXPECT_FALSE(nlohmann::json::parse(ReadFile(dir / "plain/summary.json")).contains("acceptance"));
   EXPECT_TRUE(Contains(ReadFile(dir / "plain.xml"), "tests=\"1\" failures=\"0\" errors=\"0\""));
+}
+
+TEST(CliTest, VersionAndEveryOutputNameTheBuild) {
+  // --version was a usage error, and no output said which build made it.
+  const ProcessResult emu = RunHehpaEmu({"--version"});
+  ASSERT_EQ(emu.exit_code, 0) << emu.err;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      emu.out, m, std::regex(R"(^hehpa-emu (\d+\.\d+\.\d+) \(commit ([0-9a-f]{12}(-dirty)?|unknown), (\w+)\)\n$)")))
+      << emu.out;
+  const std::string version = m[1], commit = m[2], build_type = m[4];
+  const ProcessResult ctrl = testing::BackgroundProcess(HEHPA_CTRL_PATH, {"--version"}).Wait();
+  EXPECT_EQ(ctrl.exit_code, 0) << ctrl.err;
+  EXPECT_EQ(ctrl.out, "hehpa-ctrl " + version + " (commit " + commit + ", " + build_type + ")\n");
+  const nlohmann::json tool = {
+      {"name", "hehpa-hil"}, {"version", version}, {"commit", commit}, {"build_type", build_type}};
+  TempDir dir;
+  ASSERT_EQ(RunHehpaEmu({"sim", "--duration", "0.002", "--out", dir / "sim"}).exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "sim/summary.json"))["tool"], tool);
+  WriteFile(dir / "spec.yaml",
+            "name: t\nduration: 30 ms\nvary:\n  axes:\n    - {path: controller, values: [ftsmc, smc]}\n");
+  const ProcessResult campaign = RunHehpaEmu({"campaign", dir / "spec.yaml", "--no-plots", "--out", dir / "c"});
+  ASSERT_TRUE(campaign.exit_code == 0 || campaign.exit_code == 6) << campaign.err;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "c/campaign.json"))["tool"], tool);
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir / "c/report.json"))["tool"], tool);
+  std::istringstream lines(ReadFile(dir / "c/results.jsonl"));
+  int count = 0;
+  for (std::string line; std::getline(lines, line); ++count) EXPECT_EQ(nlohmann::json::parse(line)["tool"], tool);
+  EXPECT_EQ(count, 2);
 }
 
 TEST(CliTest, AnOutputPathThatIsNotARegularFileIsWrittenInPlace) {

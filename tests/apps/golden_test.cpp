@@ -69,7 +69,7 @@ void ReplaceAll(std::string& s, const std::string& from, const std::string& to) 
 // Machine- and time-dependent fields out; paths relative to placeholders.
 void Normalize(json& j, const std::string& src, const std::string& out) {
   if (j.is_object()) {
-    for (const char* key : {"wall_time_s", "wall_ms", "wall_s", "out_dir"}) j.erase(key);
+    for (const char* key : {"wall_time_s", "wall_ms", "wall_s", "out_dir", "tool"}) j.erase(key);
     for (auto& [key, value] : j.items()) Normalize(value, src, out);
   } else if (j.is_array()) {
     for (auto& value : j) Normalize(value, src, out);
