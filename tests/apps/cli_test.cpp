@@ -12,7 +12,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <regex>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -218,11 +217,24 @@ TEST(CliTest, VersionAndEveryOutputNameTheBuild) {
   // --version was a usage error, and no output said which build made it.
   const ProcessResult emu = RunHehpaEmu({"--version"});
   ASSERT_EQ(emu.exit_code, 0) << emu.err;
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(
-      emu.out, m, std::regex(R"(^hehpa-emu (\d+\.\d+\.\d+) \(commit ([0-9a-f]{12}(-dirty)?|unknown), (\w+)\)\n$)")))
+  // "hehpa-emu 0.2.0 (commit 0123456789ab[-dirty], Release)\n", read without std::regex (GCC 12 warns
+  // inside <regex> at -O1 under the sanitizers)
+  std::istringstream words(emu.out);
+  std::string program, version, commit_word, commit, build_type;
+  words >> program >> version >> commit_word >> commit >> build_type;
+  ASSERT_EQ(program, "hehpa-emu") << emu.out;
+  ASSERT_EQ(std::count(version.begin(), version.end(), '.'), 2) << emu.out;
+  ASSERT_EQ(commit_word, "(commit") << emu.out;
+  ASSERT_TRUE(commit.size() > 1 && commit.back() == ',') << emu.out;
+  commit.pop_back();
+  const std::string hash = commit.substr(0, 12);
+  EXPECT_TRUE(commit == "unknown" ||
+              (hash.size() == 12 && hash.find_first_not_of("0123456789abcdef") == std::string::npos &&
+               (commit.size() == 12 || commit.substr(12) == "-dirty")))
       << emu.out;
-  const std::string version = m[1], commit = m[2], build_type = m[4];
+  ASSERT_TRUE(build_type.size() > 1 && build_type.back() == ')') << emu.out;
+  build_type.pop_back();
+  EXPECT_EQ(emu.out, "hehpa-emu " + version + " (commit " + commit + ", " + build_type + ")\n");
   const ProcessResult ctrl = testing::BackgroundProcess(HEHPA_CTRL_PATH, {"--version"}).Wait();
   EXPECT_EQ(ctrl.exit_code, 0) << ctrl.err;
   EXPECT_EQ(ctrl.out, "hehpa-ctrl " + version + " (commit " + commit + ", " + build_type + ")\n");
