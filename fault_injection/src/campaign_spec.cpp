@@ -125,6 +125,13 @@ CampaignAxis ReadAxis(const YAML::Node& node, const std::string& where, bool ran
   return axis;
 }
 
+// A range axis's value as text: whole numbers as integers (to_chars would write 1000000 as "1e+06",
+// which an integer key refuses), the rest as the shortest round-trip form.
+std::string RangeValueText(const CampaignAxis& a, double value) {
+  if (a.integer) return std::to_string(static_cast<long long>(value)) + (a.unit.empty() ? "" : " " + a.unit);
+  return NumberText(value + 0.0, a.unit);
+}
+
 std::size_t AxisSize(const CampaignAxis& a) { return a.is_range ? static_cast<std::size_t>(a.steps) : a.values.size(); }
 
 // Grid point i of a range axis (whole numbers, evenly spread, for an integer axis). "+ 0.0" makes
@@ -133,13 +140,13 @@ std::string AxisValue(const CampaignAxis& a, std::size_t i) {
   if (!a.is_range) return a.values[i];
   const double u = a.steps == 1 ? 0.0 : static_cast<double>(i) / (a.steps - 1);
   const double v = a.lo + (a.hi - a.lo) * u;
-  return NumberText((a.integer ? std::round(v) : v) + 0.0, a.unit);
+  return RangeValueText(a, a.integer ? std::round(v) : v);
 }
 
 // A value of a range axis drawn from u in [0, 1): uniform over the range, or over its whole numbers.
 std::string RandomRangeValue(const CampaignAxis& a, double u) {
   const double v = a.integer ? std::min(a.hi, std::floor(a.lo + (a.hi - a.lo + 1) * u)) : a.lo + (a.hi - a.lo) * u;
-  return NumberText(v + 0.0, a.unit);
+  return RangeValueText(a, v);
 }
 
 }  // namespace
@@ -392,7 +399,7 @@ std::vector<CampaignRun> ProbeRuns(const CampaignSpec& spec) {
     for (std::size_t a = 0; a < spec.axes.size(); ++a) {
       const CampaignAxis& axis = spec.axes[a];
       std::vector<std::string> values = axis.values;
-      if (axis.is_range) values = {NumberText(axis.lo + 0.0, axis.unit), NumberText(axis.hi + 0.0, axis.unit)};
+      if (axis.is_range) values = {RangeValueText(axis, axis.lo), RangeValueText(axis, axis.hi)};
       for (const std::string& value : values) {
         std::vector<std::string> chosen = first;
         chosen[a] = value;

@@ -152,6 +152,13 @@ TEST(CampaignSpecTest, RangeValuesAreWholeNumbersOnlyWhereThePathTakesThem) {
             (std::vector<std::string>{"1", "3", "5", "7"}));
   EXPECT_EQ(values_of("vary:\n  axes:\n    - {path: set.solver.substeps, range: [1, 3], steps: 3}\n"),
             (std::vector<std::string>{"1", "2", "3"}));
+  // Whole numbers are written as integers: 1000000 was "1e+06", which the seed then refused (the
+  // campaign benchmark's spec failed at load).
+  EXPECT_EQ(values_of("vary:\n  axes:\n    - {path: seed, range: [1, 1000000], steps: 2}\n"),
+            (std::vector<std::string>{"1", "1000000"}));
+  EXPECT_NO_THROW(fault_injection::LoadCampaignSpec(testing::SourcePath("bench/campaign-1000.yaml"),
+                                                    CheckParameterOverrides,
+                                                    [](const std::string& key) { return IsIntegerParameter(key); }));
   // At random: uniform over the whole numbers (both ends as likely as the rest), reals elsewhere, and
   // never -0 beside 0.
   std::map<std::string, int> seeds;
