@@ -102,14 +102,20 @@ class BenchCommand final : public Subcommand {
     std::vector<MethodTimes> times(sets.size());
     for (int r = 0; r < repeats_; ++r) {
       for (std::size_t m = 0; m < sets.size(); ++m) {
-        hil::ControllerSource controller(controller_ref::ControllerKind::kFtsmc, sets[m], config.io_ns());
+        // Each step timed in one run, the whole scenario in another: the step timer's two clock reads
+        // per step are instrumentation, not the scenario's cost.
         StepTimer timer;
-        const hil::SessionResult result = hil::RunSession(sets[m], config, profile, controller, {&timer});
-        if (result.solver_failed) {
-          throw emulator::SetupError("bench: the scenario failed: " + result.failure.FlagName());
+        for (const bool timed : {true, false}) {
+          hil::ControllerSource controller(controller_ref::ControllerKind::kFtsmc, sets[m], config.io_ns());
+          std::vector<hil::TraceSink*> sinks;
+          if (timed) sinks.push_back(&timer);
+          const hil::SessionResult result = hil::RunSession(sets[m], config, profile, controller, sinks);
+          if (result.solver_failed) {
+            throw emulator::SetupError("bench: the scenario failed: " + result.failure.FlagName());
+          }
+          if (!timed) times[m].scenario_ms.push_back(result.wall_time_s * 1e3);
         }
         times[m].step_us.insert(times[m].step_us.end(), timer.step_us.begin(), timer.step_us.end());
-        times[m].scenario_ms.push_back(result.wall_time_s * 1e3);
       }
     }
     const emulator::Percentiles step = emulator::ComputePercentiles(times[0].step_us);

@@ -26,6 +26,11 @@ double ClampTo(double x, double lo, double hi) { return std::min(std::max(x, lo)
 
 std::string_view ToString(ControllerKind kind) { return kind == ControllerKind::kFtsmc ? "ftsmc" : "smc"; }
 
+SpoolFilterSteps MakeSpoolFilterSteps(const ControllerParameters& parameters, double period_s) {
+  return {sliding_mode::FilterStep::For(parameters.wf_SV, period_s),
+          sliding_mode::FilterStep::For(parameters.wf_PC, period_s)};
+}
+
 ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const ControllerParameters& parameters,
                                                     const emulator::PlantParameters& model) {
   const ControllerParameters& c = parameters;  // short, as the gains are below
@@ -37,6 +42,8 @@ ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const C
   d.pc_spool = sliding_mode::MakeFtsmcGains(c.beta1_PC, c.eref_PC, c.alpha_PC, c.gamma_PC, c.mu1_PC, c.zref_PC,
                                             c.eps_PC, c.mu3_PC, c.bl_PC, c.emin_PC);
   d.brake = {c.beta_iB, c.mu1_B, c.mu2_B, c.bl_B};
+  d.brake_filter = sliding_mode::FilterStep::For(c.wf_B, c.T_s);
+  d.spool_filters = MakeSpoolFilterSteps(c, c.T_s);
   d.supply = {c.beta_iS, c.mu1_S, c.mu2_S, c.bl_S};
   if (kind == ControllerKind::kSmc) {
     // Conventional SMC: no terminal or power-rate terms in the two FTSMC loops of System 1, and the
@@ -91,7 +98,7 @@ ControllerStepResult StepOuterLoops(const ReferenceControllerDesign& design, con
           : brake_delta / (brake_capacity * m.C_d4 * std::sqrt(std::max(y.p_B - m.p_T, kMinimumOrificeDrop)));
   targets.chi_SVT_cmd = std::clamp(chi_SVT_raw, -c.chiT_max, c.chiT_max);
   if (integral_action && targets.chi_SVT_cmd == chi_SVT_raw) next.brake_integral += brake_error * c.T_s;
-  next.brake = next.brake.Advanced(p_BT, c.wf_B, c.T_s);
+  next.brake = next.brake.Advanced(p_BT, d.brake_filter);
 
   // Supply loop: ISMC on p_S -> chi_PCT (dp_S/dt = phi + theta chi_PC while the valve is open).
   const double supply_error = y.p_S - m.p_ST;
@@ -114,7 +121,7 @@ ControllerStepResult StepOuterLoops(const ReferenceControllerDesign& design, con
 
 SpoolLoopsResult StepSpoolLoops(const ReferenceControllerDesign& design, const SpoolLoopsState& state,
                                 const emulator::PlantMeasurement& measurement,
-                                const emulator::SpoolSetpoints& setpoints, double period_s) {
+                                const emulator::SpoolSetpoints& setpoints, const SpoolFilterSteps& filters) {
   const ReferenceControllerDesign& d = design;
   const emulator::PlantMeasurement& y = measurement;
   const ControllerParameters& c = d.parameters;
@@ -142,7 +149,7 @@ SpoolLoopsResult StepSpoolLoops(const ReferenceControllerDesign& design, const S
                                    spool_target.Acceleration(targets.chi_SVT_cmd, c.wf_SV), spool_phi)
                                  .delta;
   command.u_s = std::clamp(spool_delta / spool_theta, m.u_s_min, m.u_s_max);
-  next.spool = spool_target.Advanced(targets.chi_SVT_cmd, c.wf_SV, period_s);
+  next.spool = spool_target.Advanced(targets.chi_SVT_cmd, filters.spool);
 
   // The PC spool FTSMC -> u_PC, tracking the filtered chi_PCT.
   if (first) next.pc_spool = CommandFilter{targets.chi_PCT_cmd, 0.0};
@@ -156,7 +163,7 @@ SpoolLoopsResult StepSpoolLoops(const ReferenceControllerDesign& design, const S
                                 pc_target.Acceleration(targets.chi_PCT_cmd, c.wf_PC), pc_phi)
                               .delta;
   command.u_PC = std::clamp(pc_delta / pc_theta, m.u_PC_min, m.u_PC_max);
-  next.pc_spool = pc_target.Advanced(targets.chi_PCT_cmd, c.wf_PC, period_s);
+  next.pc_spool = pc_target.Advanced(targets.chi_PCT_cmd, filters.pc_spool);
   return result;
 }
 
@@ -166,7 +173,7 @@ ControllerStepResult StepReferenceController(const ReferenceControllerDesign& de
                                              const emulator::ReferenceSample& reference) {
   ControllerStepResult result = StepOuterLoops(design, state, measurement, reference);
   const SpoolLoopsResult spools =
-      StepSpoolLoops(design, state.spools, measurement, result.output.setpoints, design.parameters.T_s);
+      StepSpoolLoops(design, state.spools, measurement, result.output.setpoints, design.spool_filters);
   result.next_state.spools = spools.next_state;
   result.output.command = spools.command;
   result.output.targets.chi_SVT = spools.targets.chi_SVT;

@@ -37,11 +37,20 @@ FtsmcGains WithoutTerminalTerms(FtsmcGains gains) {
 
 FtsmcResult Ftsmc(const FtsmcGains& g, double e, double ed, double target_accel, double phi) {
   FtsmcResult out;
-  out.zeta = ed + g.beta1 * e + g.beta2 * SignedPower(e, g.r);
-  const double terminal_rate =
-      g.beta2 == 0 ? 0.0 : g.beta2 * g.r * ed * std::pow(std::max(std::abs(e), g.emin), g.r - 1);
-  out.delta = -g.mu1 * out.zeta - g.beta1 * ed - g.mu2 * SignedPower(out.zeta, g.eps) + target_accel - phi -
-              g.mu3 * Saturate(out.zeta / g.bl) - terminal_rate;
+  double terminal = 0, terminal_rate = 0;  // beta2 sig(e, r) and its rate; none in the conventional SMC
+  if (g.beta2 != 0) {
+    // One pow for both: |e|^r = |e| |e|^(r-1) wherever the floor emin does not bind (three loops call
+    // this every sample; pow is most of the controller's cost).
+    const double magnitude = std::abs(e);
+    const double floored = std::pow(std::max(magnitude, g.emin), g.r - 1);
+    const double power = magnitude >= g.emin ? magnitude * floored : std::pow(magnitude, g.r);
+    terminal = g.beta2 * (e > 0 ? power : e < 0 ? -power : 0.0);
+    terminal_rate = g.beta2 * g.r * ed * floored;
+  }
+  out.zeta = ed + g.beta1 * e + terminal;
+  const double power_rate = g.mu2 == 0 ? 0.0 : g.mu2 * SignedPower(out.zeta, g.eps);
+  out.delta = -g.mu1 * out.zeta - g.beta1 * ed - power_rate + target_accel - phi - g.mu3 * Saturate(out.zeta / g.bl) -
+              terminal_rate;
   return out;
 }
 
@@ -51,10 +60,12 @@ double IsmcDelta(const IsmcGains& g, double e, double integral, double target_ra
   return -g.mu2 * Saturate(zeta / g.bl) + target_rate - g.beta_i * e - phi - g.mu1 * signed_root;
 }
 
-CommandFilter CommandFilter::Advanced(double target, double w, double T) const {
+FilterStep FilterStep::For(double w, double T) { return {w, T, std::exp(-w * T)}; }
+
+CommandFilter CommandFilter::Advanced(double target, const FilterStep& step) const {
   // Deviation d = r - r_c obeys [d, r']' = [[0, 1], [-w^2, -2w]] [d, r'], whose matrix exponential for
   // the double pole -w is exp(-wT) [[1 + wT, T], [-w^2 T, 1 - wT]].
-  const double decay = std::exp(-w * T);
+  const double w = step.w, T = step.T, decay = step.decay;
   const double d = r - target;
   CommandFilter next;
   next.r = target + decay * ((1 + w * T) * d + T * dr);

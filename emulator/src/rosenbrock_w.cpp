@@ -81,13 +81,65 @@ bool GaussJordanInPlace(Eigen::Matrix<double, n, n, Eigen::RowMajor>& a) {
 
 bool InvertInPlace(SquareMatrix& a) { return GaussJordanInPlace<kStateSize>(a); }
 
+namespace {
+using HydraulicMatrix = Eigen::Matrix<double, 6, 6, Eigen::RowMajor>;
+
+// The hydraulic block D of W in the state's order x_SV, dx_SV, p_B, p_S, x_PC, dx_PC (0..5 here). Its
+// rows 0 and 4 are kinematic (x' = dx: only D00, D01 and D44, D45), and the model's other zeros:
+// dx_SV' reads neither PC spool state, p_B' neither dx_SV nor the PC spool, p_S' neither velocity,
+// dx_PC' neither servo spool state nor p_B. Exactly zero in every W the model gives.
+bool HasHydraulicStructure(const HydraulicMatrix& d) {
+  static_assert(kServoSpoolPosition == 2 && kServoSpoolVelocity == 3 && kBrakeChamberPressure == 4 &&
+                    kSupplyPressure == 5 && kPressureControlSpoolPosition == 6 && kPressureControlSpoolVelocity == 7,
+                "the hydraulic states follow the piston's in this order");
+  constexpr int kZeros[][2] = {{0, 2}, {0, 3}, {0, 4}, {0, 5}, {1, 4}, {1, 5}, {2, 1}, {2, 4}, {2, 5},
+                               {3, 1}, {3, 5}, {4, 0}, {4, 1}, {4, 2}, {4, 3}, {5, 0}, {5, 1}, {5, 2}};
+  for (const auto& [i, j] : kZeros) {
+    if (d(i, j) != 0.0) return false;
+  }
+  return d(0, 0) != 0.0 && d(4, 4) != 0.0;
+}
+
+// D^-1 through its kinematic rows: x0 = (b0 - D01 x1) / D00 and x4 = (b4 - D45 x5) / D44 put into the
+// other four rows leave a 4x4 system M y = T b in y = (x1, x2, x3, x5), inverted by Gauss-Jordan;
+// then D^-1 = [rows of x0, x4 from y; M^-1 T]. About a third of the 6x6 elimination's work.
+bool InvertHydraulicBlock(HydraulicMatrix& d) {
+  constexpr int kReduced[4] = {1, 2, 3, 5};  // the rows and unknowns of M
+  Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m;
+  Eigen::Vector4d from_b0, from_b4;  // T's columns 0 and 4: -D_i0 / D00, -D_i4 / D44
+  for (int r = 0; r < 4; ++r) {
+    const int i = kReduced[r];
+    for (int s = 0; s < 4; ++s) m(r, s) = d(i, kReduced[s]);
+    m(r, 0) -= d(i, 0) * d(0, 1) / d(0, 0);
+    m(r, 3) -= d(i, 4) * d(4, 5) / d(4, 4);
+    from_b0[r] = -d(i, 0) / d(0, 0);
+    from_b4[r] = -d(i, 4) / d(4, 4);
+  }
+  if (!GaussJordanInPlace<4>(m)) return false;
+  const Eigen::Vector4d column0 = m * from_b0, column4 = m * from_b4;
+  HydraulicMatrix inverse;
+  for (int r = 0; r < 4; ++r) {
+    const int i = kReduced[r];
+    inverse(i, 0) = column0[r];
+    inverse(i, 4) = column4[r];
+    for (int s = 0; s < 4; ++s) inverse(i, kReduced[s]) = m(r, s);
+  }
+  inverse.row(0) = -d(0, 1) / d(0, 0) * inverse.row(1);
+  inverse(0, 0) += 1.0 / d(0, 0);
+  inverse.row(4) = -d(4, 5) / d(4, 4) * inverse.row(5);
+  inverse(4, 4) += 1.0 / d(4, 4);
+  d = inverse;
+  return true;
+}
+}  // namespace
+
 bool InvertW(SquareMatrix& w) {
   constexpr int np = 2, nh = kStateSize - np;  // (x_P, v_P), then the six hydraulic states
   static_assert(kPistonPosition == 0 && kPistonVelocity == 1, "the piston block leads the state");
   if (!w.block<nh, np>(np, 0).isZero(0.0)) return InvertInPlace(w);
   // W = [A B; 0 D]: W^-1 = [A^-1, -A^-1 B D^-1; 0, D^-1], a 6x6 and a 2x2 inversion.
-  Eigen::Matrix<double, nh, nh, Eigen::RowMajor> d = w.block<nh, nh>(np, np);
-  if (!GaussJordanInPlace<nh>(d)) return false;
+  HydraulicMatrix d = w.block<nh, nh>(np, np);
+  if (!(HasHydraulicStructure(d) ? InvertHydraulicBlock(d) : GaussJordanInPlace<nh>(d))) return false;
   const Eigen::Matrix2d a = w.block<np, np>(0, 0);
   const double determinant = a.determinant();
   if (!(determinant != 0) || !std::isfinite(determinant)) return false;

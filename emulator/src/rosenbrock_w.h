@@ -9,7 +9,7 @@
 // products, only one W^-1 product each:
 //   U_i = W^-1 [ f(t + alpha_i h, x + sum_j a_ij U_j) + sum_j (c_ij / h) U_j ],   j < i
 //   x_next = x + sum_i m_i U_i,   local error estimate = sum_i (m_i - mhat_i) U_i
-// No iterations and no branches on the data: every plant step costs 1 Jacobian, 1 8x8 inverse,
+// No iterations and no branches on the data: every plant step costs 1 Jacobian, 1 W^-1 (by blocks),
 // 4 right-hand sides and 4 matrix-vector products per substep.
 
 #include "hehpa/emulator/plant_integrator.h"
@@ -27,7 +27,9 @@ bool InvertInPlace(SquareMatrix& a);
 
 /// W^-1 in place. The piston's states drive none of the hydraulic ones (J is block upper triangular:
 /// the rows of x_SV..dx_PC read neither x_P nor v_P), so W^-1 takes a 6x6 and a 2x2 inversion; a
-/// model where they do (a non-zero lower-left block) gets the whole 8x8 inversion instead.
+/// model where they do (a non-zero lower-left block) gets the whole 8x8 inversion instead. The 6x6
+/// block is inverted through its two kinematic rows (x_SV' = dx_SV, x_PC' = dx_PC) as a 4x4 system
+/// where the model's other zeros of it hold (they always do; otherwise: the whole 6x6 elimination).
 bool InvertW(SquareMatrix& w);
 
 /// What one plant step of the method did.

@@ -374,6 +374,26 @@ TEST(IntegratorTest, FixedStepInversionMatchesEigensAndNeedsPivoting) {
   for (int i = 0; i < kStateSize; ++i) {
     EXPECT_NEAR((blockwise * f)[i], eigens[i], 1e-9 * std::abs(eigens[i])) << kStateNames[i];
   }
+  // The hydraulic block's zeros the reduced 4x4 inversion relies on hold in the model's W (here, and in
+  // every run: the method's accuracy tests go through it), and a W without them is inverted whole.
+  for (const auto& [i, j] : std::vector<std::pair<int, int>>{{kServoSpoolPosition, kBrakeChamberPressure},
+                                                             {kServoSpoolVelocity, kPressureControlSpoolPosition},
+                                                             {kBrakeChamberPressure, kServoSpoolVelocity},
+                                                             {kSupplyPressure, kPressureControlSpoolVelocity},
+                                                             {kPressureControlSpoolPosition, kSupplyPressure},
+                                                             {kPressureControlSpoolVelocity, kBrakeChamberPressure}}) {
+    EXPECT_EQ(w(i, j), 0.0) << kStateNames[i] << " row, " << kStateNames[j] << " column";
+    detail::SquareMatrix unstructured = w;
+    unstructured(i, j) = 1e2;
+    detail::SquareMatrix unstructured_inverse = unstructured;
+    ASSERT_TRUE(detail::InvertW(unstructured_inverse));
+    const PlantState solution = unstructured.partialPivLu().solve(f);
+    for (int k = 0; k < kStateSize; ++k) {
+      EXPECT_NEAR((unstructured_inverse * f)[k], solution[k], 1e-9 * std::abs(solution[k]) + 1e-300)
+          << kStateNames[k] << " with a non-zero at " << kStateNames[i] << ", " << kStateNames[j];
+    }
+  }
+  EXPECT_LE((blockwise * w - detail::SquareMatrix::Identity()).cwiseAbs().maxCoeff(), 10 * eigen_residual + 1e-15);
   detail::SquareMatrix coupled = w;
   coupled(kBrakeChamberPressure, kPistonVelocity) = 1e3;
   detail::SquareMatrix coupled_inverse = coupled;

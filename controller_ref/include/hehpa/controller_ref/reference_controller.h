@@ -70,6 +70,12 @@ struct ControllerStepResult {
   ControllerOutput output;
 };
 
+/// The spool loops' command filters (wf_SV, wf_PC) stepped at one sample period.
+struct SpoolFilterSteps {
+  sliding_mode::FilterStep spool, pc_spool;
+};
+SpoolFilterSteps MakeSpoolFilterSteps(const ControllerParameters& parameters, double period_s);
+
 /// The controller as designed from a parameter set: the gains of each loop, derived once.
 struct ReferenceControllerDesign {
   ReferenceControllerDesign(ControllerKind k, const ControllerParameters& c, const emulator::PlantParameters& nominal)
@@ -79,6 +85,8 @@ struct ReferenceControllerDesign {
   emulator::PlantModel model;  ///< the controller's nominal plant model (also p_ST and the valve ranges)
   sliding_mode::FtsmcGains piston, spool, pc_spool;
   sliding_mode::IsmcGains brake, supply;
+  sliding_mode::FilterStep brake_filter;  ///< wf_B at T_s
+  SpoolFilterSteps spool_filters;         ///< at T_s
 };
 
 ReferenceControllerDesign DesignReferenceController(ControllerKind kind, const ControllerParameters& parameters,
@@ -96,11 +104,11 @@ struct SpoolLoopsResult {
   ControllerTargets targets;  ///< chi_SVT, chi_PCT (filtered) and chi_SVT_cmd, chi_PCT_cmd (the setpoints); the rest 0
 };
 
-/// The two spool FTSMC loops of one sample of `period_s`, tracking the setpoints through the command
-/// filters (wf_SV, wf_PC); `measurement` supplies x_SV, dx_SV, x_PC, dx_PC, p_B, p_S.
+/// The two spool FTSMC loops of one sample, tracking the setpoints through the command filters
+/// stepped at the sample's period (`filters`); `measurement` supplies x_SV, dx_SV, x_PC, dx_PC, p_B, p_S.
 SpoolLoopsResult StepSpoolLoops(const ReferenceControllerDesign& design, const SpoolLoopsState& state,
                                 const emulator::PlantMeasurement& measurement,
-                                const emulator::SpoolSetpoints& setpoints, double period_s);
+                                const emulator::SpoolSetpoints& setpoints, const SpoolFilterSteps& filters);
 
 /// One controller sample: StepOuterLoops, then StepSpoolLoops at T_s.
 ControllerStepResult StepReferenceController(const ReferenceControllerDesign& design,
@@ -141,11 +149,12 @@ class ReferenceController {
 class ValveElectronics {
  public:
   ValveElectronics(const ControllerParameters& parameters, const emulator::PlantParameters& nominal, double period_s)
-      : design_(DesignReferenceController(ControllerKind::kFtsmc, parameters, nominal)), period_s_(period_s) {}
+      : design_(DesignReferenceController(ControllerKind::kFtsmc, parameters, nominal)),
+        filters_(MakeSpoolFilterSteps(parameters, period_s)) {}
   /// The voltages for the coming step; `targets` gets the filtered references and the setpoints.
   emulator::ValveInputs Step(const emulator::PlantMeasurement& spools, const emulator::SpoolSetpoints& setpoints,
                              ControllerTargets& targets) {
-    SpoolLoopsResult result = StepSpoolLoops(design_, state_, spools, setpoints, period_s_);
+    SpoolLoopsResult result = StepSpoolLoops(design_, state_, spools, setpoints, filters_);
     state_ = result.next_state;
     targets.chi_SVT = result.targets.chi_SVT;
     targets.chi_PCT = result.targets.chi_PCT;
@@ -159,7 +168,7 @@ class ValveElectronics {
  private:
   ReferenceControllerDesign design_;
   SpoolLoopsState state_;
-  double period_s_;
+  SpoolFilterSteps filters_;
 };
 
 }  // namespace hehpa::controller_ref

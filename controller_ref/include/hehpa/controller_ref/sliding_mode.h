@@ -58,6 +58,15 @@ struct IsmcGains {
 /// and tau = Delta / theta. (With I = 0 and mu1 = 0 it is the conventional SMC of the baseline.)
 double IsmcDelta(const IsmcGains& g, double e, double integral, double target_rate, double phi);
 
+/// The command filter's step for one bandwidth w and period T: exp(-w T) computed once per design,
+/// not at every sample.
+struct FilterStep {
+  double w = 0;
+  double T = 0;
+  double decay = 1;  ///< exp(-w T)
+  static FilterStep For(double w, double T);
+};
+
 /// Second-order command filter r'' = w^2 (r_c - r) - 2 w r' (damping 1), supplying a target's first
 /// and second derivatives to the loop inside it.
 struct CommandFilter {
@@ -67,7 +76,8 @@ struct CommandFilter {
   /// r'' for the current target r_c.
   double Acceleration(double target, double w) const { return w * w * (target - r) - 2 * w * dr; }
   /// The state one period T later with r_c held: the exact (zero-order-hold) discretisation.
-  CommandFilter Advanced(double target, double w, double T) const;
+  CommandFilter Advanced(double target, const FilterStep& step) const;
+  CommandFilter Advanced(double target, double w, double T) const { return Advanced(target, FilterStep::For(w, T)); }
 };
 
 }  // namespace hehpa::controller_ref::sliding_mode
