@@ -107,7 +107,25 @@ io_bridge::DdsOptions DdsCliOptions::Resolve() const {
   return options;
 }
 
+void ShowValidDefaults(CLI::App& app) {
+  for (CLI::Option* option : app.get_options()) {
+    std::string text = option->get_default_str();
+    bool valid = !text.empty() && text != "[]";
+    for (int i = 0; valid; ++i) {
+      try {
+        std::string copy = text;
+        valid = (*option->get_validator(i))(copy).empty();
+      } catch (const CLI::OptionNotFound&) {
+        break;
+      }
+    }
+    if (!valid) option->default_str("");
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) ShowValidDefaults(*sub);
+}
+
 bool ParseCommandLine(CLI::App& app, int argc, char** argv, const char* program, int& exit_code) {
+  ShowValidDefaults(app);
   // CLI11 answers a misspelt subcommand with "A subcommand is required".
   const std::vector<CLI::App*> subcommands = app.get_subcommands([](CLI::App*) { return true; });
   if (argc > 1 && argv[1][0] != '-' && !subcommands.empty() &&

@@ -69,6 +69,18 @@ inline CLI::Validator WholeIn(long long lo, long long hi) {
       "in " + range);
 }
 
+/// The exit codes (apps/exit_codes.h, README "Exit codes") as --help ends with them.
+inline constexpr const char* kExitCodeFooter =
+    "Exit codes: 0 success; 1 another error (a plot, a write); 2 a bad flag, parameter or file (nothing was run); "
+    "3 solver failure; 4 real-time overrun with --on-overrun halt; 5 the bus peer never started or stopped "
+    "answering; 6 runs that did not pass (campaign, merge) or failed acceptance criteria (sim, run); 130, 143 "
+    "interrupted by SIGINT, SIGTERM.";
+
+/// --help shows each option's default (CLI11's always_capture_default), except where the default is a
+/// sentinel its own validators refuse (--io-us 0 for "the step", --replay -1 for "none", an empty
+/// list): the help text says what those mean. Call once every option is added.
+void ShowValidDefaults(CLI::App& app);
+
 /// Options every command that builds a parameter set shares.
 struct ParameterOptions {
   std::string params_file;

@@ -27,6 +27,8 @@ int RunHehpaCtrl(int argc, char** argv) {
   CLI::App app{
       "HEHPA-HIL reference controller as a bus node: reads the plant's sensor frames, sends valve commands "
       "(and lockstep ticks)"};
+  app.option_defaults()->always_capture_default();  // --help shows each option's default
+  app.footer(cli::kExitCodeFooter);
   app.set_version_flag("--version", emulator::VersionLine("hehpa-ctrl"),
                        "print the version, the source commit and the build type, and exit");
   cli::ParameterOptions parameters;

@@ -26,6 +26,8 @@ int RunHehpaEmu(int argc, char** argv) {
   std::signal(SIGPIPE, SIG_IGN);  // a closed pipe is a write error to report, not a silent death
   CLI::App app{"HEHPA-HIL: plant emulator of the hybrid electro-hydraulic/pneumatic actuator"};
   app.require_subcommand(1);
+  app.option_defaults()->always_capture_default();  // --help shows each option's default
+  app.footer(cli::kExitCodeFooter);
   app.set_version_flag("--version", emulator::VersionLine(std::filesystem::path(argv[0]).filename().string()),
                        "print the version, the source commit and the build type, and exit");
   std::vector<std::unique_ptr<Subcommand>> commands;

@@ -255,6 +255,21 @@ TEST(CliTest, VersionAndEveryOutputNameTheBuild) {
   EXPECT_EQ(count, 2);
 }
 
+TEST(CliTest, HelpShowsTheDefaultsAndTheExitCodes) {
+  // --help showed neither (--jobs 2, --run-timeout 120); a sentinel default (--replay -1 for "none")
+  // is not shown as if it were a value.
+  const ProcessResult help = RunHehpaEmu({"campaign", "--help"});
+  ASSERT_EQ(help.exit_code, 0) << help.err;
+  EXPECT_TRUE(Contains(help.out, "--run-timeout FLOAT:in (0, 1e+06]=120")) << help.out;
+  EXPECT_TRUE(Contains(help.out, "--worst INT:in [0, 100]=3")) << help.out;
+  EXPECT_TRUE(Contains(help.out, "Exit codes: 0 success;")) << help.out;
+  EXPECT_FALSE(Contains(help.out, "=-1")) << help.out;
+  EXPECT_TRUE(Contains(help.out, "--jobs INT:in [1, 4096]  worker")) << help.out;  // its 0 means "2, or one per --can"
+  const ProcessResult ctrl = testing::BackgroundProcess(HEHPA_CTRL_PATH, {"--help"}).Wait();
+  EXPECT_TRUE(Contains(ctrl.out, "--timeout FLOAT:in (0, 1e+06]=30")) << ctrl.out;
+  EXPECT_TRUE(Contains(ctrl.out, "Exit codes: 0 success;")) << ctrl.out;
+}
+
 TEST(CliTest, AnOutputPathThatIsNotARegularFileIsWrittenInPlace) {
   // Renaming the temporary file over the target replaced /dev/full, a FIFO or /dev/stdout with a file.
   TempDir dir;
