@@ -16,6 +16,7 @@ option(HEHPA_WERROR "Treat compiler warnings as errors" OFF)
 option(HEHPA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HEHPA_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(HEHPA_STATIC_CLI "Link hehpa-emu statically (faster start; ignored under sanitizers)" ON)
+option(HEHPA_DDS "Build the DDS transport (Cyclone DDS): hehpa-emu-dds and hehpa-ctrl" ON)
 option(HEHPA_FUZZ "Build the libFuzzer targets (clang; implies coverage instrumentation of the libraries)" OFF)
 
 include(cmake/HehpaBuildOptions.cmake)
@@ -25,7 +26,11 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixdense sunlinsoldense)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
-find_package(CycloneDDS 0.10 REQUIRED)
+if(HEHPA_DDS)
+  find_package(CycloneDDS 0.10 REQUIRED)
+elseif(HEHPA_BUILD_TESTS)
+  message(FATAL_ERROR "the tests need the DDS transport: HEHPA_BUILD_TESTS=ON needs HEHPA_DDS=ON")
+endif()
 
 # Modules, dependencies pointing inward only (docs/architecture.md; scripts/check-layering.sh checks
 # the includes): apps -> campaign -> hil -> {fault_injection, io_bridge, controller_ref, profiles} -> emulator.

@@ -15,10 +15,14 @@ add_library(hehpa_hil
   src/bus_fault_gate.cpp
   src/junit.cpp
   src/output_files.cpp
-  src/interrupt.cpp)
+  src/interrupt.cpp
+  src/log.cpp)
 add_library(hehpa::hil ALIAS hehpa_hil)
 hehpa_cold_sources(src/parameter_set.cpp src/run_summary.cpp src/output_files.cpp)
 hehpa_unity(hehpa_hil)
+# The logger uses spdlog (Debian's libspdlog-dev) header-only; its defines stay in its own file.
+find_package(spdlog 1.10 REQUIRED)
+set_source_files_properties(src/log.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_include_directories(hehpa_hil PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 find_package(Threads REQUIRED)
 target_link_libraries(hehpa_hil PUBLIC hehpa::controller_ref hehpa::profiles hehpa::io_bridge hehpa::fault_injection

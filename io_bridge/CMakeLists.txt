@@ -31,7 +31,9 @@ target_link_libraries(hehpa_io_bridge PUBLIC hehpa::emulator)
 
 # hehpa_io_bridge_dds: the DDS transport, apart because Cyclone DDS is a shared library (see
 # dds_options.h). hehpa.idl is generated from the schema (hehpa-emu idl); a test keeps the two in step.
-idlc_generate(TARGET hehpa_dds_types FILES "${CMAKE_CURRENT_SOURCE_DIR}/hehpa.idl")
-add_library(hehpa_io_bridge_dds src/dds_links.cpp)
-add_library(hehpa::io_bridge_dds ALIAS hehpa_io_bridge_dds)
-target_link_libraries(hehpa_io_bridge_dds PUBLIC hehpa::io_bridge CycloneDDS::ddsc PRIVATE hehpa_dds_types)
+if(HEHPA_DDS)
+  idlc_generate(TARGET hehpa_dds_types FILES "${CMAKE_CURRENT_SOURCE_DIR}/hehpa.idl")
+  add_library(hehpa_io_bridge_dds src/dds_links.cpp)
+  add_library(hehpa::io_bridge_dds ALIAS hehpa_io_bridge_dds)
+  target_link_libraries(hehpa_io_bridge_dds PUBLIC hehpa::io_bridge CycloneDDS::ddsc PRIVATE hehpa_dds_types)
+endif()

@@ -5,5 +5,5 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/setup.sh" --main
-"$root/scripts/build.sh" release
-"$root/build/release/apps/hehpa-emu" sim --compare --plots --out "$root/out/demo" "$@"
+"$root/scripts/build.sh" main
+"$root/build/main/apps/hehpa-emu" sim --compare --plots --out "$root/out/demo" "$@"

@@ -11,15 +11,18 @@ packages=(
   libeigen3-dev libsundials-dev             # plant model and CVODE
   nlohmann-json3-dev libcli11-dev           # parameter files, command line
   libyaml-cpp-dev                           # fault scenarios and campaign specs
-  libgtest-dev libgmock-dev libbenchmark-dev  # the build configures the tests and benchmarks too
-  cyclonedds-dev cyclonedds-tools           # DDS transport (C API, idlc, ddsperf)
+  libspdlog-dev libfmt-dev                  # the logger
   python3 python3-matplotlib                # --plots
 )
 # What the test suite (scripts/test.sh) needs besides.
 if [ "${1:-}" != "--main" ]; then
   packages+=(
+    libgtest-dev libgmock-dev libbenchmark-dev  # the tests and benchmarks
+    cyclonedds-dev cyclonedds-tools         # DDS transport (C API, idlc, ddsperf)
     clang-format clang-tidy                   # the formatting and static-analysis checks (scripts/check-*.sh)
     python3-can python3-canmatrix             # the example firmware (examples/firmware) and its test
+    chromium python3-pandas                   # the campaign report in a browser; results.jsonl in pandas
+    python3-rosidl python3-empy               # ROS 2's rosidl reads the shipped .msg files (empy: its templates)
     iproute2 kmod can-utils user-mode-linux   # SocketCAN tests on vcan0 (in User Mode Linux if need be)
     clang libfuzzer-14-dev libclang-rt-14-dev # libFuzzer targets with ASan + UBSan
     slurm-wlm munge                           # a campaign through a private single-node Slurm (tests)

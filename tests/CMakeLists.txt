@@ -68,6 +68,24 @@ add_test(NAME HostileInputTest.EveryBadInputIsACleanErrorThatLosesNothing
                  "$<TARGET_FILE:hehpa-ctrl>" "${PROJECT_SOURCE_DIR}" --jobs 2 ${hostile_sample})
 set_tests_properties(HostileInputTest.EveryBadInputIsACleanErrorThatLosesNothing PROPERTIES TIMEOUT 900)
 
+# A campaign's report in headless Chromium (one file, every image decoded, its tables rendered; the
+# screenshot kept in test-artifacts/), report.md, and results.jsonl in pandas with numeric columns.
+add_test(NAME ReportTest.RendersInChromiumAsOneFileWithItsImagesAndReadsInPandas
+         COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/campaign/report_in_browser.py" "$<TARGET_FILE:hehpa-emu>"
+                 "${CMAKE_BINARY_DIR}/test-artifacts")
+set_tests_properties(ReportTest.RendersInChromiumAsOneFileWithItsImagesAndReadsInPandas PROPERTIES TIMEOUT 600)
+
+# The ROS 2 messages through ROS 2's own rosidl_adapter and rosidl_parser (python3-rosidl), member for
+# member against the structs of io_bridge/hehpa.idl that the DDS transport registers under --ros2-names.
+add_test(NAME Ros2MessagesTest.RosidlReadsTheMessagesAndTheyMatchTheDdsTypesMemberForMember
+         COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/io_bridge/ros2_messages.py" "${PROJECT_SOURCE_DIR}")
+
+# README true to every flag: each --help flag documented in its program's section, each flag the README
+# names taken by a program (or quoted from a tool it names).
+add_test(NAME ReadmeTest.EveryHelpFlagIsDocumentedAndEveryDocumentedFlagExists
+         COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/apps/readme_flags.py" "$<TARGET_FILE:hehpa-emu>"
+                 "$<TARGET_FILE:hehpa-ctrl>" "${PROJECT_SOURCE_DIR}/README.md")
+
 # The module graph (docs/architecture.md): every include points inward, and the check can fail.
 add_test(NAME LayeringTest.EveryIncludePointsInward COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-layering.sh")
 add_test(NAME LayeringTest.SiblingAndOutwardIncludesFail COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-layering.sh" --self-test)

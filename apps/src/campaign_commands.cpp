@@ -1,6 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 // hehpa-emu campaign and merge: fault campaigns on forked workers, and the join of their shards.
+#include <unistd.h>
+
+#include <cctype>
+#include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,12 +14,42 @@
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/apps/plots.h"
 #include "hehpa/campaign/campaign.h"
+#include "hehpa/hil/log.h"
 #include "hehpa/hil/interrupt.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/fault_injection/campaign_spec.h"
 
 namespace hehpa::apps {
 namespace {
+
+// "30s", "30 s" (seconds, up to a day) or "100runs", "100 runs" (whole runs). Throws ConfigError.
+campaign::ProgressSettings ParseProgressEvery(const std::string& text) {
+  campaign::ProgressSettings settings;
+  settings.mode = campaign::ProgressSettings::Mode::kLines;
+  const auto fail = [&]() -> campaign::ProgressSettings {
+    throw emulator::ConfigError("--progress-every '" + text +
+                                "': expected seconds or runs, as 30s or 100runs (a number and its unit)");
+  };
+  std::size_t digits = 0;
+  while (digits < text.size() && (std::isdigit(static_cast<unsigned char>(text[digits])) || text[digits] == '.')) {
+    ++digits;
+  }
+  std::size_t unit_at = digits;
+  if (unit_at < text.size() && text[unit_at] == ' ') ++unit_at;
+  const std::string unit = text.substr(unit_at);
+  const std::optional<double> value = emulator::ParseNumber(text.substr(0, digits));
+  if (digits == 0 || !value || !std::isfinite(*value) || *value <= 0) return fail();
+  if (unit == "s") {
+    if (*value > 86400) return fail();
+    settings.every_s = *value;
+  } else if (unit == "runs") {
+    if (*value != std::floor(*value) || *value > 1e9) return fail();
+    settings.every_runs = static_cast<std::size_t>(*value);
+  } else {
+    return fail();
+  }
+  return settings;
+}
 
 class CampaignCommand final : public Subcommand {
  public:
@@ -43,6 +78,20 @@ class CampaignCommand final : public Subcommand {
     command_->add_option("--worst", options_.worst, "worst runs replayed with traces for the report")
         ->transform(cli::WholeIn(0, 100));
     command_->add_flag("--no-plots", no_plots_, "no PNGs in the report (no python3 needed)");
+    command_
+        ->add_option("--progress-every", progress_every_,
+                     "off a terminal (a Slurm or CI log): a progress line every N s (\"30s\") or every N runs "
+                     "(\"100runs\"); on a terminal the line is rewritten in place; -q: none")
+        ->transform(CLI::Validator(
+            [](std::string& text) -> std::string {
+              try {
+                ParseProgressEvery(text);
+              } catch (const emulator::ConfigError& e) {
+                return e.what();
+              }
+              return {};
+            },
+            "Ns|Nruns"));
     command_
         ->add_option("--junit", options_.junit_path,
                      "also write the results as JUnit XML to this file (one testcase per run), for CI systems")
@@ -77,6 +126,14 @@ class CampaignCommand final : public Subcommand {
 
   int Run(char** argv) override {
     TakeTheSpecsController();
+    options_.progress = ParseProgressEvery(progress_every_);
+    if (!hil::LogEnabled(hil::LogLevel::kInfo)) {
+      options_.progress.mode = campaign::ProgressSettings::Mode::kOff;
+    } else if (isatty(STDERR_FILENO) != 0) {
+      options_.progress.mode = campaign::ProgressSettings::Mode::kTerminal;
+    } else {
+      hil::SetLogTimestamps(true);  // a log read later: each line says when
+    }
     if (dds_.enabled && !io_bridge::RegisteredDdsTransport().available()) cli::ContinueInDdsTwin(argv);
     PythonPlotter plotter;
     options_.plotter = no_plots_ ? nullptr : &plotter;
@@ -86,8 +143,8 @@ class CampaignCommand final : public Subcommand {
     options_.interrupt = hil::InstallInterruptHandlers();
     const bool passed = campaign::RunCampaign(options_);
     if (*options_.interrupt != 0) {
-      std::cerr << "hehpa-emu: campaign interrupted by " << hil::SignalName(*options_.interrupt)
-                << ": the runs recorded so far are in " << options_.out_dir << "; --resume continues\n";
+      hil::LogError("campaign interrupted by " + std::string(hil::SignalName(*options_.interrupt)) +
+                    ": the runs recorded so far are in " + options_.out_dir + "; --resume continues");
       return hil::InterruptedExitCode(*options_.interrupt);
     }
     return passed ? kExitSuccess : kExitCampaignFailures;
@@ -114,6 +171,7 @@ class CampaignCommand final : public Subcommand {
     }
   }
 
+  std::string progress_every_ = "10s";
   campaign::CampaignOptions options_;
   cli::DdsCliOptions dds_;
   CLI::Option* mode_option_ = nullptr;

@@ -17,6 +17,7 @@
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
+#include "hehpa/hil/log.h"
 #include "hehpa/io_bridge/can_log.h"
 #include "hehpa/io_bridge/socketcan.h"
 
@@ -124,13 +125,26 @@ void ShowValidDefaults(CLI::App& app) {
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) ShowValidDefaults(*sub);
 }
 
+void LogFlags::AddTo(CLI::App& app) {
+  CLI::Option* quiet_flag =
+      app.add_flag("-q,--quiet", quiet, "warnings and errors only on standard error: no progress, no notes");
+  app.add_flag("-v,--verbose", verbose, "debug messages too (each campaign run as it ends)")->excludes(quiet_flag);
+  // Subcommands made after this hand the flags up to the program: `hehpa-emu campaign SPEC -q` works.
+  app.fallthrough();
+}
+
+void LogFlags::Apply(const std::string& program) const {
+  hil::ConfigureLog(program, quiet ? hil::LogLevel::kWarning : verbose ? hil::LogLevel::kDebug : hil::LogLevel::kInfo);
+}
+
 bool ParseCommandLine(CLI::App& app, int argc, char** argv, const char* program, int& exit_code) {
+  hil::ConfigureLog(program, hil::LogLevel::kInfo);
   ShowValidDefaults(app);
   // CLI11 answers a misspelt subcommand with "A subcommand is required".
   const std::vector<CLI::App*> subcommands = app.get_subcommands([](CLI::App*) { return true; });
   if (argc > 1 && argv[1][0] != '-' && !subcommands.empty() &&
       std::none_of(subcommands.begin(), subcommands.end(), [&](CLI::App* s) { return s->check_name(argv[1]); })) {
-    std::cerr << program << ": unknown subcommand '" << argv[1] << "'\nRun '" << program << " --help' for usage.\n";
+    hil::LogError("unknown subcommand '" + std::string(argv[1]) + "'\nRun '" + program + " --help' for usage.");
     exit_code = kExitUsageError;
     return true;
   }
@@ -141,7 +155,7 @@ bool ParseCommandLine(CLI::App& app, int argc, char** argv, const char* program,
     if (e.get_exit_code() == 0) {
       exit_code = app.exit(e);  // --help
     } else {
-      std::cerr << program << ": " << e.what() << "\nRun '" << program << " --help' for usage.\n";
+      hil::LogError(std::string(e.what()) + "\nRun '" + program + " --help' for usage.");
       exit_code = kExitUsageError;
     }
     return true;

@@ -24,6 +24,14 @@ namespace hehpa::apps::cli {
 
 using json = nlohmann::ordered_json;
 
+/// -q/--quiet and -v/--verbose, on the program and (given after it) on any subcommand.
+struct LogFlags {
+  bool quiet = false, verbose = false;
+  void AddTo(CLI::App& app);
+  /// Configures the logger (hil/log.h) for `program` at the level the flags ask.
+  void Apply(const std::string& program) const;
+};
+
 /// True if text has a space or tab at either end ("--duration ' 1'"): refused rather than trimmed, as
 /// `--set 'm_P= 80'` is, so that a value is taken only as written.
 inline bool HasOuterSpace(const std::string& text) {

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/emulator/errors.h"
+#include "hehpa/hil/log.h"
 #include "hehpa/hil/output_files.h"
 #include "hehpa/io_bridge/dbc.h"
 #include "hehpa/io_bridge/idl.h"
@@ -33,9 +34,9 @@ class DbcCommand final : public Subcommand {
     std::cout << io_bridge::GenerateDbc(schema, io_us_);
     const int io_us = io_us_ > 0 ? io_us_ : schema.io_cycle_us();
     if (io_us % 1000 != 0) {
-      std::cerr << "hehpa-emu dbc: note: GenMsgCycleTime counts whole milliseconds, so the messages sent every "
-                << io_us << " us carry their cycle in CycleTime_us only; for a bench DBC give the bench's cycle "
-                << "(--io-us 1000)\n";
+      hil::LogInfo("dbc: note: GenMsgCycleTime counts whole milliseconds, so the messages sent every " +
+                   std::to_string(io_us) +
+                   " us carry their cycle in CycleTime_us only; for a bench DBC give the bench's cycle (--io-us 1000)");
     }
     return kExitSuccess;
   }

@@ -12,6 +12,7 @@
 #include "cli_common.h"
 #include "hehpa/apps/cli.h"
 #include "hehpa/apps/exit_codes.h"
+#include "hehpa/hil/log.h"
 #include "hehpa/hil/controller_node.h"
 #include "hehpa/emulator/build_info.h"
 #include "hehpa/emulator/errors.h"
@@ -31,6 +32,8 @@ int RunHehpaCtrl(int argc, char** argv) {
   app.footer(cli::kExitCodeFooter);
   app.set_version_flag("--version", emulator::VersionLine("hehpa-ctrl"),
                        "print the version, the source commit and the build type, and exit");
+  cli::LogFlags log_flags;
+  log_flags.AddTo(app);
   cli::ParameterOptions parameters;
   cli::CanOptions can_options;
   cli::DdsCliOptions dds_options;
@@ -68,6 +71,7 @@ int RunHehpaCtrl(int argc, char** argv) {
                  "scenario's fault FAULT (one with trigger: bus); repeatable");
   int exit_code = 0;
   if (cli::ParseCommandLine(app, argc, argv, "hehpa-ctrl", exit_code)) return exit_code;
+  log_flags.Apply("hehpa-ctrl");
 
   try {
     hil::ControllerNodeOptions options;
@@ -159,15 +163,15 @@ int RunHehpaCtrl(int argc, char** argv) {
     }
     std::cout << "\n";
     if (!result.plant_stopped) {
-      std::cerr << "hehpa-ctrl: " << result.error << "\n";
+      hil::LogError(result.error);
       return kExitBusPeer;
     }
     return kExitSuccess;
   } catch (const emulator::ConfigError& e) {
-    std::cerr << "hehpa-ctrl: " << e.what() << "\n";
+    hil::LogError(e.what());
     return kExitUsageError;
   } catch (const std::exception& e) {
-    std::cerr << "hehpa-ctrl: " << e.what() << "\n";
+    hil::LogError(e.what());
     return kExitOtherError;
   }
 }

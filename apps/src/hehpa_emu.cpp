@@ -18,6 +18,7 @@
 #include "hehpa/apps/plots.h"
 #include "hehpa/emulator/build_info.h"
 #include "hehpa/emulator/errors.h"
+#include "hehpa/hil/log.h"
 #include "hehpa/hil/plant_bus_node.h"
 
 namespace hehpa::apps {
@@ -30,6 +31,8 @@ int RunHehpaEmu(int argc, char** argv) {
   app.footer(cli::kExitCodeFooter);
   app.set_version_flag("--version", emulator::VersionLine(std::filesystem::path(argv[0]).filename().string()),
                        "print the version, the source commit and the build type, and exit");
+  cli::LogFlags log_flags;
+  log_flags.AddTo(app);
   std::vector<std::unique_ptr<Subcommand>> commands;
   for (auto make : {MakeSimCommand, MakeRunCommand, MakeParamsCommand, MakeBenchCommand, MakeBusLoadCommand,
                     MakeDbcCommand, MakeIdlCommand, MakeCampaignCommand, MakeMergeCommand}) {
@@ -38,6 +41,7 @@ int RunHehpaEmu(int argc, char** argv) {
   }
   int exit_code = 0;
   if (cli::ParseCommandLine(app, argc, argv, "hehpa-emu", exit_code)) return exit_code;
+  log_flags.Apply("hehpa-emu");
 
   try {
     for (const auto& command : commands) {
@@ -46,25 +50,25 @@ int RunHehpaEmu(int argc, char** argv) {
       // What went to standard output is an output too: a full disk or a closed pipe there is an error.
       std::cout.flush();
       if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
-        std::cerr << "hehpa-emu: writing to standard output failed: " << std::strerror(errno) << "\n";
+        hil::LogError(std::string("writing to standard output failed: ") + std::strerror(errno));
         return code == kExitSuccess ? kExitOtherError : code;
       }
       return code;
     }
   } catch (const emulator::ConfigError& e) {
-    std::cerr << "hehpa-emu: " << e.what() << "\n";
+    hil::LogError(e.what());
     return kExitUsageError;
   } catch (const hil::BusPeerError& e) {
-    std::cerr << "hehpa-emu: " << e.what() << "\n";
+    hil::LogError(e.what());
     return kExitBusPeer;
   } catch (const PlotError& e) {
-    std::cerr << "hehpa-emu: plots: " << e.what() << "\n";
+    hil::LogError(std::string("plots: ") + e.what());
     return kExitOtherError;
   } catch (const std::bad_alloc&) {
-    std::cerr << "hehpa-emu: out of memory (a trace or a campaign too large for this machine's memory?)\n";
+    hil::LogError("out of memory (a trace or a campaign too large for this machine's memory?)");
     return kExitOtherError;
   } catch (const std::exception& e) {
-    std::cerr << "hehpa-emu: " << e.what() << "\n";
+    hil::LogError(e.what());
     return kExitOtherError;
   }
   return kExitOtherError;

@@ -79,11 +79,13 @@ void RenderPlots(const std::string& out_dir, const std::vector<std::pair<std::st
 }
 
 void RenderCampaignPlots(const std::string& out_dir, const std::string& results_path,
-                         const std::vector<std::string>& plane_axes,
+                         const std::string& campaign_json_path,
                          const std::vector<std::pair<std::string, std::string>>& worst_traces) {
-  std::vector<std::string> args = {out_dir, results_path, !plane_axes.empty() ? plane_axes[0] : "",
-                                   plane_axes.size() > 1 ? plane_axes[1] : ""};
-  for (const auto& [label, path] : worst_traces) args.push_back(label + "=" + path);
+  std::vector<std::string> args = {out_dir, results_path, campaign_json_path};
+  for (const auto& [label, path] : worst_traces) {
+    args.push_back(label);
+    args.push_back(path);
+  }
   RunPlotScript(embedded::PlotCampaignScript(), args);
 }
 

@@ -16,6 +16,7 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/emulator/step_clock.h"
+#include "hehpa/hil/log.h"
 #include "hehpa/hil/fault_binding.h"
 #include "hehpa/hil/output_files.h"
 #include "hehpa/hil/plant_bus_node.h"
@@ -64,6 +65,7 @@ class RunCommand final : public Subcommand {
 
   int Run(char** argv) override {
     if (dds_.enabled && !io_bridge::RegisteredDdsTransport().available()) cli::ContinueInDdsTwin(argv);
+    hil::SetLogTimestamps(true);  // a bench run: its messages say when
     return RunBus();
   }
 
@@ -90,11 +92,10 @@ void RunCommand::WarnAboutBusLoad(const hil::SessionConfig& config) const {
                                 static_cast<int>(config.io_ns() / 1000), config.valve_electronics);
   const double used = can_.fd ? load.fd_load : load.classic_load;
   if (used > 0.7) {
-    std::cerr << "hehpa-emu: warning: the schema's cyclic messages need "
-              << emulator::FormatNumber(std::round(used * 1000) / 10) << "% of a " << emulator::FormatNumber(bitrate_)
-              << " bit/s bus" << (can_.fd ? " (CAN FD)" : "") << " at an I/O cycle of "
-              << emulator::FormatNumber(static_cast<double>(config.io_ns()) / 1e3) << " us"
-              << " (worst-case stuffing), above 70%; see hehpa-emu bus-load\n";
+    hil::LogWarning("the schema's cyclic messages need " + emulator::FormatNumber(std::round(used * 1000) / 10) +
+                    "% of a " + emulator::FormatNumber(bitrate_) + " bit/s bus" + (can_.fd ? " (CAN FD)" : "") +
+                    " at an I/O cycle of " + emulator::FormatNumber(static_cast<double>(config.io_ns()) / 1e3) +
+                    " us (worst-case stuffing), above 70%; see hehpa-emu bus-load");
   }
 }
 
@@ -216,7 +217,7 @@ int RunCommand::RunBus() {
   WriteRunJUnit(run_, "run", {{mode_, &outputs}});
   if (run_.trace == "full") std::cout << "  trace " << (dir / "trace.csv").string() << "\n";
   if (node.lost_controller()) {
-    std::cerr << "hehpa-emu: " << outputs.summary.value("stop_reason", std::string("the controller was lost")) << "\n";
+    hil::LogError(outputs.summary.value("stop_reason", std::string("the controller was lost")));
     return kExitBusPeer;
   }
   return outputs.exit_code;

@@ -8,6 +8,7 @@
 #include "hehpa/apps/exit_codes.h"
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/emulator/step_clock.h"
+#include "hehpa/hil/log.h"
 #include "hehpa/hil/async_sink.h"
 #include "hehpa/hil/fault_binding.h"
 #include "hehpa/hil/junit.h"
@@ -69,30 +70,30 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
   }
   const std::string trace_note = writer ? "the trace up to there is in " + (dir / "trace.csv").string() : "";
   if (result.realtime_environment && !result.realtime_environment->notice.empty()) {
-    std::cerr << "hehpa-emu: real time: " << result.realtime_environment->notice << "\n";
+    hil::LogWarning("real time: " + result.realtime_environment->notice);
   }
   if (result.solver_failed) {
-    std::cerr << "hehpa-emu: solver failure (" << controller << "): the integrator returned "
-              << result.failure.FlagName() << " at t = " << emulator::FormatNumber(result.failure.t)
-              << " s, last step size " << emulator::FormatNumber(result.failure.last_step_size) << " s"
-              << (result.failure.message.empty() ? "" : ": " + result.failure.message) << "\n";
-    if (!trace_note.empty()) std::cerr << "hehpa-emu: " << trace_note << "\n";
+    hil::LogError("solver failure (" + controller + "): the integrator returned " + result.failure.FlagName() +
+                  " at t = " + emulator::FormatNumber(result.failure.t) + " s, last step size " +
+                  emulator::FormatNumber(result.failure.last_step_size) + " s" +
+                  (result.failure.message.empty() ? "" : ": " + result.failure.message));
+    if (!trace_note.empty()) hil::LogError(trace_note);
     outputs.exit_code = kExitSolverFailure;
   } else if (result.interrupted_by != 0) {
-    std::cerr << "hehpa-emu: " << result.stop_reason
-              << " at t = " << emulator::FormatNumber(result.events.empty() ? 0.0 : result.events.back().t)
-              << " s: the run ended there, its outputs are written up to it"
-              << (trace_note.empty() ? "" : " (" + trace_note + ")") << "\n";
+    hil::LogError(result.stop_reason +
+                  " at t = " + emulator::FormatNumber(result.events.empty() ? 0.0 : result.events.back().t) +
+                  " s: the run ended there, its outputs are written up to it" +
+                  (trace_note.empty() ? "" : " (" + trace_note + ")"));
     outputs.exit_code = hil::InterruptedExitCode(result.interrupted_by);
   } else if (result.overrun_halted) {
-    std::cerr << "hehpa-emu: real-time deadline missed at t = " << emulator::FormatNumber(result.events.back().t)
-              << " s; halted (--on-overrun halt)" << (trace_note.empty() ? "" : "; " + trace_note) << "\n";
+    hil::LogError("real-time deadline missed at t = " + emulator::FormatNumber(result.events.back().t) +
+                  " s; halted (--on-overrun halt)" + (trace_note.empty() ? "" : "; " + trace_note));
     outputs.exit_code = kExitRealtimeOverrun;
   }
   if (outputs.exit_code == kExitSuccess && outputs.judged && !outputs.failed.empty()) {
-    std::cerr << "hehpa-emu: the scenario's acceptance criteria failed:";
-    for (const std::string& f : outputs.failed) std::cerr << " " << f << ";";
-    std::cerr << "\n";
+    std::string failed;
+    for (const std::string& f : outputs.failed) failed += " " + f + ";";
+    hil::LogError("the scenario's acceptance criteria failed:" + failed);
     outputs.exit_code = kExitCampaignFailures;
   }
   outputs.summary["out_dir"] = dir.string();

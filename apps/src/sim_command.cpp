@@ -11,6 +11,7 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/step_clock.h"
 #include "hehpa/hil/fault_binding.h"
+#include "hehpa/hil/log.h"
 #include "hehpa/hil/output_files.h"
 #include "run_outputs.h"
 
@@ -79,6 +80,7 @@ int SimCommand::Run(char** /*argv*/) {
   int exit_code = kExitSuccess;
   for (const auto& controller : controllers) {
     const fs::path dir = compare_ ? out_dir / controller : out_dir;
+    if (mode_ == "realtime") hil::SetLogTimestamps(true);  // a bench run's messages say when
     hil::SessionConfig config = run_.Session(set, mode_ == "realtime");
     std::optional<hil::ScenarioBinding> faults;
     if (scenario) config.faults = &faults.emplace(*scenario, set, config.step_ns);

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// A campaign's report: report.txt (its head printed), report.json, and report.html with every run
-// worst first, the verdict plane and the worst runs' traces; every failing run with the command that
-// replays it alone.
+// A campaign's report: report.txt (its head printed), report.json, report.md and report.html with
+// every run worst first, the verdicts per category, the verdict plots and the worst runs' traces;
+// every failing run with the command that replays it alone.
 
 #include <cstdint>
 #include <string>
@@ -41,10 +41,13 @@ void WriteJUnit(const std::string& path, const std::string& suite_name,
                 const std::vector<nlohmann::ordered_json>& lines, double wall_s,
                 const fault_injection::CampaignSpec* spec, const std::string& out_dir, const ReplaySetup& replay);
 
-/// Writes the report of `lines` (of `expected_runs`) into out_dir; `spec` null when it is gone (a
-/// merge of an old spec: no replays). Returns true when every run has a result and passed.
+/// Writes the report of `lines` (of `expected_runs`) into out_dir: report.txt (its head printed),
+/// report.json, report.md (for a CI job's summary) and report.html (one file, its plots embedded),
+/// with the verdicts per value of each category axis of `axes` (campaign.json's) and every failing
+/// run's replay command; `spec` null when it is gone (a merge of an old spec: no replays, no
+/// criteria). Returns true when every run has a result and passed.
 bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec* spec,
-                 const std::vector<nlohmann::ordered_json>& lines, std::int64_t expected_runs, double wall_s, int worst,
-                 Plotter* plotter, const ReplaySetup& replay);
+                 const nlohmann::ordered_json& axes, const std::vector<nlohmann::ordered_json>& lines,
+                 std::int64_t expected_runs, double wall_s, int worst, Plotter* plotter, const ReplaySetup& replay);
 
 }  // namespace hehpa::campaign

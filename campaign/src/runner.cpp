@@ -23,6 +23,7 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/fault_injection/scenario.h"
+#include "hehpa/hil/log.h"
 #include "hehpa/hil/fault_binding.h"
 #include "hehpa/hil/interrupt.h"
 #include "hehpa/hil/metrics.h"
@@ -34,6 +35,7 @@
 #include "hehpa/io_bridge/links.h"
 #include "hehpa/io_bridge/message_gate.h"
 #include "hehpa/io_bridge/socketcan.h"
+#include "axis_values.h"
 #include "controller_process.h"
 #include "report.h"
 #include "results_file.h"
@@ -51,10 +53,18 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 json BaseLine(const fault_injection::CampaignRun& run) {
-  json values = json::object();
-  for (const auto& [path, value] : run.values) values[path] = value;
-  return {{"run", run.index},       {"values", values},       {"seed", run.seed}, {"controller", run.controller},
-          {"profile", run.profile}, {"tool", hil::ToolJson()}};
+  json values = json::object(), texts = json::object();
+  for (std::size_t a = 0; a < run.values.size(); ++a) {
+    values[run.values[a].first] = AxisValueOf(run, a).value;
+    texts[run.values[a].first] = run.values[a].second;
+  }
+  return {{"run", run.index},
+          {"values", values},
+          {"values_text", texts},
+          {"seed", run.seed},
+          {"controller", run.controller},
+          {"profile", run.profile},
+          {"tool", hil::ToolJson()}};
 }
 
 // ----- the workers -----
@@ -124,26 +134,46 @@ RunEnvironment EnvironmentFor(const CampaignOptions& options, std::int64_t run, 
   }
 }
 
+// Progress as the campaign goes: on a terminal one line rewritten in place; in a log (Slurm, CI) a
+// line every `every_s` seconds or `every_runs` runs, timestamped by the logger; none with -q.
 class Progress {
  public:
-  Progress(std::size_t total, bool enabled) : total_(total), enabled_(enabled), started_(Clock::now()) {}
+  Progress(std::size_t total, const ProgressSettings& settings)
+      : total_(total), settings_(settings), started_(Clock::now()), last_(started_) {}
   void Update(std::size_t done, std::size_t failed, bool final = false) {
-    if (!enabled_) return;
+    if (settings_.mode == ProgressSettings::Mode::kOff) return;
     const auto now = Clock::now();
-    if (!final && now - last_ < std::chrono::milliseconds(200)) return;
+    if (settings_.mode == ProgressSettings::Mode::kTerminal) {
+      if (!final && now - last_ < std::chrono::milliseconds(200)) return;
+      last_ = now;
+      std::fprintf(stderr, "\r%s   %s", Line(done, failed, now).c_str(), final ? "\n" : "");
+      std::fflush(stderr);
+      return;
+    }
+    const bool by_time = settings_.every_runs == 0 && now - last_ >= std::chrono::duration<double>(settings_.every_s);
+    const bool by_runs = settings_.every_runs > 0 && done >= last_done_ + settings_.every_runs;
+    if (!(by_time || by_runs || (final && done != last_done_))) return;
     last_ = now;
-    const double elapsed = std::chrono::duration<double>(now - started_).count();
-    const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0;
-    const double left = rate > 0 ? static_cast<double>(total_ - done) / rate : 0;
-    std::fprintf(stderr, "\rcampaign: %zu/%zu done, %zu failed, %.1f runs/s, %.0f s left   %s", done, total_, failed,
-                 rate, left, final ? "\n" : "");
-    std::fflush(stderr);
+    last_done_ = done;
+    hil::LogInfo(Line(done, failed, now));
   }
 
  private:
+  std::string Line(std::size_t done, std::size_t failed, Clock::time_point now) const {
+    const double elapsed = std::chrono::duration<double>(now - started_).count();
+    const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0;
+    const double left = rate > 0 ? static_cast<double>(total_ - done) / rate : 0;
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "campaign: %zu/%zu runs (%.0f %%), %zu passed, %zu failed, %.1f runs/s, ETA %.0f s", done, total_,
+                  total_ > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total_) : 100.0, done - failed,
+                  failed, rate, left);
+    return text;
+  }
   std::size_t total_;
-  bool enabled_;
+  ProgressSettings settings_;
   Clock::time_point started_, last_;
+  std::size_t last_done_ = 0;
 };
 
 // The run's own folder, for what an external controller leaves.
@@ -167,11 +197,16 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
   const double timeout_s = options.run_timeout_s;
   std::vector<Worker> workers;
   std::size_t next = 0, done = 0;
-  Progress progress(todo.size(), isatty(STDERR_FILENO) != 0);
+  Progress progress(todo.size(), options.progress);
   const auto record = [&](const json& line) {
     if (Failed(line)) ++failed;
     results.Append(line);
     ++done;
+    if (hil::LogEnabled(hil::LogLevel::kDebug)) {
+      hil::LogDebug("campaign: run " + std::to_string(line.value("run", std::int64_t{-1})) + " " +
+                    line.value("verdict", std::string("?")) + " in " +
+                    emulator::FormatNumber(std::round(line.value("wall_ms", 0.0) * 1000) / 1000) + " ms");
+    }
     progress.Update(done, failed);
   };
   const auto spawn = [&](std::size_t slot) {
@@ -268,6 +303,7 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
     }
     const int ready = poll(polls.data(), polls.size(), wait_ms);
     if (ready < 0 && errno != EINTR) throw SetupError(std::string("campaign: poll: ") + std::strerror(errno));
+    progress.Update(done, failed);  // a line by time, also while long runs go on
     for (std::size_t i = workers.size(); i-- > 0;) {
       Worker& w = workers[i];
       bool ended = false;
@@ -320,8 +356,13 @@ void RunWorkers(const fault_injection::CampaignSpec& spec, const CampaignOptions
 }
 
 json CampaignInfo(const fault_injection::CampaignSpec& spec, const fault_injection::Shard& shard) {
-  return {{"spec", fs::absolute(spec.path).string()}, {"digest", spec.digest},     {"name", spec.name},
-          {"runs", fault_injection::RunCount(spec)},  {"shard", shard.ToString()}, {"tool", hil::ToolJson()}};
+  return {{"spec", fs::absolute(spec.path).string()},
+          {"digest", spec.digest},
+          {"name", spec.name},
+          {"runs", fault_injection::RunCount(spec)},
+          {"shard", shard.ToString()},
+          {"axes", AxesJson(spec)},
+          {"tool", hil::ToolJson()}};
 }
 
 }  // namespace
@@ -703,8 +744,9 @@ bool RunCampaign(const CampaignOptions& options) {
     if (!done.contains(i)) todo.push_back(i);
   }
   if (options.resume && (!done.empty() || killed > 0)) {
-    std::cerr << "campaign: resuming: " << done.size() << " runs already done, " << todo.size() << " to go"
-              << (killed > 0 ? " (" + std::to_string(killed) + " killed from outside, run again)" : "") << "\n";
+    hil::LogInfo("campaign: resuming: " + std::to_string(done.size()) + " runs already done, " +
+                 std::to_string(todo.size()) + " to go" +
+                 (killed > 0 ? " (" + std::to_string(killed) + " killed from outside, run again)" : ""));
   }
   const auto started = Clock::now();
   std::size_t failed = 0;
@@ -714,16 +756,17 @@ bool RunCampaign(const CampaignOptions& options) {
   }
   const double wall_s = std::chrono::duration<double>(Clock::now() - started).count();
   if (!todo.empty()) {
-    std::cerr << "campaign: " << todo.size() << " runs in " << emulator::FormatNumber(std::round(wall_s * 1000) / 1000)
-              << " s (" << emulator::FormatNumber(std::round(static_cast<double>(todo.size()) / wall_s * 10) / 10)
-              << " runs/s on " << jobs << " workers)\n";
+    hil::LogInfo("campaign: " + std::to_string(todo.size()) + " runs in " +
+                 emulator::FormatNumber(std::round(wall_s * 1000) / 1000) + " s (" +
+                 emulator::FormatNumber(std::round(static_cast<double>(todo.size()) / wall_s * 10) / 10) +
+                 " runs/s on " + std::to_string(jobs) + " workers)");
   }
   ReplaySetup replay;
   replay.flags = ReplayFlags(options);
   replay.environment = EnvironmentFor(options, 0, 0);
   const std::vector<json> lines = ReadCampaignResults(results_path.string(), false, total);
-  const bool passed =
-      WriteReport(options.out_dir, &spec, lines, in_shard, wall_s, options.worst, options.plotter, replay);
+  const bool passed = WriteReport(options.out_dir, &spec, info.value("axes", json::array()), lines, in_shard, wall_s,
+                                  options.worst, options.plotter, replay);
   if (!options.junit_path.empty()) {
     WriteJUnit(options.junit_path, spec.name, lines, wall_s, &spec, options.out_dir, replay);
   }
@@ -785,8 +828,8 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
   } catch (const emulator::ConfigError&) {
   }
   if (!spec)
-    std::cerr << "hehpa-emu: merge: the spec " << info.value("spec", "?")
-              << " is gone or changed: no worst-run traces\n";
+    hil::LogWarning("merge: the spec " + info.value("spec", std::string("?")) +
+                    " is gone or changed: no worst-run traces");
   // How the shards ran: in-process runs are rerun so for the worst traces; runs against a controller
   // on a bus are not (a merge has no bus), and their replay commands name the interface as IFACE.
   ReplaySetup replay;
@@ -804,8 +847,8 @@ bool RunCampaignMerge(const std::string& out_dir, const std::vector<std::string>
     replay.environment.bus_quantization = controller.value("bus_quantization", false);
     replay.flags = replay.environment.bus_quantization ? " --bus-quantization" : "";
   }
-  const bool passed =
-      WriteReport(out_dir, spec ? &*spec : nullptr, lines, info.value("runs", std::int64_t{0}), 0, 3, plotter, replay);
+  const bool passed = WriteReport(out_dir, spec ? &*spec : nullptr, info.value("axes", json::array()), lines,
+                                  info.value("runs", std::int64_t{0}), 0, 3, plotter, replay);
   if (!junit_path.empty()) {
     WriteJUnit(junit_path, info.value("name", std::string("campaign")), lines, 0, spec ? &*spec : nullptr, out_dir,
                replay);

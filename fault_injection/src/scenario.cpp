@@ -171,6 +171,7 @@ ParameterFault ReadParameter(MapReader& r, const Fault& f) {
     const std::string text = r.Scalar("value");
     try {
       p.value = ParseQuantity(text, UnitTable().contains(unit) ? unit : "-", "'value'");
+      r.Record("value", p.value, unit);
       emulator::SetRealPlantParameter(probe, "plant." + p.key, p.value, "'value'");  // within the parameter's own range
     } catch (const emulator::ConfigError& e) {
       r.FailKey("value", e.what());
@@ -376,6 +377,7 @@ static FaultScenario ParseScenarioDocument(const std::string& yaml_text, const s
       const std::string kind = r.Scalar("kind");
       where += " (" + kind + ")";
       MapReader reader(node, where);
+      reader.RecordInto(&f.numbers);
       reader.Has("name");
       reader.Has("kind");
       f.bus_trigger = reader.Choice("trigger", "time", {"time", "bus"}) == "bus";

@@ -8,6 +8,7 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <optional>
 #include <set>
 #include <string>
@@ -137,6 +138,7 @@ class MapReader {
                        emulator::FormatNumber(lo) + ", " + emulator::FormatNumber(hi) + "]" +
                        (unit == "-" ? "" : " " + unit));
     }
+    if (read_ != nullptr) (*read_)[key] = {value, unit};
     return value;
   }
   long long Integer(const std::string& key, long long fallback, long long lo, long long hi) {
@@ -153,6 +155,11 @@ class MapReader {
               "'" + key + "' = " + text + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
     }
     return value;
+  }
+  /// Records every number read from now on (Quantity, Integer, Record) in `read`, by key.
+  void RecordInto(std::map<std::string, ReadQuantity>* read) { read_ = read; }
+  void Record(const std::string& key, double si, const std::string& unit) {
+    if (read_ != nullptr) (*read_)[key] = {si, unit};
   }
   const YAML::Node& node() const { return node_; }
   const std::string& where() const { return where_; }
@@ -189,6 +196,7 @@ class MapReader {
   const YAML::Node node_;  // a handle: copies share the document
   std::string where_;
   std::set<std::string> known_;
+  std::map<std::string, ReadQuantity>* read_ = nullptr;
 };
 
 /// The `acceptance` map of a scenario or a campaign spec.

@@ -127,14 +127,17 @@ void ApplyParameterOverride(ParameterSet& set, std::string_view assignment) {
   throw ConfigError(origin + ": unknown key '" + key + "'");
 }
 
-bool IsIntegerParameter(std::string_view key) {
+const emulator::ParameterInfo* FindParameter(std::string_view key) {
   const auto [section, name] = SplitKey(key);
   for (const emulator::ParameterInfo& info : ParameterSchema()) {
-    if (info.key == name && (section.empty() || info.section == section)) {
-      return info.kind == emulator::ParameterInfo::Kind::kInteger;
-    }
+    if (info.key == name && (section.empty() || info.section == section)) return &info;
   }
-  return false;
+  return nullptr;
+}
+
+bool IsIntegerParameter(std::string_view key) {
+  const emulator::ParameterInfo* info = FindParameter(key);
+  return info != nullptr && info->kind == emulator::ParameterInfo::Kind::kInteger;
 }
 
 void ValidateParameterSet(const ParameterSet& set) {

@@ -287,8 +287,8 @@ const std::vector<SensorField>& SensorFields() {
   static const std::vector<SensorField> fields = [] {
     using S = hehpa_msg_dds__Sensors_;
     const std::pair<const char*, double S::*> members[] = {
-        {"a_P", &S::a_P},   {"v_P", &S::v_P},     {"x_P", &S::x_P},   {"p_B", &S::p_B},    {"p_S", &S::p_S},
-        {"x_SV", &S::x_SV}, {"dx_SV", &S::dx_SV}, {"x_PC", &S::x_PC}, {"dx_PC", &S::dx_PC}};
+        {"a_P", &S::a_p},   {"v_P", &S::v_p},     {"x_P", &S::x_p},   {"p_B", &S::p_b},    {"p_S", &S::p_s},
+        {"x_SV", &S::x_sv}, {"dx_SV", &S::dx_sv}, {"x_PC", &S::x_pc}, {"dx_PC", &S::dx_pc}};
     static_assert(std::size(members) == emulator::kSensorChannelCount);
     std::vector<SensorField> out;
     for (const emulator::SensorChannel& channel : emulator::kSensorChannels) {
@@ -309,7 +309,7 @@ const std::vector<ReferenceField>& ReferenceFields() {
     using S = hehpa_msg_dds__Reference_;
     using R = emulator::ReferenceSample;
     const std::tuple<const char*, double S::*, double R::*> members[] = {
-        {"a_T", &S::a_T, &R::a_T}, {"v_T", &S::v_T, &R::v_T}, {"x_T", &S::x_T, &R::x_T}};
+        {"a_T", &S::a_t, &R::a_T}, {"v_T", &S::v_t, &R::v_T}, {"x_T", &S::x_t, &R::x_T}};
     std::vector<ReferenceField> out;
     for (const auto& [name, sample, reference] : members)
       out.push_back({sample, reference, &GroupSignal("Reference", name)});
@@ -375,12 +375,12 @@ std::string DdsPlantLink::name() const { return "dds:" + std::to_string(options_
 // integrity), so a corrupted sample is one whose value check fails at the receiver: a NaN reading,
 // an unknown mode, a NaN command.
 namespace {
-void Corrupt(hehpa_msg_dds__Sensors_& s) { s.x_P = std::nan(""); }
-void Corrupt(hehpa_msg_dds__Reference_& s) { s.a_T = std::nan(""); }
+void Corrupt(hehpa_msg_dds__Sensors_& s) { s.x_p = std::nan(""); }
+void Corrupt(hehpa_msg_dds__Reference_& s) { s.a_t = std::nan(""); }
 void Corrupt(hehpa_msg_dds__Status_& s) { s.mode = 0xFF; }
 void Corrupt(hehpa_msg_dds__Diagnostics_& s) { s.counter = s.counter - 1; }
 void Corrupt(hehpa_msg_dds__ValveCommand_& s) { s.u_s = std::nan(""); }
-void Corrupt(hehpa_msg_dds__ValveSetpoint_& s) { s.chi_SVT = std::nan(""); }
+void Corrupt(hehpa_msg_dds__ValveSetpoint_& s) { s.chi_svt = std::nan(""); }
 }  // namespace
 
 template <class T>
@@ -470,18 +470,18 @@ void DdsPlantLink::Take(PlantInbox& inbox) {
     if (!CounterAccepted(last_command_counter_, s.counter, counts_.skipped_counters)) {
       return Reject(rejections_, RejectReason::kBadCounter);
     }
-    if (!InRange(u_s, s.u_s) || !InRange(u_PC, s.u_PC)) return Reject(rejections_, RejectReason::kOutOfRange);
-    gated_command_ = emulator::ValveInputs{s.u_s, s.u_PC};
+    if (!InRange(u_s, s.u_s) || !InRange(u_PC, s.u_pc)) return Reject(rejections_, RejectReason::kOutOfRange);
+    gated_command_ = emulator::ValveInputs{s.u_s, s.u_pc};
     fresh_command_ = true;
   };
   const auto accept_setpoints = [this](const hehpa_msg_dds__ValveSetpoint_& s) {
     if (!CounterAccepted(last_command_counter_, s.counter, counts_.skipped_counters)) {
       return Reject(rejections_, RejectReason::kBadCounter);
     }
-    if (!InRange(chi_SVT, s.chi_SVT) || !InRange(chi_PCT, s.chi_PCT)) {
+    if (!InRange(chi_SVT, s.chi_svt) || !InRange(chi_PCT, s.chi_pct)) {
       return Reject(rejections_, RejectReason::kOutOfRange);
     }
-    gated_setpoints_ = emulator::SpoolSetpoints{s.chi_SVT, s.chi_PCT};
+    gated_setpoints_ = emulator::SpoolSetpoints{s.chi_svt, s.chi_pct};
     fresh_command_ = true;
   };
   // Either contract's command through the fault gate, as the plant receives it.
@@ -703,8 +703,8 @@ void DdsControllerLink::SendSetpoints(const emulator::SpoolSetpoints& setpoints)
   }
   hehpa_msg_dds__ValveSetpoint_ s{};
   s.counter = command_counter_++;
-  s.chi_SVT = q.chi_SVT;
-  s.chi_PCT = q.chi_PCT;
+  s.chi_svt = q.chi_SVT;
+  s.chi_pct = q.chi_PCT;
   dds_->Write(dds_->command, s);
 }
 
@@ -720,7 +720,7 @@ void DdsControllerLink::SendCommand(const emulator::ValveInputs& u) {
   hehpa_msg_dds__ValveCommand_ s{};
   s.counter = command_counter_++;
   s.u_s = q.u_s;
-  s.u_PC = q.u_PC;
+  s.u_pc = q.u_PC;
   dds_->Write(dds_->command, s);
 }
 
@@ -879,7 +879,7 @@ void DdsRawControllerWriter::WriteCommand(std::uint32_t counter, double u_s, dou
   hehpa_msg_dds__ValveCommand_ s{};
   s.counter = counter;
   s.u_s = u_s;
-  s.u_PC = u_PC;
+  s.u_pc = u_PC;
   dds_->Write(dds_->command, s);
 }
 

@@ -21,7 +21,7 @@ struct Struct {
 
 Field FieldOf(const SignalSpec& s) {
   Field f;
-  f.name = s.name;
+  f.name = DdsFieldName(s.name);
   f.comment = s.unit.empty() ? s.comment : "[" + s.unit + "] " + s.comment;
   for (char& c : f.comment) {
     if (c == '\n') c = ' ';
@@ -34,7 +34,8 @@ Field FieldOf(const SignalSpec& s) {
     f.ros_type = "bool";
   } else {
     const int bits = s.length <= 8 ? 8 : s.length <= 16 ? 16 : s.length <= 32 ? 32 : 64;
-    static const char* const kIdl[2][4] = {{"octet", "unsigned short", "unsigned long", "unsigned long long"},
+    // uint8, not octet: ROS 2 maps its uint8 to IDL uint8, and a type with octet would not match it.
+    static const char* const kIdl[2][4] = {{"uint8", "unsigned short", "unsigned long", "unsigned long long"},
                                            {"int8", "short", "long", "long long"}};
     const int index = bits == 8 ? 0 : bits == 16 ? 1 : bits == 32 ? 2 : 3;
     f.idl_type = kIdl[s.is_signed ? 1 : 0][index];
@@ -99,6 +100,12 @@ std::string IdlStructName(const MessageSpec& message) {
   return group != nullptr ? group->struct_name : message.name + "_";
 }
 
+std::string DdsFieldName(std::string_view signal_name) {
+  std::string name(signal_name);
+  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return name;
+}
+
 bool IsPhysicalSignal(const SignalSpec& s) { return s.factor != 1 || s.offset != 0 || !s.unit.empty(); }
 
 std::string GenerateIdl(const BusSchema& schema) {
@@ -122,11 +129,7 @@ std::vector<std::pair<std::string, std::string>> GenerateRos2Messages(const BusS
     std::ostringstream out;
     out << "# HEHPA-HIL " << s.comment << ".\n"
         << "# Generated from io_bridge/bus_schema.json (hehpa-emu idl --ros2-dir). Do not edit.\n";
-    for (const Field& f : s.fields) {
-      std::string name = f.name;
-      for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      out << f.ros_type << ' ' << name << "  # " << f.comment << '\n';
-    }
+    for (const Field& f : s.fields) out << f.ros_type << ' ' << f.name << "  # " << f.comment << '\n';
     files.emplace_back(s.name.substr(0, s.name.size() - 1) + ".msg", out.str());
   }
   return files;

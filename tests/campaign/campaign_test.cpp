@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <map>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -254,6 +255,45 @@ TEST_F(CampaignCliTest, EveryRunOnceWithAReportThatReplaysTheFailures) {
   replayed.erase("wall_ms");
   EXPECT_EQ(replayed, results.at(0));
   EXPECT_EQ(testing::ReadTrace(dir_ / "replay/trace.csv").rows(), 1001u);
+}
+
+// Under Slurm or CI standard error is a file: progress comes as timestamped lines, every N runs here;
+// -q leaves only warnings and errors; -v adds each run as it ends.
+TEST_F(CampaignCliTest, ProgressOffATerminalIsATimestampedLineEveryNRunsAndQuietHasNone) {
+  const auto r = testing::RunHehpaEmu(
+      {"campaign", spec_, "--out", dir_ / "a", "--no-plots", "--worst", "0", "--progress-every", "6runs"});
+  ASSERT_EQ(r.exit_code, 6) << r.err;
+  std::size_t lines = 0;
+  for (const char* expected :
+       {"campaign: 6/18 runs (33 %)", "campaign: 12/18 runs (67 %)", "campaign: 18/18 runs (100 %)"}) {
+    EXPECT_THAT(r.err, HasSubstr(expected));
+  }
+  std::istringstream err(r.err);
+  for (std::string line; std::getline(err, line);) {
+    if (line.find("runs (") == std::string::npos) continue;
+    ++lines;
+    // 2026-12-18T12:00:00.123Z hehpa-emu: campaign: 6/18 runs (33 %), 4 passed, 2 failed, ...
+    EXPECT_EQ(line.size() > 25 ? line.substr(10, 1) + line.substr(23, 2) : "", "TZ ") << line;
+    EXPECT_THAT(line, HasSubstr("passed,"));
+    EXPECT_THAT(line, HasSubstr("ETA"));
+  }
+  EXPECT_EQ(lines, 3u) << r.err;
+
+  const auto quiet = testing::RunHehpaEmu({"campaign", spec_, "--out", dir_ / "q", "--no-plots", "--worst", "0", "-q"});
+  ASSERT_EQ(quiet.exit_code, 6) << quiet.err;
+  EXPECT_EQ(quiet.err, "");
+  const auto verbose =
+      testing::RunHehpaEmu({"-v", "campaign", spec_, "--out", dir_ / "v", "--no-plots", "--worst", "0"});
+  ASSERT_EQ(verbose.exit_code, 6) << verbose.err;
+  EXPECT_THAT(verbose.err, HasSubstr("debug: campaign: run 17 "));
+
+  for (const char* bad : {"5", "0runs", "1.5runs", "-3s", "2 h", "1e9s"}) {
+    const auto refused =
+        testing::RunHehpaEmu({"campaign", spec_, "--out", dir_ / "bad", "--no-plots", "--progress-every", bad});
+    EXPECT_EQ(refused.exit_code, 2) << bad;
+    EXPECT_THAT(refused.err, HasSubstr("--progress-every")) << bad;
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "bad/results.jsonl")) << bad;
+  }
 }
 
 TEST_F(CampaignCliTest, AValveElectronicsCampaignRunIsTheSimWithValveElectronics) {
@@ -592,6 +632,39 @@ TEST(CampaignShippedTest, EveryShippedCampaignSpecLoadsAndValidates) {
     if (entry.path().extension() != ".yaml") continue;
     EXPECT_NO_THROW(LoadCampaign(entry.path().string())) << entry.path();
   }
+}
+
+// An example axis that changes nothing teaches the wrong thing (an accelerometer-noise axis when the
+// controller never reads a_P). Along each axis of each shipped campaign, the other axes as in run 0
+// (the spec's probe runs), at least one value gives other figures than run 0.
+TEST(CampaignShippedTest, EveryAxisOfEveryShippedCampaignChangesTheOutcome) {
+  std::size_t specs = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/campaigns"))) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++specs;
+    const fault_injection::CampaignSpec spec = LoadCampaign(entry.path().string());
+    const std::vector<fault_injection::CampaignRun> probes = fault_injection::ProbeRuns(spec);
+    ASSERT_FALSE(probes.empty());
+    const auto figures = [&](const fault_injection::CampaignRun& run) {
+      return ExecuteCampaignRun(spec, run, {}, {})["figures"];
+    };
+    const json first = figures(probes.front());
+    std::map<std::string, std::size_t> tried, changed;
+    for (std::size_t i = 1; i < probes.size(); ++i) {
+      std::string axis;
+      for (std::size_t a = 0; a < spec.axes.size(); ++a) {
+        if (probes[i].values[a].second != probes.front().values[a].second) axis = spec.axes[a].path;
+      }
+      if (axis.empty()) continue;  // a random axis's end that run 0 drew
+      ++tried[axis];
+      changed[axis] += figures(probes[i]) != first ? 1 : 0;
+    }
+    for (const fault_injection::CampaignAxis& axis : spec.axes) {
+      EXPECT_GT(tried[axis.path], 0u) << entry.path().filename() << ": " << axis.path << " was never varied";
+      EXPECT_GT(changed[axis.path], 0u) << entry.path().filename() << ": axis " << axis.path << " changes no figure";
+    }
+  }
+  EXPECT_GE(specs, 4u);
 }
 
 }  // namespace

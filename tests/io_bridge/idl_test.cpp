@@ -63,7 +63,7 @@ TEST(IdlTest, EverySchemaSignalIsAFieldOfItsStructWithAFittingType) {
   const auto structs = ReadIdlStructs(testing::ReadFile(testing::SourcePath("io_bridge/hehpa.idl")));
   ASSERT_EQ(structs.size(), 9u);
   const std::map<std::string, int> integer_bits = {
-      {"boolean", 1},   {"octet", 8},          {"int8", 8},  {"unsigned short", 16},
+      {"boolean", 1},   {"uint8", 8},          {"int8", 8},  {"unsigned short", 16},
       {"short", 16},    {"unsigned long", 32}, {"long", 32}, {"unsigned long long", 64},
       {"long long", 64}};
   std::size_t signals = 0;
@@ -77,7 +77,7 @@ TEST(IdlTest, EverySchemaSignalIsAFieldOfItsStructWithAFittingType) {
       ++signals;
       std::string type;
       for (const auto& [field_type, field_name] : it->second) {
-        if (field_name == s.name) type = field_type;
+        if (field_name == DdsFieldName(s.name)) type = field_type;
       }
       ASSERT_FALSE(type.empty()) << m.name << "." << s.name << " is missing from " << it->first;
       if (IsPhysicalSignal(s)) {

@@ -24,7 +24,7 @@ void RenderPlots(const std::string& out_dir, const std::vector<std::pair<std::st
 /// numeric axes, or over the run index) and worst-runs.png (acceleration and brake pressure of the
 /// worst runs' traces). Throws PlotError.
 void RenderCampaignPlots(const std::string& out_dir, const std::string& results_path,
-                         const std::vector<std::string>& plane_axes,
+                         const std::string& campaign_json_path,
                          const std::vector<std::pair<std::string, std::string>>& worst_traces);
 
 /// The campaign report's plotter, over the two functions above.
@@ -33,9 +33,9 @@ class PythonPlotter final : public campaign::Plotter {
   void DrawTraces(const std::string& out_dir, const campaign::TraceList& traces) override {
     RenderPlots(out_dir, traces);
   }
-  void DrawCampaign(const std::string& out_dir, const std::string& results_path,
-                    const std::vector<std::string>& plane_axes, const campaign::TraceList& worst_traces) override {
-    RenderCampaignPlots(out_dir, results_path, plane_axes, worst_traces);
+  void DrawCampaign(const std::string& out_dir, const std::string& results_path, const std::string& campaign_json_path,
+                    const campaign::TraceList& worst_traces) override {
+    RenderCampaignPlots(out_dir, results_path, campaign_json_path, worst_traces);
   }
 };
 

@@ -6,6 +6,7 @@
 // cluster, and a report (text, JSON, HTML with plots) that names the command replaying each failure.
 
 #include <csignal>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -28,15 +29,24 @@ class Plotter {
   virtual ~Plotter() = default;
   /// One or more traces into out_dir/*.png (a replay's plots).
   virtual void DrawTraces(const std::string& out_dir, const TraceList& traces) = 0;
-  /// The report's verdicts.png (each run's verdict over `plane_axes`, or over the run index) and
-  /// worst-runs.png (the worst runs' traces).
+  /// The report's verdicts.png (each run's verdict over the axes campaign.json describes: the first
+  /// two numbers as the plane, a panel per value of the category axes) and worst-runs.png (the
+  /// worst runs' traces, labelled).
   virtual void DrawCampaign(const std::string& out_dir, const std::string& results_path,
-                            const std::vector<std::string>& plane_axes, const TraceList& worst_traces) = 0;
+                            const std::string& campaign_json_path, const TraceList& worst_traces) = 0;
 };
 
 /// The user's controller, a process on the bus, in place of the built-in one in-process. Each run
 /// starts `command` (through /bin/sh) with its placeholders replaced, runs the plant as a bus node
 /// against it, and stops it; each worker has its own bus: a CAN interface, or a DDS domain.
+/// How a campaign reports its progress on standard error.
+struct ProgressSettings {
+  enum class Mode { kOff, kTerminal, kLines };
+  Mode mode = Mode::kOff;
+  double every_s = 10;         ///< kLines: a line this often
+  std::size_t every_runs = 0;  ///< kLines: a line every this many runs instead (0: by time)
+};
+
 struct ExternalController {
   /// {iface} (CAN) {dds_domain} (DDS) {step_us} {params} (the run's parameter set, a JSON file)
   /// {profile} {controller} (the run's ftsmc/smc) {run} {seed} {run_dir} (where controller.stdout and
@@ -71,6 +81,7 @@ struct CampaignOptions {
   std::int64_t replay = -1;    ///< >= 0: run only this one, with its trace, into out_dir
   double run_timeout_s = 120;  ///< a run still going after this is killed and recorded as "timeout"
   int worst = 3;               ///< worst runs replayed with traces for the report
+  ProgressSettings progress;   ///< the front end sets it from the terminal, -q and --progress-every
   Plotter* plotter = nullptr;  ///< null: no plots
   ExternalController controller;
   bool bus_quantization = false;  ///< in-process: commands and sensors quantized as the bus codecs do

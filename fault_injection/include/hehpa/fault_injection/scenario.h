@@ -23,6 +23,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -112,8 +113,16 @@ struct BusFault {
   double rate_hz = 0;      ///< error frames: how often
 };
 
+/// A number as a file gave it, in SI: the value and its SI unit ("-" for a plain number).
+struct ReadQuantity {
+  double si = 0;
+  std::string unit;
+};
+
 struct Fault {
   std::string name;  ///< "faults[2]" unless named
+  /// Each of its keys that holds a number, as read (what a campaign axis on faults[i].KEY set).
+  std::map<std::string, ReadQuantity> numbers;
   double start_s = 0;
   double end_s = kForever;
   /// `trigger: bus`: the fault waits for a FaultCommand(start) on the bus and acts from the step

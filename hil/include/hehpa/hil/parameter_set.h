@@ -46,6 +46,8 @@ void ApplyParameterOverride(ParameterSet& set, std::string_view assignment);
 
 /// Whether a key (alone or "section.key", as an override names it) is an integer parameter.
 bool IsIntegerParameter(std::string_view key);
+/// The parameter a key ("section.key" or "key") names, or nullptr.
+const emulator::ParameterInfo* FindParameter(std::string_view key);
 
 /// Checks the constraints between keys, section by section (ranges of single keys are checked on
 /// assignment). Throws ConfigError naming both keys and values.

@@ -11,6 +11,7 @@
 // hehpa::msg::dds_ and names ending in '_' are what rmw_cyclonedds expects.
 
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -21,9 +22,13 @@ namespace hehpa::io_bridge {
 std::string GenerateIdl(const BusSchema& schema);
 
 /// The same structs as ROS 2 message files (io_bridge/ros2/hehpa/msg/<Name>.msg) for a ROS package
-/// named `hehpa`, so ROS 2 tools can decode the topics. ROS field names must be lower case: `a_P`
-/// becomes `a_p`; the wire layout (field order and types) is the IDL's.
+/// named `hehpa`, so ROS 2 tools can decode the topics: the same fields, names and order as the IDL.
 std::vector<std::pair<std::string, std::string>> GenerateRos2Messages(const BusSchema& schema);
+
+/// A CAN signal's field name on DDS and in ROS 2: the name in lower case (`a_P` is `a_p`), because
+/// ROS 2 allows no capitals in field names and a ROS 2 node's type must match the IDL's member for
+/// member. The trace columns and the DBC keep the paper's symbols.
+std::string DdsFieldName(std::string_view signal_name);
 
 /// The DDS struct name of a schema message ("Sensors_" for every Sensors* message, "Reference_" for
 /// every Reference* one).
