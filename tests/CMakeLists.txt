@@ -80,6 +80,16 @@ set_tests_properties(ReportTest.RendersInChromiumAsOneFileWithItsImagesAndReadsI
 add_test(NAME Ros2MessagesTest.RosidlReadsTheMessagesAndTheyMatchTheDdsTypesMemberForMember
          COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/io_bridge/ros2_messages.py" "${PROJECT_SOURCE_DIR}")
 
+# trace.h5 read by h5py and pandas against trace.csv of the same run, bit for bit; --trace-every; a
+# kill -9 in a real-time run leaves a file that opens with every flushed row.
+if(HEHPA_HDF5)
+  add_test(NAME TraceFormatTest.Hdf5HoldsTheCsvBitForBitDecimatesKeepingFaultEdgesAndSurvivesAKill
+           COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/hil/trace_formats.py" "$<TARGET_FILE:hehpa-emu>"
+                   "${PROJECT_SOURCE_DIR}")
+  set_tests_properties(TraceFormatTest.Hdf5HoldsTheCsvBitForBitDecimatesKeepingFaultEdgesAndSurvivesAKill
+                       PROPERTIES TIMEOUT 300)
+endif()
+
 # README true to every flag: each --help flag documented in its program's section, each flag the README
 # names taken by a program (or quoted from a tool it names).
 add_test(NAME ReadmeTest.EveryHelpFlagIsDocumentedAndEveryDocumentedFlagExists

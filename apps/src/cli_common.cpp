@@ -81,12 +81,18 @@ void DdsCliOptions::AddTo(CLI::App& command) {
 void ContinueInDdsTwin(char** argv) {
   std::error_code error;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
-  const std::filesystem::path twin = (error ? std::filesystem::path(argv[0]) : self).parent_path() / "hehpa-emu-dds";
+  const std::filesystem::path me = error ? std::filesystem::path(argv[0]) : self;
+  const std::filesystem::path twin = me.parent_path() / "hehpa-emu-dds";
   std::string twin_text = twin.string();
+  // The twin itself, or a build without one (the main job's), cannot hand the run on.
+  if (me.filename() == "hehpa-emu-dds" || !std::filesystem::exists(twin)) {
+    throw emulator::ConfigError("--dds or --trace-format hdf5: this build has neither (" + twin_text +
+                                " is what carries them: build with HEHPA_DDS and HEHPA_HDF5 on)");
+  }
   argv[0] = twin_text.data();
   execv(twin_text.c_str(), argv);
-  throw emulator::SetupError("--dds: cannot start " + twin_text +
-                             " (hehpa-emu's twin with the DDS transport): " + std::strerror(errno));
+  throw emulator::SetupError("--dds or --trace-format hdf5: cannot start " + twin_text +
+                             " (hehpa-emu's twin with the DDS transport and HDF5): " + std::strerror(errno));
 }
 
 io_bridge::DdsOptions DdsCliOptions::Resolve() const {

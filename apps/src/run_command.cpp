@@ -16,6 +16,7 @@
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/number_format.h"
 #include "hehpa/emulator/step_clock.h"
+#include "hehpa/hil/trace_file.h"
 #include "hehpa/hil/log.h"
 #include "hehpa/hil/fault_binding.h"
 #include "hehpa/hil/output_files.h"
@@ -64,7 +65,10 @@ class RunCommand final : public Subcommand {
   }
 
   int Run(char** argv) override {
-    if (dds_.enabled && !io_bridge::RegisteredDdsTransport().available()) cli::ContinueInDdsTwin(argv);
+    if ((dds_.enabled && !io_bridge::RegisteredDdsTransport().available()) ||
+        !hil::TraceFormatAvailable(run_.trace_format)) {
+      cli::ContinueInDdsTwin(argv);  // the dynamic twin carries DDS and HDF5
+    }
     hil::SetLogTimestamps(true);  // a bench run: its messages say when
     return RunBus();
   }
@@ -206,6 +210,7 @@ int RunCommand::RunBus() {
                                      {"config", dds_options.config_source},
                                      {"ros2_names", dds_options.ros2_names}};
   }
+  CloseTrace(outputs);
   hil::WriteJsonFile(dir / "summary.json", outputs.summary);
   outputs.bus_rejected = node.rejections().total();
   PrintSummary(std::cout, {{mode_, &outputs}});
@@ -215,7 +220,7 @@ int RunCommand::RunBus() {
         "controller_timeout: " + outputs.summary.value("stop_reason", std::string("controller lost")));
   }
   WriteRunJUnit(run_, "run", {{mode_, &outputs}});
-  if (run_.trace == "full") std::cout << "  trace " << (dir / "trace.csv").string() << "\n";
+  if (run_.trace == "full") std::cout << "  trace " << (dir / run_.TraceFileName()).string() << "\n";
   if (node.lost_controller()) {
     hil::LogError(outputs.summary.value("stop_reason", std::string("the controller was lost")));
     return kExitBusPeer;

@@ -10,6 +10,8 @@
 #include "hehpa/emulator/step_clock.h"
 #include "hehpa/hil/log.h"
 #include "hehpa/hil/async_sink.h"
+#include "hehpa/hil/output_files.h"
+#include "hehpa/hil/parameter_set.h"
 #include "hehpa/hil/fault_binding.h"
 #include "hehpa/hil/junit.h"
 #include "hehpa/hil/metrics.h"
@@ -24,9 +26,20 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
                    const std::string& controller, const profiles::AccelerationProfile& profile,
                    hil::ValveSource& source, bool controller_internal_columns, const fs::path& dir) {
   fs::create_directories(dir);
-  std::unique_ptr<hil::CsvTraceWriter> writer;
-  if (options.trace == "full")
-    writer = std::make_unique<hil::CsvTraceWriter>((dir / "trace.csv").string(), controller_internal_columns);
+  std::unique_ptr<hil::TraceFile> writer;
+  if (options.trace == "full") {
+    hil::TraceFileSetup setup;
+    setup.columns = hil::TraceColumnsFor(controller_internal_columns);
+    setup.metadata_json = json{{"tool", hil::ToolJson()},
+                               {"parameters", hil::ParameterSetToJson(set)},
+                               {"run",
+                                {{"profile", options.profile},
+                                 {"controller", controller},
+                                 {"scenario", options.scenario_file},
+                                 {"trace_every", options.trace_every}}}}
+                              .dump();
+    writer = hil::OpenTraceFile(options.trace_format, dir.string(), setup);
+  }
   // The verdict, by the campaign's evaluator: the scenario's criteria, or the default ones.
   const std::optional<fault_injection::AcceptanceCriteria>& scenario_criteria =
       config.faults != nullptr ? config.faults->scenario().acceptance : std::nullopt;
@@ -37,10 +50,16 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
   // In real time the trace is formatted and written on a thread of its own, off the step loop.
   std::unique_ptr<hil::AsyncTraceSink> async_writer;
   if (writer && config.realtime) async_writer = std::make_unique<hil::AsyncTraceSink>(*writer);
-  if (writer) sinks.push_back(async_writer ? static_cast<hil::TraceSink*>(async_writer.get()) : writer.get());
+  hil::TraceSink* trace_sink = async_writer ? static_cast<hil::TraceSink*>(async_writer.get()) : writer.get();
+  // Decimated before the hand-off: the dropped rows cost the real-time thread nothing further.
+  std::optional<hil::DecimatingTraceSink> decimated;
+  if (writer && options.trace_every > 1) {
+    trace_sink = &decimated.emplace(*trace_sink,
+                                    static_cast<std::int64_t>(options.trace_every) * (config.io_ns() / config.step_ns));
+  }
+  if (writer) sinks.push_back(trace_sink);
   const hil::SessionResult result = hil::RunSession(set, config, profile, source, sinks);
   if (async_writer) async_writer->Drain();
-  if (writer) writer->Close();
   hil::RunDescription description{options.profile,
                                   controller,
                                   config.disturbance,
@@ -68,7 +87,8 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
                                      {"failed", outputs.failed},
                                      {"figures", hil::AcceptanceFiguresToJson(acceptance)}};
   }
-  const std::string trace_note = writer ? "the trace up to there is in " + (dir / "trace.csv").string() : "";
+  const std::string trace_note =
+      writer ? "the trace up to there is in " + (dir / options.TraceFileName()).string() : "";
   if (result.realtime_environment && !result.realtime_environment->notice.empty()) {
     hil::LogWarning("real time: " + result.realtime_environment->notice);
   }
@@ -97,6 +117,7 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
     outputs.exit_code = kExitCampaignFailures;
   }
   outputs.summary["out_dir"] = dir.string();
+  outputs.trace = std::move(writer);
   return outputs;
 }
 
@@ -256,6 +277,11 @@ void PrintSummary(std::ostream& out, const std::vector<std::pair<std::string, co
       out << "  event " << label << " t = " << FormatNumber(e.t) << " s: " << e.what << "\n";
     }
   }
+}
+
+void CloseTrace(RunOutputs& outputs) {
+  if (outputs.trace) outputs.trace->Close(outputs.summary.dump());
+  outputs.trace.reset();
 }
 
 }  // namespace hehpa::apps

@@ -4,6 +4,7 @@
 // directory (trace.csv, summary.json, the messages a user needs on failure), and the terminal summary.
 
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -16,6 +17,7 @@
 #include "hehpa/emulator/realtime.h"
 #include "hehpa/emulator/step_clock.h"
 #include "hehpa/fault_injection/scenario.h"
+#include "hehpa/hil/trace_file.h"
 #include "hehpa/hil/run_summary.h"
 #include "hehpa/hil/interrupt.h"
 #include "hehpa/hil/session.h"
@@ -41,7 +43,8 @@ struct RunOutputs {
   /// The acceptance criteria the run failed: the scenario's, or without any only a solver failure and
   /// a halting overrun. Empty: it passed.
   std::vector<std::string> failed;
-  bool judged = false;  ///< the scenario carries acceptance criteria (summary.json's "acceptance")
+  bool judged = false;                    ///< the scenario carries acceptance criteria (summary.json's "acceptance")
+  std::unique_ptr<hil::TraceFile> trace;  ///< written, to be closed by CloseTrace once the summary is whole
 };
 
 /// Options of the outputs and of the run's shape that sim and run share.
@@ -53,7 +56,9 @@ struct RunOptions {
   std::string scenario_file;
   std::string junit_path;
   std::string trace = "full";
-  int io_us = 0;  ///< 0: the step
+  std::string trace_format = "csv";
+  int trace_every = 1;  ///< keep every N-th I/O step (and each fault's start and end)
+  int io_us = 0;        ///< 0: the step
   std::string valve_electronics = "off";
   std::string on_overrun = "halt";
   int spin_us = 30;
@@ -90,6 +95,15 @@ struct RunOptions {
         ->check(CLI::IsMember({"on", "off"}));
     command.add_option("--trace", trace, "full: write trace.csv; off: summary only (long real-time runs)")
         ->check(CLI::IsMember({"full", "off"}));
+    command
+        .add_option("--trace-format", trace_format,
+                    "csv: trace.csv; hdf5: trace.h5 (one compressed dataset per column with its unit, flushed at "
+                    "least once a second; long runs)")
+        ->check(CLI::IsMember({"csv", "hdf5"}));
+    command
+        .add_option("--trace-every", trace_every,
+                    "keep every N-th I/O step in the trace, and every step where a fault starts or ends")
+        ->transform(cli::WholeIn(1, 1000000000));
     command.add_option("--on-overrun", on_overrun, "real time: halt at the first missed deadline, or warn")
         ->check(CLI::IsMember({"halt", "warn"}));
     command.add_option("--spin-us", spin_us, "real time: sleep until this long before each deadline, then spin")
@@ -100,6 +114,9 @@ struct RunOptions {
                     "isolcpus; default: not pinned")
         ->transform(cli::WholeIn(0, 1023));
   }
+
+  /// The trace's file name in the run's folder.
+  std::string TraceFileName() const { return trace_format == "hdf5" ? "trace.h5" : "trace.csv"; }
 
   /// The scenario of --scenario (validated up front), if any. Throws ConfigError if its criteria
   /// start judging at or after the run's end (`duration_s`): every run would pass unjudged.
@@ -149,6 +166,10 @@ struct RunOptions {
 RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, const hil::SessionConfig& config,
                    const std::string& controller, const profiles::AccelerationProfile& profile,
                    hil::ValveSource& source, bool controller_internal_columns, const fs::path& dir);
+
+/// Closes the run's trace file (its format may keep the summary: pass the whole one) and renames it
+/// into place. Before summary.json is written. Throws SetupError.
+void CloseTrace(RunOutputs& outputs);
 
 /// --junit: one testcase per run (label, outputs), failed by its failed criteria.
 void WriteRunJUnit(const RunOptions& options, const std::string& command,

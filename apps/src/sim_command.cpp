@@ -10,6 +10,7 @@
 #include "hehpa/apps/plots.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/emulator/step_clock.h"
+#include "hehpa/hil/trace_file.h"
 #include "hehpa/hil/fault_binding.h"
 #include "hehpa/hil/log.h"
 #include "hehpa/hil/output_files.h"
@@ -39,7 +40,7 @@ class SimCommand final : public Subcommand {
     command_->add_flag("--compare", compare_, "run ftsmc and smc and draw them together");
   }
 
-  int Run(char** /*argv*/) override;
+  int Run(char** argv) override;
 
  private:
   RunOptions run_;
@@ -51,7 +52,11 @@ class SimCommand final : public Subcommand {
   bool compare_ = false;
 };
 
-int SimCommand::Run(char** /*argv*/) {
+int SimCommand::Run(char** argv) {
+  if (plots_ && run_.trace_format != "csv") {
+    throw emulator::ConfigError("--plots draws from trace.csv: it needs --trace-format csv");
+  }
+  if (!hil::TraceFormatAvailable(run_.trace_format)) cli::ContinueInDdsTwin(argv);  // the programs with HDF5
   if (compare_ && controller_ == "none") {
     throw emulator::ConfigError("--compare runs ftsmc against smc; it cannot be combined with --controller none");
   }
@@ -102,11 +107,12 @@ int SimCommand::Run(char** /*argv*/) {
                                  /*controller_internal_columns=*/true, dir);
     outputs.summary["run"]["mode"] = mode_;
     outputs.summary["run"]["bus_quantization"] = bus_quantization_;
+    CloseTrace(outputs);
     hil::WriteJsonFile(dir / "summary.json", outputs.summary);
     if (outputs.exit_code != kExitSuccess) exit_code = outputs.exit_code;
     const bool interrupted = outputs.result.interrupted_by != 0;
     runs.emplace_back(controller, std::move(outputs));
-    if (run_.trace == "full") traces.emplace_back(controller, (dir / "trace.csv").string());
+    if (run_.trace == "full") traces.emplace_back(controller, (dir / run_.TraceFileName()).string());
     if (interrupted) break;  // --compare: the other controller's run is not started
   }
   if (compare_) {

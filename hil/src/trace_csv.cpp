@@ -7,7 +7,10 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <map>
+#include <memory>
 #include <optional>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -84,11 +87,46 @@ constexpr std::size_t kFlushBytes = 1 << 16;
 
 std::span<const TraceColumn> TraceColumns() { return Columns(); }
 
-CsvTraceWriter::CsvTraceWriter(const std::string& path, bool controller_internal)
-    : path_(path), partial_path_(path + ".partial") {
+std::vector<const TraceColumn*> TraceColumnsFor(bool controller_internal) {
+  std::vector<const TraceColumn*> columns;
   for (const TraceColumn& c : Columns()) {
-    if (controller_internal || !c.controller_internal) columns_.push_back(&c);
+    if (controller_internal || !c.controller_internal) columns.push_back(&c);
   }
+  return columns;
+}
+
+namespace {
+
+std::map<std::string, TraceFileFactory>& Formats() {
+  static std::map<std::string, TraceFileFactory> formats;
+  return formats;
+}
+
+}  // namespace
+
+void RegisterTraceFormat(const std::string& format, TraceFileFactory factory) {
+  Formats()[format] = std::move(factory);
+}
+
+bool TraceFormatAvailable(const std::string& format) { return format == "csv" || Formats().contains(format); }
+
+std::unique_ptr<TraceFile> OpenTraceFile(const std::string& format, const std::string& dir,
+                                         const TraceFileSetup& setup) {
+  if (format == "csv") {
+    return std::make_unique<CsvTraceWriter>(dir + "/trace.csv", setup.columns);
+  }
+  const auto it = Formats().find(format);
+  if (it == Formats().end()) {
+    throw emulator::ConfigError("--trace-format " + format + ": this program cannot write it (hehpa-emu-dds can)");
+  }
+  return it->second(dir, setup);
+}
+
+CsvTraceWriter::CsvTraceWriter(const std::string& path, bool controller_internal)
+    : CsvTraceWriter(path, TraceColumnsFor(controller_internal)) {}
+
+CsvTraceWriter::CsvTraceWriter(const std::string& path, std::vector<const TraceColumn*> columns)
+    : columns_(std::move(columns)), path_(path), partial_path_(path + ".partial") {
   file_ = std::fopen(partial_path_.c_str(), "wb");
   if (file_ == nullptr) throw emulator::ConfigError("cannot create '" + partial_path_ + "': " + std::strerror(errno));
   buffer_.reserve(kFlushBytes + 4096);

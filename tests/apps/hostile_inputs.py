@@ -160,7 +160,8 @@ def flag_cases():
         (sim, "--duration", real_positive + ["3601", "1 h"]), (sim, "--step-us", integer + ["0", "1000001"]),
         (sim, "--io-us", integer + ["0", "33"]), (sim, "--spin-us", integer), (sim, "--cpu", integer + ["100000"]),
         (sim, "--profile", ["", "sinus", "{w}/none.csv", "/dev/zero"]), (sim, "--disturbance", ["", "maybe"]),
-        (sim, "--trace", ["", "some"]), (sim, "--controller", ["", "pid"]), (sim, "--mode", ["", "lockstep"]),
+        (sim, "--trace", ["", "some"]), (sim, "--trace-format", ["", "mdf", "HDF5"]),
+        (sim, "--trace-every", integer + ["0", "1000000001"]), (sim, "--controller", ["", "pid"]), (sim, "--mode", ["", "lockstep"]),
         (sim, "--on-overrun", ["", "ignore"]), (sim, "--valve-electronics", ["", "yes"]),
         (sim, "--scenario", ["", "{w}/none.yaml", "/dev/zero", "/"]),
         (run, "--watchdog-ms", real_positive), (run, "--start-timeout", real_positive),
@@ -181,7 +182,8 @@ def flag_cases():
               (campaign, "--worst", integer + ["101"]), (campaign, "--shard", ["", "1", "2/2", "-1/2", "0/0", "a/b",
                                                                               "1/2/3", "0.5/2", "0/99999999999999999999"]),
               (campaign, "--controller-timeout", real_positive), (campaign, "--dds-domain", integer),
-              (campaign, "--mode", ["", "free"])]
+              (campaign, "--mode", ["", "free"]),
+              (campaign, "--progress-every", [v for v in generic if v != "5 s"] + ["0s", "0runs", "1.5runs", "2 h", "1e9s", "s", "runs", "10 s "])]
     for base, flag, values in table:
         for value in values:
             argv = base + [flag, value]

@@ -636,13 +636,19 @@ TEST(CampaignShippedTest, EveryShippedCampaignSpecLoadsAndValidates) {
 
 // An example axis that changes nothing teaches the wrong thing (an accelerometer-noise axis when the
 // controller never reads a_P). Along each axis of each shipped campaign, the other axes as in run 0
-// (the spec's probe runs), at least one value gives other figures than run 0.
+// (the spec's probe runs), at least one value gives other figures than run 0. The example firmware's
+// campaign runs here with the built-in controller in-process.
 TEST(CampaignShippedTest, EveryAxisOfEveryShippedCampaignChangesTheOutcome) {
-  std::size_t specs = 0;
+  std::vector<std::filesystem::path> paths;
   for (const auto& entry : std::filesystem::directory_iterator(testing::SourcePath("profiles/campaigns"))) {
-    if (entry.path().extension() != ".yaml") continue;
+    paths.push_back(entry.path());
+  }
+  paths.emplace_back(testing::SourcePath("examples/firmware/campaign.yaml"));
+  std::size_t specs = 0;
+  for (const std::filesystem::path& path : paths) {
+    if (path.extension() != ".yaml") continue;
     ++specs;
-    const fault_injection::CampaignSpec spec = LoadCampaign(entry.path().string());
+    const fault_injection::CampaignSpec spec = LoadCampaign(path.string());
     const std::vector<fault_injection::CampaignRun> probes = fault_injection::ProbeRuns(spec);
     ASSERT_FALSE(probes.empty());
     const auto figures = [&](const fault_injection::CampaignRun& run) {
@@ -660,11 +666,11 @@ TEST(CampaignShippedTest, EveryAxisOfEveryShippedCampaignChangesTheOutcome) {
       changed[axis] += figures(probes[i]) != first ? 1 : 0;
     }
     for (const fault_injection::CampaignAxis& axis : spec.axes) {
-      EXPECT_GT(tried[axis.path], 0u) << entry.path().filename() << ": " << axis.path << " was never varied";
-      EXPECT_GT(changed[axis.path], 0u) << entry.path().filename() << ": axis " << axis.path << " changes no figure";
+      EXPECT_GT(tried[axis.path], 0u) << path.filename() << ": " << axis.path << " was never varied";
+      EXPECT_GT(changed[axis.path], 0u) << path.filename() << ": axis " << axis.path << " changes no figure";
     }
   }
-  EXPECT_GE(specs, 4u);
+  EXPECT_GE(specs, 5u);
 }
 
 }  // namespace

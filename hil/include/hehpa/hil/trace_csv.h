@@ -10,27 +10,20 @@
 #include <vector>
 
 #include "hehpa/hil/session.h"
+#include "hehpa/hil/trace_file.h"
 
 namespace hehpa::hil {
 
-struct TraceColumn {
-  std::string name;
-  const char* unit;
-  double (*value)(const TraceRow&);
-  bool controller_internal = false;  ///< a target inside the controller: unknown to a plant on the bus
-};
-
-/// The columns of trace.csv, in order.
-std::span<const TraceColumn> TraceColumns();
-
 /// Writes trace.csv as rows arrive; a run that fails midway leaves every row so far on disk.
-class CsvTraceWriter final : public TraceSink {
+class CsvTraceWriter final : public TraceFile {
  public:
   /// Writes `<path>.partial` and renames it to `path` on Close(), so a run that is refused or fails to
   /// finish never touches an earlier trace at `path`. Throws ConfigError if the file cannot be
   /// created. Without `controller_internal`, the columns only an in-process controller can fill (its
   /// targets) are left out.
   explicit CsvTraceWriter(const std::string& path, bool controller_internal = true);
+  /// The same with the columns given (TraceColumnsFor).
+  CsvTraceWriter(const std::string& path, std::vector<const TraceColumn*> columns);
   /// Without Close(): the partial file is removed if it holds no row, else left for a person to read.
   ~CsvTraceWriter() override;
   CsvTraceWriter(const CsvTraceWriter&) = delete;
@@ -38,6 +31,8 @@ class CsvTraceWriter final : public TraceSink {
   void Append(const TraceRow& row) override;
   /// Flushes, closes and renames into place; throws SetupError on a write error (disk full).
   void Close();
+  void Close(const std::string& /*summary_json*/) override { Close(); }
+  const std::string& path() const override { return path_; }
 
  private:
   void Flush();
