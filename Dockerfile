@@ -8,7 +8,7 @@ FROM debian:bookworm
 RUN apt-get update && apt-get install -y --no-install-recommends \
       cmake ninja-build g++ pkg-config \
       libeigen3-dev libsundials-dev nlohmann-json3-dev libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev \
-      cyclonedds-dev cyclonedds-tools libhdf5-dev \
+      cyclonedds-dev cyclonedds-tools libhdf5-dev libmatio-dev \
       iproute2 kmod can-utils user-mode-linux \
       python3 python3-matplotlib python3-can python3-canmatrix \
     && rm -rf /var/lib/apt/lists/*

@@ -20,13 +20,19 @@ add_library(hehpa_hil
 add_library(hehpa::hil ALIAS hehpa_hil)
 hehpa_cold_sources(src/parameter_set.cpp src/run_summary.cpp src/output_files.cpp)
 hehpa_unity(hehpa_hil)
-# hehpa_hil_hdf5: trace.h5 (--trace-format hdf5), apart because Debian's HDF5 links only as a shared
-# library: the dynamic programs (hehpa-emu-dds) carry it, and hehpa-emu hands such runs to them.
+# hehpa_hil_hdf5: trace.h5 and trace.mat (--trace-format hdf5|mat), apart because Debian's HDF5 links
+# only as a shared library: the dynamic programs (hehpa-emu-dds) carry them, and hehpa-emu hands such
+# runs to them.
 if(HEHPA_HDF5)
   find_package(HDF5 1.10 REQUIRED COMPONENTS C)
   add_library(hehpa_hil_hdf5 src/trace_hdf5.cpp)
   add_library(hehpa::hil_hdf5 ALIAS hehpa_hil_hdf5)
   target_link_libraries(hehpa_hil_hdf5 PUBLIC hehpa_hil PRIVATE HDF5::HDF5)
+  # trace.mat (--trace-format mat), with Debian's libmatio (which links HDF5 itself).
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio>=1.5.17)
+  target_sources(hehpa_hil_hdf5 PRIVATE src/trace_mat.cpp)
+  target_link_libraries(hehpa_hil_hdf5 PRIVATE PkgConfig::MATIO)
 endif()
 # The logger uses spdlog (Debian's libspdlog-dev) header-only; its defines stay in its own file.
 find_package(spdlog 1.10 REQUIRED)

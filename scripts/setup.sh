@@ -19,7 +19,8 @@ if [ "${1:-}" != "--main" ]; then
   packages+=(
     libgtest-dev libgmock-dev libbenchmark-dev  # the tests and benchmarks
     cyclonedds-dev cyclonedds-tools         # DDS transport (C API, idlc, ddsperf)
-    libhdf5-dev python3-h5py                # --trace-format hdf5 (in hehpa-emu-dds) and its reader in the tests
+    libhdf5-dev libmatio-dev                # --trace-format hdf5|mat (in hehpa-emu-dds)
+    python3-h5py python3-scipy              # their readers in the tests
     clang-format clang-tidy                   # the formatting and static-analysis checks (scripts/check-*.sh)
     python3-can python3-canmatrix             # the example firmware (examples/firmware) and its test
     chromium python3-pandas                   # the campaign report in a browser; results.jsonl in pandas

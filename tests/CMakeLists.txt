@@ -80,13 +80,13 @@ set_tests_properties(ReportTest.RendersInChromiumAsOneFileWithItsImagesAndReadsI
 add_test(NAME Ros2MessagesTest.RosidlReadsTheMessagesAndTheyMatchTheDdsTypesMemberForMember
          COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/io_bridge/ros2_messages.py" "${PROJECT_SOURCE_DIR}")
 
-# trace.h5 read by h5py and pandas against trace.csv of the same run, bit for bit; --trace-every; a
+# trace.h5 and trace.mat read by h5py, scipy.io.loadmat and pandas against trace.csv of the same run, bit for bit; --trace-every; a
 # kill -9 in a real-time run leaves a file that opens with every flushed row.
 if(HEHPA_HDF5)
-  add_test(NAME TraceFormatTest.Hdf5HoldsTheCsvBitForBitDecimatesKeepingFaultEdgesAndSurvivesAKill
+  add_test(NAME TraceFormatTest.Hdf5AndMatHoldTheCsvBitForBitDecimationKeepsFaultEdgesHdf5SurvivesAKill
            COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/hil/trace_formats.py" "$<TARGET_FILE:hehpa-emu>"
                    "${PROJECT_SOURCE_DIR}")
-  set_tests_properties(TraceFormatTest.Hdf5HoldsTheCsvBitForBitDecimatesKeepingFaultEdgesAndSurvivesAKill
+  set_tests_properties(TraceFormatTest.Hdf5AndMatHoldTheCsvBitForBitDecimationKeepsFaultEdgesHdf5SurvivesAKill
                        PROPERTIES TIMEOUT 300)
 endif()
 

@@ -8,6 +8,7 @@
 #endif
 #ifdef HEHPA_WITH_HDF5
 #include "hehpa/hil/trace_hdf5.h"
+#include "hehpa/hil/trace_mat.h"
 #endif
 
 int main(int argc, char** argv) {
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
 #endif
 #ifdef HEHPA_WITH_HDF5
   hehpa::hil::RegisterHdf5TraceFormat();
+  hehpa::hil::RegisterMatTraceFormat();
 #endif
   return hehpa::apps::RunHehpaEmu(argc, argv);
 }

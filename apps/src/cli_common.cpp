@@ -86,7 +86,7 @@ void ContinueInDdsTwin(char** argv) {
   std::string twin_text = twin.string();
   // The twin itself, or a build without one (the main job's), cannot hand the run on.
   if (me.filename() == "hehpa-emu-dds" || !std::filesystem::exists(twin)) {
-    throw emulator::ConfigError("--dds or --trace-format hdf5: this build has neither (" + twin_text +
+    throw emulator::ConfigError("--dds or --trace-format hdf5|mat: this build has none of them (" + twin_text +
                                 " is what carries them: build with HEHPA_DDS and HEHPA_HDF5 on)");
   }
   argv[0] = twin_text.data();

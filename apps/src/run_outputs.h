@@ -98,8 +98,8 @@ struct RunOptions {
     command
         .add_option("--trace-format", trace_format,
                     "csv: trace.csv; hdf5: trace.h5 (one compressed dataset per column with its unit, flushed at "
-                    "least once a second; long runs)")
-        ->check(CLI::IsMember({"csv", "hdf5"}));
+                    "least once a second; long runs); mat: trace.mat (MATLAB, version 5: a variable per column)")
+        ->check(CLI::IsMember({"csv", "hdf5", "mat"}));
     command
         .add_option("--trace-every", trace_every,
                     "keep every N-th I/O step in the trace, and every step where a fault starts or ends")
@@ -116,7 +116,9 @@ struct RunOptions {
   }
 
   /// The trace's file name in the run's folder.
-  std::string TraceFileName() const { return trace_format == "hdf5" ? "trace.h5" : "trace.csv"; }
+  std::string TraceFileName() const {
+    return trace_format == "hdf5" ? "trace.h5" : trace_format == "mat" ? "trace.mat" : "trace.csv";
+  }
 
   /// The scenario of --scenario (validated up front), if any. Throws ConfigError if its criteria
   /// start judging at or after the run's end (`duration_s`): every run would pass unjudged.

@@ -38,6 +38,7 @@ std::string Short(double x) {
 double Figure(const json& line, const char* key) {
   const auto it = line.find("figures");
   if (it == line.end() || !it->contains(key) || !(*it)[key].is_number()) return std::nan("");
+  if (it->value("rows", 1) == 0) return std::nan("");  // a run that never stepped has no figures
   return (*it)[key].get<double>();
 }
 

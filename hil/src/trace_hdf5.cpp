@@ -19,7 +19,7 @@ namespace hehpa::hil {
 namespace {
 
 constexpr hsize_t kChunkRows = 4096;
-constexpr int kDeflateLevel = 4;
+constexpr int kDeflateLevel = 1;
 
 // A variable-length UTF-8 string attribute (h5py reads it as str, MATLAB's h5readatt as char).
 bool WriteStringAttribute(hid_t object, const char* name, const std::string& text) {

@@ -222,7 +222,10 @@ TEST(VcanCampaignTest, ThePythonExampleFirmwarePassesItsCampaignFromTheSpecsCont
   setenv("PATH", ("/usr/bin:" + path).c_str(), 1);
   const ProcessResult r =
       RunHehpaEmu({"campaign", testing::SourcePath("examples/firmware/campaign.yaml"), "--can", "vcan0,vcan1",
-                   "--worst", "0", "--no-plots", "--out", dir / "fw", "--junit", dir / "fw/junit.xml"});
+                   "--worst", "0", "--no-plots", "--out", dir / "fw", "--junit", dir / "fw/junit.xml",
+                   // Python importing python-can and canmatrix in User Mode Linux on a loaded machine
+                   // has taken over 10 s before its first Control(start).
+                   "--controller-timeout", "60"});
   setenv("PATH", path.c_str(), 1);
   EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
   const auto results = CampaignResultsByRun(dir / "fw");

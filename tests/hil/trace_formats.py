@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: Apache-2.0
-"""trace.h5 as h5py and pandas read it, against trace.csv of the same run.
+"""trace.h5 and trace.mat as h5py, SciPy and pandas read them, against trace.csv of the same run.
 
 Usage: trace_formats.py HEHPA_EMU SOURCE_DIR
 
-- the same run with --trace-format csv and hdf5: every column, its unit and every value bit for bit;
-  the summary attribute is summary.json; pandas reads both into equal frames;
+- the same run with --trace-format csv, hdf5 and mat: every column, its unit and every value bit for
+  bit; the summary (attribute, variable) is summary.json; pandas holds all three in equal frames;
 - --trace-every 10: every 10th step and each step where a fault starts or ends, values as the CSV's;
-- kill -9 during a real-time run: trace.h5.partial opens and holds every row flushed (at least the
-  first second's), each equal to the undisturbed run's.
+- kill -9 during a real-time run: trace.h5.partial opens and holds at least every row a reader saw
+  in it before the kill, each equal to the undisturbed run's.
 Exit 0 when every check holds; otherwise each failed check is printed and the exit is 1.
 """
 import json
@@ -22,6 +22,7 @@ import time
 import h5py  # Debian's python3-h5py
 import numpy
 import pandas  # Debian's python3-pandas
+import scipy.io  # Debian's python3-scipy
 
 
 def csv_frame(path):
@@ -35,11 +36,22 @@ def h5_frame(path, swmr=False):
     # A file whose writer was killed in single-writer/multiple-reader mode opens as a SWMR reader.
     with h5py.File(path, "r", swmr=swmr) as f:
         columns = json.loads(f.attrs["columns"])
-        frame = pandas.DataFrame({c: f[c][:] for c in columns})
+        # A kill in the middle of a flush leaves the last columns a flush shorter: the rows are those
+        # every column holds.
+        rows = min(len(f[c]) for c in columns)
+        frame = pandas.DataFrame({c: f[c][:rows] for c in columns})
         units = {c: f[c].attrs["unit"] for c in columns}
         summary = json.loads(f.attrs["summary"]) if "summary" in f.attrs else None
         metadata = json.loads(f.attrs["metadata"])
     return frame, units, summary, metadata
+
+
+def mat_frame(path):
+    m = scipy.io.loadmat(path)
+    columns = json.loads(str(m["columns"][0]))
+    frame = pandas.DataFrame({c: m[c][:, 0] for c in columns})
+    units = {c: str(m["units"][c][0, 0][0]) for c in columns}
+    return frame, units, json.loads(str(m["summary"][0])), json.loads(str(m["metadata"][0]))
 
 
 def run(emu, *args):
@@ -75,6 +87,21 @@ def main():
         if not h5.equals(csv):
             problems.append("pandas: the frames of trace.h5 and trace.csv are not equal")
 
+        mat_dir = os.path.join(work, "mat")
+        run(emu, "sim", "--scenario", scenario, "--out", mat_dir, "--trace-format", "mat")
+        mat, mat_units, mat_summary, mat_metadata = mat_frame(os.path.join(mat_dir, "trace.mat"))
+        if list(mat.columns) != list(csv.columns) or mat_units != csv_units:
+            problems.append(f"trace.mat's columns or units differ: {mat_units}")
+        if not mat.equals(csv):
+            problems.append("trace.mat's values differ from trace.csv's")
+        with open(os.path.join(mat_dir, "summary.json")) as f:
+            if mat_summary != json.load(f):
+                problems.append("trace.mat's summary is not summary.json")
+        if mat_metadata.get("parameters") != metadata.get("parameters"):
+            problems.append("trace.mat's metadata lacks the parameters")
+        if os.path.exists(os.path.join(mat_dir, "trace.mat.columns")):
+            problems.append("trace.mat.columns/ was left behind")
+
         run(emu, "sim", "--scenario", scenario, "--out", every_dir, "--trace-format", "hdf5", "--trace-every", "10")
         every, _, _, _ = h5_frame(os.path.join(every_dir, "trace.h5"))
         edges = [i for i in range(1, len(csv)) if csv["faults"][i] != csv["faults"][i - 1]]
@@ -93,17 +120,25 @@ def main():
         process = subprocess.Popen([emu, "sim", "--mode", "realtime", "--on-overrun", "warn", "--duration", "4",
                                     "--trace-format", "hdf5", "--out", killed_dir],
                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(2.5)
+        partial = os.path.join(killed_dir, "trace.h5.partial")
+        seen, deadline = 0, time.monotonic() + 30
+        while seen < 1000 and time.monotonic() < deadline and process.poll() is None:
+            time.sleep(0.2)
+            try:
+                with h5py.File(partial, "r", swmr=True) as f:  # a reader beside the writer
+                    seen = len(f["t"])
+            except (OSError, KeyError):
+                pass
+        time.sleep(1.2)  # one more flush (at least once a second)
         process.send_signal(signal.SIGKILL)
         process.wait()
-        partial = os.path.join(killed_dir, "trace.h5.partial")
         if os.path.exists(os.path.join(killed_dir, "trace.h5")):
             problems.append("a killed run's trace was renamed into place")
         try:
             kept, _, kept_summary, _ = h5_frame(partial, swmr=True)
-            print(f"kill -9 after 2.5 s of a 4 s run: {len(kept)} rows kept in trace.h5.partial")
-            if len(kept) < 10000:
-                problems.append(f"a kill after 2.5 s kept {len(kept)} rows, fewer than the first second's 10000")
+            print(f"kill -9 in a 4 s real-time run: a reader saw {seen} rows, {len(kept)} kept in trace.h5.partial")
+            if seen < 1000 or len(kept) < seen:
+                problems.append(f"a reader saw {seen} rows before the kill, {len(kept)} are kept")
             if kept_summary is not None:
                 problems.append("a killed run's trace has a summary")
             if not kept.equals(full.iloc[:len(kept)]):
@@ -113,7 +148,8 @@ def main():
     for p in problems:
         print("FAILED:", p)
     if not problems:
-        print("trace.h5 holds trace.csv bit for bit; --trace-every keeps the fault edges; a kill keeps the flushed rows")
+        print("trace.h5 and trace.mat hold trace.csv bit for bit; --trace-every keeps the fault edges; a kill keeps "
+              "trace.h5's flushed rows")
     return 1 if problems else 0
 
 

@@ -9,7 +9,8 @@
 //
 // Written as the run goes, in HDF5's single-writer/multiple-reader mode: every flush (a chunk's
 // rows, or once a second) leaves a file that opens, so a kill -9 keeps every flushed row, in
-// trace.h5.partial; Close renames it to trace.h5. Linked only into the dynamic programs
+// trace.h5.partial (a kill during a flush leaves the columns after it a flush shorter; the rows are
+// those every column holds); Close renames it to trace.h5. Linked only into the dynamic programs
 // (hehpa-emu-dds): HDF5 has no static build without its curl and crypto dependencies.
 
 namespace hehpa::hil {
