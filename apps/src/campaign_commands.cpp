@@ -15,6 +15,7 @@
 #include "hehpa/apps/plots.h"
 #include "hehpa/campaign/campaign.h"
 #include "hehpa/hil/log.h"
+#include "hehpa/hil/trace_file.h"
 #include "hehpa/hil/interrupt.h"
 #include "hehpa/emulator/errors.h"
 #include "hehpa/fault_injection/campaign_spec.h"
@@ -79,6 +80,15 @@ class CampaignCommand final : public Subcommand {
         ->transform(cli::WholeIn(0, 100));
     command_->add_flag("--no-plots", no_plots_, "no PNGs in the report (no python3 needed)");
     command_
+        ->add_option("--trace-format", options_.replay_trace.format,
+                     "with --replay: csv (trace.csv), hdf5 (trace.h5) or mat (trace.mat), as sim's (plots need csv)")
+        ->check(CLI::IsMember({"csv", "hdf5", "mat"}));
+    command_
+        ->add_option("--trace-every", options_.replay_trace.every,
+                     "with --replay: keep every N-th I/O step in the trace, and every step where a fault starts or "
+                     "ends")
+        ->transform(cli::WholeIn(1, 1000000000));
+    command_
         ->add_option("--progress-every", progress_every_,
                      "off a terminal (a Slurm or CI log): a progress line every N s (\"30s\") or every N runs "
                      "(\"100runs\"); on a terminal the line is rewritten in place; -q: none")
@@ -125,6 +135,16 @@ class CampaignCommand final : public Subcommand {
   }
 
   int Run(char** argv) override {
+    const bool trace_options = options_.replay_trace.format != "csv" || options_.replay_trace.every != 1;
+    if (trace_options && options_.replay < 0) {
+      throw emulator::ConfigError(
+          "--trace-format and --trace-every are for --replay: a campaign's runs write no trace");
+    }
+    if (options_.replay_trace.format != "csv" && !no_plots_) {
+      throw emulator::ConfigError("--trace-format " + options_.replay_trace.format +
+                                  ": the replay's plots are drawn from trace.csv; add --no-plots");
+    }
+    if (!hil::TraceFormatAvailable(options_.replay_trace.format)) cli::ContinueInDdsTwin(argv);
     TakeTheSpecsController();
     options_.progress = ParseProgressEvery(progress_every_);
     if (!hil::LogEnabled(hil::LogLevel::kInfo)) {

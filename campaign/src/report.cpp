@@ -313,8 +313,7 @@ bool WriteReport(const std::string& out_dir, const fault_injection::CampaignSpec
       try {
         RunEnvironment environment = replay.environment;
         if (environment.controller != nullptr) environment.run_dir = dir.string();
-        ExecuteCampaignRun(*spec, fault_injection::MaterializeRun(*spec, run), (dir / "trace.csv").string(),
-                           environment);
+        ExecuteCampaignRun(*spec, fault_injection::MaterializeRun(*spec, run), TraceOutput{dir.string()}, environment);
         worst_traces.emplace_back(run_label(l) + " (" + verdict + ")", (dir / "trace.csv").string());
       } catch (const std::exception& e) {
         hil::LogWarning("report: replaying run " + std::to_string(run) + ": " + e.what());

@@ -471,7 +471,7 @@ void CheckCampaignSetup(const fault_injection::CampaignSpec& spec, bool on_a_bus
 }
 
 json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_injection::CampaignRun& run,
-                        const std::string& trace_path, const RunEnvironment& environment) {
+                        const TraceOutput& trace, const RunEnvironment& environment) {
   json line = BaseLine(run);
   const ExternalController* external = environment.controller;
   RunSetup setup(spec, run, external != nullptr);
@@ -482,10 +482,23 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
   hil::MetricsRecorder metrics(
       hil::PlanMetrics(set, config.step_ns, config.disturbance, spec.acceptance.settle_after_s));
   std::vector<hil::TraceSink*> sinks = {&metrics};
-  std::unique_ptr<hil::CsvTraceWriter> writer;
-  if (!trace_path.empty()) {
-    writer = std::make_unique<hil::CsvTraceWriter>(trace_path);
-    sinks.push_back(writer.get());
+  std::unique_ptr<hil::TraceFile> writer;
+  std::optional<hil::DecimatingTraceSink> decimated;
+  if (!trace.dir.empty()) {
+    hil::TraceFileSetup trace_setup;
+    trace_setup.columns = hil::TraceColumnsFor(/*controller_internal=*/true);
+    trace_setup.metadata_json = json{
+        {"tool", hil::ToolJson()},
+        {"parameters", hil::ParameterSetToJson(set)},
+        {"run", line},
+        {"scenario_yaml",
+         run.scenario_yaml}}.dump();
+    writer = hil::OpenTraceFile(trace.format, trace.dir, trace_setup);
+    hil::TraceSink* sink = writer.get();
+    if (trace.every > 1) {
+      sink = &decimated.emplace(*sink, static_cast<std::int64_t>(trace.every) * (config.io_ns() / config.step_ns));
+    }
+    sinks.push_back(sink);
   }
 
   hil::SessionResult result;
@@ -571,8 +584,6 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
       line["external_controller"]["attached"] = true;
     }
   }
-  if (writer) writer->Close();
-
   const hil::AcceptanceFigures f = hil::ComputeAcceptanceFigures(metrics, result);
   const json figures = hil::AcceptanceFiguresToJson(f);
   const std::vector<std::string> failed = hil::FailedCriteria(spec.acceptance, f, result);
@@ -585,6 +596,7 @@ json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec, const fault_i
   if (!failed.empty()) line["failed"] = failed;
   line["figures"] = figures;
   line["wall_ms"] = result.wall_time_s * 1e3;
+  if (writer) writer->Close(line.dump());
   return line;
 }
 
@@ -689,10 +701,13 @@ bool RunCampaign(const CampaignOptions& options) {
     const fault_injection::CampaignRun run = fault_injection::MaterializeRun(spec, options.replay);
     RunEnvironment environment = EnvironmentFor(options, options.replay, 0);
     if (environment.controller != nullptr) environment.run_dir = dir.string();
-    const json line = ExecuteCampaignRun(spec, run, (dir / "trace.csv").string(), environment);
+    TraceOutput trace = options.replay_trace;
+    trace.dir = dir.string();
+    const json line = ExecuteCampaignRun(spec, run, trace, environment);
     hil::WriteJsonFile(dir / "result.json", line);
     hil::WriteTextFile(dir / "scenario.yaml", run.scenario_yaml);
-    std::cout << line.dump(1) << "\n  trace " << (dir / "trace.csv").string() << "\n";
+    const std::string file = trace.format == "hdf5" ? "trace.h5" : trace.format == "mat" ? "trace.mat" : "trace.csv";
+    std::cout << line.dump(1) << "\n  trace " << (dir / file).string() << "\n";
     if (options.plotter != nullptr) {
       options.plotter->DrawTraces((dir / "plots").string(),
                                   {{"run " + std::to_string(options.replay), (dir / "trace.csv").string()}});

@@ -182,7 +182,8 @@ def flag_cases():
               (campaign, "--worst", integer + ["101"]), (campaign, "--shard", ["", "1", "2/2", "-1/2", "0/0", "a/b",
                                                                               "1/2/3", "0.5/2", "0/99999999999999999999"]),
               (campaign, "--controller-timeout", real_positive), (campaign, "--dds-domain", integer),
-              (campaign, "--mode", ["", "free"]),
+              (campaign, "--mode", ["", "free"]), (campaign, "--trace-format", ["", "mdf", "hdf5"]),
+              (campaign, "--trace-every", integer + ["0", "2"]),
               (campaign, "--progress-every", [v for v in generic if v != "5 s"] + ["0s", "0runs", "1.5runs", "2 h", "1e9s", "s", "runs", "10 s "])]
     for base, flag, values in table:
         for value in values:

@@ -7,6 +7,8 @@ Usage: trace_formats.py HEHPA_EMU SOURCE_DIR
 - the same run with --trace-format csv, hdf5 and mat: every column, its unit and every value bit for
   bit; the summary (attribute, variable) is summary.json; pandas holds all three in equal frames;
 - --trace-every 10: every 10th step and each step where a fault starts or ends, values as the CSV's;
+- a campaign's --replay with --trace-format hdf5 and mat: the replay's trace.csv, bit for bit, the
+  results line as the summary; without --replay the option is refused (exit 2);
 - kill -9 during a real-time run: trace.h5.partial opens and holds at least every row a reader saw
   in it before the kill, each equal to the undisturbed run's.
 Exit 0 when every check holds; otherwise each failed check is printed and the exit is 1.
@@ -112,6 +114,33 @@ def main():
                 csv.iloc[expected].reset_index(drop=True)):
             problems.append(f"--trace-every 10: {len(every)} rows, expected {len(expected)} (every 10th and the "
                             f"fault edges {edges}) equal to the CSV's")
+
+        spec = os.path.join(source, "profiles/campaigns/pad-wear-sweep.yaml")
+        replays = {}
+        for fmt in ("csv", "hdf5", "mat"):
+            replay_dir = os.path.join(work, "replay-" + fmt)
+            r = subprocess.run([emu, "campaign", spec, "--replay", "3", "--no-plots", "--trace-format", fmt, "--out",
+                                replay_dir], capture_output=True, text=True, timeout=300)
+            if r.returncode not in (0, 6):
+                problems.append(f"campaign --replay 3 --trace-format {fmt}: exit {r.returncode}: {r.stderr}")
+                continue
+            replays[fmt] = replay_dir
+        if len(replays) == 3:
+            replay_csv, _ = csv_frame(os.path.join(replays["csv"], "trace.csv"))
+            replay_h5, _, replay_summary, _ = h5_frame(os.path.join(replays["hdf5"], "trace.h5"))
+            replay_mat, _, _, _ = mat_frame(os.path.join(replays["mat"], "trace.mat"))
+            if not replay_h5.equals(replay_csv) or not replay_mat.equals(replay_csv):
+                problems.append("a campaign replay's trace.h5 or trace.mat differs from its trace.csv")
+            with open(os.path.join(replays["hdf5"], "result.json")) as f:
+                result = json.load(f)
+            result.pop("wall_ms")
+            replay_summary.pop("wall_ms")
+            if replay_summary != result:
+                problems.append("a replay's trace.h5 summary is not its result.json")
+        refused = subprocess.run([emu, "campaign", spec, "--trace-format", "hdf5", "--out", os.path.join(work, "r")],
+                                 capture_output=True, text=True, timeout=60)
+        if refused.returncode != 2 or "--replay" not in refused.stderr:
+            problems.append(f"--trace-format without --replay: exit {refused.returncode}, {refused.stderr.strip()}")
 
         # kill -9 in the middle of a real-time run.
         full_dir, killed_dir = os.path.join(work, "full"), os.path.join(work, "killed")

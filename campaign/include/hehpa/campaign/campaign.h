@@ -39,6 +39,13 @@ class Plotter {
 /// The user's controller, a process on the bus, in place of the built-in one in-process. Each run
 /// starts `command` (through /bin/sh) with its placeholders replaced, runs the plant as a bus node
 /// against it, and stops it; each worker has its own bus: a CAN interface, or a DDS domain.
+/// Where a run's trace goes (hil/trace_file.h): none without a folder.
+struct TraceOutput {
+  std::string dir;             ///< the trace file is DIR/trace.csv (.h5, .mat)
+  std::string format = "csv";  ///< csv, hdf5, mat
+  int every = 1;               ///< every N-th I/O step, and each fault's start and end
+};
+
 /// How a campaign reports its progress on standard error.
 struct ProgressSettings {
   enum class Mode { kOff, kTerminal, kLines };
@@ -81,6 +88,7 @@ struct CampaignOptions {
   std::int64_t replay = -1;    ///< >= 0: run only this one, with its trace, into out_dir
   double run_timeout_s = 120;  ///< a run still going after this is killed and recorded as "timeout"
   int worst = 3;               ///< worst runs replayed with traces for the report
+  TraceOutput replay_trace;    ///< --replay's trace format and decimation (its dir is out_dir)
   ProgressSettings progress;   ///< the front end sets it from the terminal, -q and --progress-every
   Plotter* plotter = nullptr;  ///< null: no plots
   ExternalController controller;
@@ -105,11 +113,12 @@ fault_injection::CampaignSpec LoadCampaign(const std::string& path);
 /// could never act. ConfigError (exit 2) before anything runs, instead of runs coming out `invalid`.
 void CheckCampaignSetup(const fault_injection::CampaignSpec& spec, bool on_a_bus);
 
-/// One run from this process: the line results.jsonl gets for it. With `trace_path`, its trace too.
-/// Against an external controller, a controller that crashes, exits early, never starts the run or
-/// stops answering gives the verdict controller_crashed or controller_timeout, with its stderr's tail.
+/// One run from this process: the line results.jsonl gets for it. With `trace.dir`, its trace too
+/// (its format's summary is the line). Against an external controller, a controller that crashes,
+/// exits early, never starts the run or stops answering gives the verdict controller_crashed or
+/// controller_timeout, with its stderr's tail.
 nlohmann::ordered_json ExecuteCampaignRun(const fault_injection::CampaignSpec& spec,
-                                          const fault_injection::CampaignRun& run, const std::string& trace_path = {},
+                                          const fault_injection::CampaignRun& run, const TraceOutput& trace = {},
                                           const RunEnvironment& environment = {});
 
 /// `hehpa-emu campaign`: true when every run (of the shard) has a result and passed. Throws
