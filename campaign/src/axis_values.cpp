@@ -21,7 +21,7 @@ AxisResult AxisValueOf(const fault_injection::CampaignRun& run, std::size_t axis
     // The spec's loader has checked the path: "faults[I].KEY" with fault I in the scenario.
     const auto close = path.find("].");
     std::size_t fault = 0;
-    std::from_chars(path.data() + 7, path.data() + close, fault);
+    if (close != std::string::npos) std::from_chars(path.data() + 7, path.data() + close, fault);
     if (close != std::string::npos && fault < run.scenario.faults.size()) {
       const auto& numbers = run.scenario.faults[fault].numbers;
       if (const auto it = numbers.find(path.substr(close + 2)); it != numbers.end()) {
