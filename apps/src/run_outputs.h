@@ -116,9 +116,7 @@ struct RunOptions {
   }
 
   /// The trace's file name in the run's folder.
-  std::string TraceFileName() const {
-    return trace_format == "hdf5" ? "trace.h5" : trace_format == "mat" ? "trace.mat" : "trace.csv";
-  }
+  std::string TraceFileName() const { return hil::TraceFileName(trace_format); }
 
   /// The scenario of --scenario (validated up front), if any. Throws ConfigError if its criteria
   /// start judging at or after the run's end (`duration_s`): every run would pass unjudged.

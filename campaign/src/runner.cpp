@@ -706,11 +706,10 @@ bool RunCampaign(const CampaignOptions& options) {
     const json line = ExecuteCampaignRun(spec, run, trace, environment);
     hil::WriteJsonFile(dir / "result.json", line);
     hil::WriteTextFile(dir / "scenario.yaml", run.scenario_yaml);
-    const std::string file = trace.format == "hdf5" ? "trace.h5" : trace.format == "mat" ? "trace.mat" : "trace.csv";
-    std::cout << line.dump(1) << "\n  trace " << (dir / file).string() << "\n";
+    std::cout << line.dump(1) << "\n  trace " << (dir / hil::TraceFileName(trace.format)).string() << "\n";
     if (options.plotter != nullptr) {
-      options.plotter->DrawTraces((dir / "plots").string(),
-                                  {{"run " + std::to_string(options.replay), (dir / "trace.csv").string()}});
+      options.plotter->DrawTraces((dir / "plots").string(), {{"run " + std::to_string(options.replay),
+                                                              (dir / hil::TraceFileName("csv")).string()}});
     }
     return !Failed(line);
   }

@@ -207,13 +207,6 @@ PadWearFault ReadPadWear(MapReader& r, const Fault& f) {
   return w;
 }
 
-const std::map<std::string, std::string>& ChannelUnits() {
-  static const std::map<std::string, std::string> units = {{"a_P", "m/s^2"}, {"v_P", "m/s"}, {"x_P", "m"},
-                                                           {"p_B", "Pa"},    {"p_S", "Pa"},  {"x_SV", "m"},
-                                                           {"dx_SV", "m/s"}, {"x_PC", "m"},  {"dx_PC", "m/s"}};
-  return units;
-}
-
 // The unit of a signal's rate of change: "Pa/s", "m/s", "m/s^2", "m/s^3".
 std::string DriftUnit(const std::string& unit) {
   if (unit == "m") return "m/s";
@@ -232,7 +225,7 @@ SensorFault ReadSensor(MapReader& r) {
     list += (list.empty() ? "" : ", ") + std::string(emulator::kSensorChannels[i].name);
   }
   if (s.channel < 0) r.FailKey("signal", "'signal' = '" + signal + "' is not one of: " + list);
-  const std::string unit = ChannelUnits().at(signal);
+  const std::string unit = emulator::kSensorChannels[static_cast<std::size_t>(s.channel)].unit;
   s.mode = Choice<SensorFaultMode>(
       r, "mode", std::nullopt,
       {SensorFaultMode::kBias, SensorFaultMode::kDrift, SensorFaultMode::kScale, SensorFaultMode::kStuck,

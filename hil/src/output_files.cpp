@@ -68,6 +68,12 @@ void WriteTextFile(const std::filesystem::path& path, const std::string& text) {
   if (std::rename(temporary.c_str(), path.c_str()) != 0) fail("rename");
 }
 
+void RenameIntoPlace(const std::string& partial, const std::string& path) {
+  if (std::rename(partial.c_str(), path.c_str()) != 0) {
+    throw emulator::SetupError("renaming '" + partial + "' to '" + path + "' failed: " + std::strerror(errno));
+  }
+}
+
 nlohmann::ordered_json ToolJson() {
   const emulator::BuildInfo& b = emulator::Build();
   return {{"name", "hehpa-hil"}, {"version", b.version}, {"commit", b.commit}, {"build_type", b.build_type}};

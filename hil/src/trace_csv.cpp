@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hehpa/emulator/errors.h"
+#include "hehpa/hil/output_files.h"
 
 namespace hehpa::hil {
 namespace {
@@ -22,32 +23,47 @@ namespace {
 using json = nlohmann::ordered_json;
 
 const TraceColumn kStateAndInputColumns[] = {
-    {"t", "s", [](const TraceRow& r) { return r.t; }},
-    {"x_P", "m", [](const TraceRow& r) { return r.x[emulator::kPistonPosition]; }},
-    {"v_P", "m/s", [](const TraceRow& r) { return r.x[emulator::kPistonVelocity]; }},
-    {"x_SV", "m", [](const TraceRow& r) { return r.x[emulator::kServoSpoolPosition]; }},
-    {"dx_SV", "m/s", [](const TraceRow& r) { return r.x[emulator::kServoSpoolVelocity]; }},
-    {"p_B", "Pa", [](const TraceRow& r) { return r.x[emulator::kBrakeChamberPressure]; }},
-    {"p_S", "Pa", [](const TraceRow& r) { return r.x[emulator::kSupplyPressure]; }},
-    {"x_PC", "m", [](const TraceRow& r) { return r.x[emulator::kPressureControlSpoolPosition]; }},
-    {"dx_PC", "m/s", [](const TraceRow& r) { return r.x[emulator::kPressureControlSpoolVelocity]; }},
-    {"a_P", "m/s^2", [](const TraceRow& r) { return r.outputs.a_P; }},
-    {"u_s", "V", [](const TraceRow& r) { return r.valves.u_s; }},
-    {"u_PC", "V", [](const TraceRow& r) { return r.valves.u_PC; }},
-    {"Phi_D", "N", [](const TraceRow& r) { return r.Phi_D; }},
-    {"a_T", "m/s^2", [](const TraceRow& r) { return r.reference.a_T; }},
-    {"v_T", "m/s", [](const TraceRow& r) { return r.reference.v_T; }},
-    {"x_T", "m", [](const TraceRow& r) { return r.reference.x_T; }},
-    {"p_BT", "Pa", [](const TraceRow& r) { return r.targets.p_BT; }, true},
-    {"dp_BT", "Pa/s", [](const TraceRow& r) { return r.targets.dp_BT; }, true},
-    {"chi_SVT", "m", [](const TraceRow& r) { return r.targets.chi_SVT; }, true},
-    {"chi_SVT_cmd", "m", [](const TraceRow& r) { return r.targets.chi_SVT_cmd; }, true},
-    {"chi_PCT", "m", [](const TraceRow& r) { return r.targets.chi_PCT; }, true},
-    {"chi_PCT_cmd", "m", [](const TraceRow& r) { return r.targets.chi_PCT_cmd; }, true},
-    {"p_P", "Pa", [](const TraceRow& r) { return r.outputs.p_P; }},
-    {"q_A", "m^3/s", [](const TraceRow& r) { return r.outputs.q_A; }},
-    {"q_B", "m^3/s", [](const TraceRow& r) { return r.outputs.q_B; }},
-    {"q_PC", "m^3/s", [](const TraceRow& r) { return r.outputs.q_PC; }},
+    {"t", "s", "time since the run's start", [](const TraceRow& r) { return r.t; }},
+    {"x_P", "m", "piston position", [](const TraceRow& r) { return r.x[emulator::kPistonPosition]; }},
+    {"v_P", "m/s", "piston velocity", [](const TraceRow& r) { return r.x[emulator::kPistonVelocity]; }},
+    {"x_SV", "m", "servo spool position", [](const TraceRow& r) { return r.x[emulator::kServoSpoolPosition]; }},
+    {"dx_SV", "m/s", "servo spool velocity", [](const TraceRow& r) { return r.x[emulator::kServoSpoolVelocity]; }},
+    {"p_B", "Pa", "brake chamber pressure", [](const TraceRow& r) { return r.x[emulator::kBrakeChamberPressure]; }},
+    {"p_S", "Pa", "supply pressure", [](const TraceRow& r) { return r.x[emulator::kSupplyPressure]; }},
+    {"x_PC", "m", "pressure-control spool position",
+     [](const TraceRow& r) { return r.x[emulator::kPressureControlSpoolPosition]; }},
+    {"dx_PC", "m/s", "pressure-control spool velocity",
+     [](const TraceRow& r) { return r.x[emulator::kPressureControlSpoolVelocity]; }},
+    {"a_P", "m/s^2", "piston acceleration", [](const TraceRow& r) { return r.outputs.a_P; }},
+    {"u_s", "V", "servo valve voltage (the controller's command, as the plant applies it)",
+     [](const TraceRow& r) { return r.valves.u_s; }},
+    {"u_PC", "V", "pressure-control valve voltage (the controller's command, as the plant applies it)",
+     [](const TraceRow& r) { return r.valves.u_PC; }},
+    {"Phi_D", "N", "disturbance force on the piston (the scenario's pulses)",
+     [](const TraceRow& r) { return r.Phi_D; }},
+    {"a_T", "m/s^2", "target acceleration", [](const TraceRow& r) { return r.reference.a_T; }},
+    {"v_T", "m/s", "target velocity", [](const TraceRow& r) { return r.reference.v_T; }},
+    {"x_T", "m", "target position", [](const TraceRow& r) { return r.reference.x_T; }},
+    {"p_BT", "Pa", "brake chamber pressure reference the brake loop tracks (reference controller)",
+     [](const TraceRow& r) { return r.targets.p_BT; }, true},
+    {"dp_BT", "Pa/s", "rate of p_BT, from the command filter (reference controller)",
+     [](const TraceRow& r) { return r.targets.dp_BT; }, true},
+    {"chi_SVT", "m", "servo spool reference its loop tracks, after the command filter (reference controller)",
+     [](const TraceRow& r) { return r.targets.chi_SVT; }, true},
+    {"chi_SVT_cmd", "m", "servo spool setpoint, the brake loop's output before the filter (reference controller)",
+     [](const TraceRow& r) { return r.targets.chi_SVT_cmd; }, true},
+    {"chi_PCT", "m",
+     "pressure-control spool reference its loop tracks, after the command filter (reference controller)",
+     [](const TraceRow& r) { return r.targets.chi_PCT; }, true},
+    {"chi_PCT_cmd", "m",
+     "pressure-control spool setpoint, the supply loop's output before the filter (reference controller)",
+     [](const TraceRow& r) { return r.targets.chi_PCT_cmd; }, true},
+    {"p_P", "Pa", "pressure at the servo valve P port", [](const TraceRow& r) { return r.outputs.p_P; }},
+    {"q_A", "m^3/s", "servo valve flow P -> B (fills the brake chamber)",
+     [](const TraceRow& r) { return r.outputs.q_A; }},
+    {"q_B", "m^3/s", "servo valve flow B -> T (drains the brake chamber)",
+     [](const TraceRow& r) { return r.outputs.q_B; }},
+    {"q_PC", "m^3/s", "pressure-control valve flow S -> tank", [](const TraceRow& r) { return r.outputs.q_PC; }},
 };
 
 // The reading of sensor channel I (the controller's view; equal to the truth when the sensors are
@@ -72,10 +88,14 @@ const std::vector<TraceColumn>& Columns() {
     const auto readings = Readings(std::make_index_sequence<emulator::kSensorChannelCount>());
     for (std::size_t i = 0; i < emulator::kSensorChannelCount; ++i) {
       const emulator::SensorChannel& channel = emulator::kSensorChannels[i];
-      if (InTrace(channel)) out.push_back({std::string(channel.name) + "_meas", channel.unit, readings[i]});
+      if (InTrace(channel))
+        out.push_back({std::string(channel.name) + "_meas", channel.unit,
+                       std::string(channel.description) + ", as the controller reads it (sensor model and faults)",
+                       readings[i]});
     }
     // Bit i: the scenario's fault i acts over this step (--scenario; 0 without).
-    out.push_back({"faults", "-", [](const TraceRow& r) { return static_cast<double>(r.faults); }});
+    out.push_back({"faults", "-", "bit i set: the scenario's fault i acts over this step",
+                   [](const TraceRow& r) { return static_cast<double>(r.faults); }});
     return out;
   }();
   return columns;
@@ -104,6 +124,10 @@ std::map<std::string, TraceFileFactory>& Formats() {
 
 }  // namespace
 
+std::string TraceFileName(const std::string& format) {
+  return format == "hdf5" ? "trace.h5" : format == "mat" ? "trace.mat" : "trace." + format;
+}
+
 void RegisterTraceFormat(const std::string& format, TraceFileFactory factory) {
   Formats()[format] = std::move(factory);
 }
@@ -113,7 +137,7 @@ bool TraceFormatAvailable(const std::string& format) { return format == "csv" ||
 std::unique_ptr<TraceFile> OpenTraceFile(const std::string& format, const std::string& dir,
                                          const TraceFileSetup& setup) {
   if (format == "csv") {
-    return std::make_unique<CsvTraceWriter>(dir + "/trace.csv", setup.columns);
+    return std::make_unique<CsvTraceWriter>(dir + "/" + TraceFileName("csv"), setup.columns);
   }
   const auto it = Formats().find(format);
   if (it == Formats().end()) {
@@ -175,9 +199,7 @@ void CsvTraceWriter::Close() {
   if (write_failed_ || close_failed) {
     throw emulator::SetupError("writing '" + partial_path_ + "' failed: " + std::strerror(errno));
   }
-  if (std::rename(partial_path_.c_str(), path_.c_str()) != 0) {
-    throw emulator::SetupError("renaming '" + partial_path_ + "' to '" + path_ + "' failed: " + std::strerror(errno));
-  }
+  RenameIntoPlace(partial_path_, path_);
 }
 
 }  // namespace hehpa::hil

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hehpa/emulator/errors.h"
+#include "hehpa/hil/output_files.h"
 #include "hehpa/hil/trace_file.h"
 
 namespace hehpa::hil {
@@ -40,7 +41,7 @@ bool WriteStringAttribute(hid_t object, const char* name, const std::string& tex
 class Hdf5TraceFile final : public TraceFile {
  public:
   Hdf5TraceFile(const std::string& dir, const TraceFileSetup& setup)
-      : path_(dir + "/trace.h5"),
+      : path_(dir + "/" + TraceFileName("hdf5")),
         partial_(path_ + ".partial"),
         columns_(setup.columns),
         flush_interval_(std::chrono::duration<double>(setup.flush_interval_s)) {
@@ -68,7 +69,8 @@ class Hdf5TraceFile final : public TraceFile {
           ok ? H5Dcreate2(file_, c->name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, create, H5P_DEFAULT) : -1;
       if (create >= 0) H5Pclose(create);
       if (space >= 0) H5Sclose(space);
-      ok = ok && dataset >= 0 && WriteStringAttribute(dataset, "unit", c->unit);
+      ok = ok && dataset >= 0 && WriteStringAttribute(dataset, "unit", c->unit) &&
+           WriteStringAttribute(dataset, "description", c->description);
       datasets_.push_back(dataset);
     }
     ok = ok && H5Fstart_swmr_write(file_) >= 0;
@@ -114,9 +116,7 @@ class Hdf5TraceFile final : public TraceFile {
     ok = file >= 0 && WriteStringAttribute(file, "summary", summary_json);
     if (file >= 0) ok = H5Fclose(file) >= 0 && ok;
     if (!ok) throw emulator::SetupError("writing the summary into '" + partial_ + "' failed (HDF5)");
-    if (std::rename(partial_.c_str(), path_.c_str()) != 0) {
-      throw emulator::SetupError("renaming '" + partial_ + "' to '" + path_ + "' failed: " + std::strerror(errno));
-    }
+    RenameIntoPlace(partial_, path_);
   }
 
   const std::string& path() const override { return path_; }

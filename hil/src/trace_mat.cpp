@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hehpa/emulator/errors.h"
+#include "hehpa/hil/output_files.h"
 #include "hehpa/hil/trace_file.h"
 
 namespace hehpa::hil {
@@ -29,6 +30,22 @@ matvar_t* CharVariable(const char* name, const std::string& text) {
   return Mat_VarCreate(name, MAT_C_CHAR, MAT_T_UTF8, 2, dims, const_cast<char*>(text.data()), MAT_F_DONT_COPY_DATA);
 }
 
+// A 1x1 struct `name` with a char field per column: units.x_P = 'm'. Null when matio fails. The
+// struct owns its fields; their text stays in `texts` until the struct is written.
+matvar_t* TextStruct(const char* name, const std::vector<const char*>& fields, const std::vector<std::string>& texts) {
+  std::size_t one[2] = {1, 1};
+  matvar_t* variable = Mat_VarCreateStruct2(name, 2, one, fields.data());
+  for (std::size_t c = 0; c < texts.size() && variable != nullptr; ++c) {
+    matvar_t* text = CharVariable(nullptr, texts[c]);
+    if (text == nullptr) {
+      Mat_VarFree(variable);
+      return nullptr;
+    }
+    Mat_VarSetStructFieldByName(variable, fields[c], 0, text);  // a field of ours: none before
+  }
+  return variable;
+}
+
 bool WriteVariable(mat_t* mat, matvar_t* variable) {
   const bool ok = variable != nullptr && Mat_VarWrite(mat, variable, MAT_COMPRESSION_ZLIB) == 0;
   Mat_VarFree(variable);
@@ -38,7 +55,7 @@ bool WriteVariable(mat_t* mat, matvar_t* variable) {
 class MatTraceFile final : public TraceFile {
  public:
   MatTraceFile(const std::string& dir, const TraceFileSetup& setup)
-      : path_(dir + "/trace.mat"),
+      : path_(dir + "/" + TraceFileName("mat")),
         partial_(path_ + ".partial"),
         columns_dir_(path_ + ".columns"),
         columns_(setup.columns),
@@ -100,27 +117,20 @@ class MatTraceFile final : public TraceFile {
       ok = ok && WriteVariable(mat, Mat_VarCreate(columns_[c]->name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
                                                   column.data(), MAT_F_DONT_COPY_DATA));
     }
-    // units.x_P = 'm', ...: the struct owns its fields (their text stays in `units` until written).
-    std::size_t one[2] = {1, 1};
-    matvar_t* units = ok ? Mat_VarCreateStruct2("units", 2, one, fields.data()) : nullptr;
-    std::vector<std::string> unit_texts;
-    unit_texts.reserve(columns_.size());
-    for (const TraceColumn* c : columns_) unit_texts.emplace_back(c->unit);
-    for (std::size_t c = 0; c < columns_.size() && units != nullptr && ok; ++c) {
-      matvar_t* unit = CharVariable(nullptr, unit_texts[c]);
-      ok = unit != nullptr;
-      if (ok) Mat_VarSetStructFieldByName(units, columns_[c]->name.c_str(), 0, unit);  // a field of ours: none before
+    std::vector<std::string> units, descriptions;
+    for (const TraceColumn* c : columns_) {
+      units.emplace_back(c->unit);
+      descriptions.push_back(c->description);
     }
-    if (!ok) Mat_VarFree(units);  // null-safe
+    ok = ok && WriteVariable(mat, TextStruct("units", fields, units)) &&
+         WriteVariable(mat, TextStruct("descriptions", fields, descriptions));
     const std::string columns_text = names.dump();
-    ok = ok && WriteVariable(mat, units) && WriteVariable(mat, CharVariable("columns", columns_text)) &&
+    ok = ok && WriteVariable(mat, CharVariable("columns", columns_text)) &&
          WriteVariable(mat, CharVariable("metadata", metadata_)) &&
          WriteVariable(mat, CharVariable("summary", summary_json));
     const bool closed = Mat_Close(mat) == 0;
     if (!ok || !closed) throw emulator::SetupError("writing '" + partial_ + "' failed (matio; a full disk?)");
-    if (std::rename(partial_.c_str(), path_.c_str()) != 0) {
-      throw emulator::SetupError("renaming '" + partial_ + "' to '" + path_ + "' failed: " + std::strerror(errno));
-    }
+    RenameIntoPlace(partial_, path_);
     std::error_code error;
     fs::remove_all(columns_dir_, error);
   }

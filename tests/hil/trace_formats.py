@@ -5,7 +5,7 @@
 Usage: trace_formats.py HEHPA_EMU SOURCE_DIR
 
 - the same run with --trace-format csv, hdf5 and mat: every column, its unit and every value bit for
-  bit; the summary (attribute, variable) is summary.json; pandas holds all three in equal frames;
+  bit; each column's description (HDF5 attribute, MAT struct), the same in both; the summary (attribute, variable) is summary.json; pandas holds all three in equal frames;
 - --trace-every 10: every 10th step and each step where a fault starts or ends, values as the CSV's;
 - a campaign's --replay with --trace-format hdf5 and mat: the replay's trace.csv, bit for bit, the
   results line as the summary; without --replay the option is refused (exit 2);
@@ -56,6 +56,16 @@ def mat_frame(path):
     return frame, units, json.loads(str(m["summary"][0])), json.loads(str(m["metadata"][0]))
 
 
+def h5_descriptions(path):
+    with h5py.File(path, "r") as f:
+        return {c: f[c].attrs["description"] for c in json.loads(f.attrs["columns"])}
+
+
+def mat_descriptions(path):
+    m = scipy.io.loadmat(path)
+    return {c: str(m["descriptions"][c][0, 0][0]) for c in json.loads(str(m["columns"][0]))}
+
+
 def run(emu, *args):
     r = subprocess.run([emu, *args], capture_output=True, text=True, timeout=300)
     if r.returncode != 0:
@@ -101,6 +111,13 @@ def main():
                 problems.append("trace.mat's summary is not summary.json")
         if mat_metadata.get("parameters") != metadata.get("parameters"):
             problems.append("trace.mat's metadata lacks the parameters")
+        descriptions = h5_descriptions(os.path.join(h5_dir, "trace.h5"))
+        if mat_descriptions(os.path.join(mat_dir, "trace.mat")) != descriptions:
+            problems.append("trace.mat's descriptions differ from trace.h5's")
+        if sorted(descriptions) != sorted(csv.columns) or not all(len(d) > 10 for d in descriptions.values()):
+            problems.append(f"a column without its description: {descriptions}")
+        if not descriptions.get("p_B_meas", "").startswith("brake chamber pressure"):
+            problems.append(f"p_B_meas is described as {descriptions.get('p_B_meas')!r}")
         if os.path.exists(os.path.join(mat_dir, "trace.mat.columns")):
             problems.append("trace.mat.columns/ was left behind")
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "hehpa/emulator/channels.h"
 #include "hehpa/io_bridge/codec.h"
 #include "test_support.h"
 
@@ -12,6 +13,23 @@ namespace hehpa::io_bridge {
 namespace {
 
 const BusSchema& Schema() { return BusSchema::Builtin(); }
+
+TEST(CodecTest, SensorSignalsHaveTheChannelTablesUnitAndDescription) {
+  // The channel table (emulator/channels.h) describes the trace's columns; the schema the bus files.
+  int carried = 0;
+  for (const MessageSpec& m : Schema().messages()) {
+    if (m.name.rfind("Sensors", 0) != 0) continue;
+    for (const SignalSpec& s : m.signals) {
+      const int channel = emulator::SensorChannelIndex(s.name);
+      if (channel < 0) continue;
+      ++carried;
+      EXPECT_EQ(s.unit, emulator::kSensorChannels[static_cast<std::size_t>(channel)].unit) << m.name << "." << s.name;
+      EXPECT_EQ(s.comment, emulator::kSensorChannels[static_cast<std::size_t>(channel)].description)
+          << m.name << "." << s.name;
+    }
+  }
+  EXPECT_EQ(carried, 2 * static_cast<int>(emulator::kSensorChannelCount));  // classic and CAN FD
+}
 
 TEST(CodecTest, Crc8IsSaeJ1850) {
   // The catalogue check value of CRC-8/SAE-J1850 (poly 0x1D, init 0xFF, xor-out 0xFF).

@@ -15,21 +15,22 @@
 namespace hehpa::emulator {
 
 struct SensorChannel {
-  const char* name;  ///< the paper's symbol, as in parameter keys, bus signals and trace columns
-  const char* unit;  ///< SI
+  const char* name;         ///< the paper's symbol, as in parameter keys, bus signals and trace columns
+  const char* unit;         ///< SI
+  const char* description;  ///< what is measured (the bus schema's signal comment; a test keeps them equal)
   double PlantMeasurement::*field;
 };
 
 inline constexpr std::array<SensorChannel, 9> kSensorChannels = {{
-    {"a_P", "m/s^2", &PlantMeasurement::a_P},
-    {"v_P", "m/s", &PlantMeasurement::v_P},
-    {"x_P", "m", &PlantMeasurement::x_P},
-    {"p_B", "Pa", &PlantMeasurement::p_B},
-    {"p_S", "Pa", &PlantMeasurement::p_S},
-    {"x_SV", "m", &PlantMeasurement::x_SV},
-    {"dx_SV", "m/s", &PlantMeasurement::dx_SV},
-    {"x_PC", "m", &PlantMeasurement::x_PC},
-    {"dx_PC", "m/s", &PlantMeasurement::dx_PC},
+    {"a_P", "m/s^2", "piston acceleration", &PlantMeasurement::a_P},
+    {"v_P", "m/s", "piston velocity", &PlantMeasurement::v_P},
+    {"x_P", "m", "piston position", &PlantMeasurement::x_P},
+    {"p_B", "Pa", "brake chamber pressure", &PlantMeasurement::p_B},
+    {"p_S", "Pa", "supply pressure", &PlantMeasurement::p_S},
+    {"x_SV", "m", "servo spool position", &PlantMeasurement::x_SV},
+    {"dx_SV", "m/s", "servo spool velocity", &PlantMeasurement::dx_SV},
+    {"x_PC", "m", "pressure-control spool position", &PlantMeasurement::x_PC},
+    {"dx_PC", "m/s", "pressure-control spool velocity", &PlantMeasurement::dx_PC},
 }};
 inline constexpr std::size_t kSensorChannelCount = kSensorChannels.size();
 

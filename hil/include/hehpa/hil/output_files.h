@@ -14,6 +14,9 @@ namespace hehpa::hil {
 /// Throws emulator::SetupError naming the file and the error (a full disk, a missing directory). A
 /// target that exists and is not a regular file (/dev/stdout, a FIFO) is written in place, unrenamed.
 void WriteTextFile(const std::filesystem::path& path, const std::string& text);
+/// Renames a file written whole under `partial` (trace.csv.partial) to `path`. Throws
+/// emulator::SetupError naming both and the error.
+void RenameIntoPlace(const std::string& partial, const std::string& path);
 /// The build that writes an output: {"name", "version", "commit", "build_type"} (emulator/build_info.h),
 /// in every summary.json, results line, campaign.json and report.json.
 nlohmann::ordered_json ToolJson();

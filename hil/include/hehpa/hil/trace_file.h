@@ -21,6 +21,7 @@ namespace hehpa::hil {
 struct TraceColumn {
   std::string name;
   const char* unit;
+  std::string description;  ///< what the column holds (HDF5: the dataset's `description`; MAT: `descriptions`)
   double (*value)(const TraceRow&);
   bool controller_internal = false;  ///< a target inside the controller: unknown to a plant on the bus
 };
@@ -46,6 +47,9 @@ struct TraceFileSetup {
 };
 
 using TraceFileFactory = std::function<std::unique_ptr<TraceFile>(const std::string& dir, const TraceFileSetup&)>;
+
+/// The trace's file name in the run's folder for `format`: trace.csv, trace.h5, trace.mat.
+std::string TraceFileName(const std::string& format);
 
 /// Makes `format` available (the HDF5 writer's library calls it from its Register function).
 void RegisterTraceFormat(const std::string& format, TraceFileFactory factory);
