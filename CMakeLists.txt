@@ -18,6 +18,7 @@ option(HEHPA_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(HEHPA_STATIC_CLI "Link hehpa-emu statically (faster start; ignored under sanitizers)" ON)
 option(HEHPA_DDS "Build the DDS transport (Cyclone DDS): hehpa-emu-dds and hehpa-ctrl" ON)
 option(HEHPA_HDF5 "Build the HDF5 trace writer (--trace-format hdf5) into the dynamic programs" ON)
+option(HEHPA_LIVE "Build the live view (--live: Foxglove WebSocket server and web panel; needs npm ci in hil/web)" ON)
 option(HEHPA_FUZZ "Build the libFuzzer targets (clang; implies coverage instrumentation of the libraries)" OFF)
 
 include(cmake/HehpaBuildOptions.cmake)

@@ -8,7 +8,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-${FUZZ_SECONDS:-30}}
 (cd "$root" && cmake --preset fuzz >/dev/null)
-fuzzers=(can_frame_fuzzer schema_fuzzer scenario_fuzzer parameter_fuzzer csv_fuzzer campaign_axis_fuzzer)
+fuzzers=(can_frame_fuzzer schema_fuzzer scenario_fuzzer parameter_fuzzer csv_fuzzer campaign_axis_fuzzer live_client_fuzzer)
 (cd "$root" && cmake --build --preset fuzz -j "$(nproc)" --target "${fuzzers[@]}")
 # Each fuzzer is one process on one core: they run side by side, as many at once as there are cores.
 run_fuzzer() {
@@ -24,6 +24,10 @@ run_fuzzer() {
       done ;;
     parameter_fuzzer)
       for seed in "$root"/params/*.json; do cp "$seed" "$corpus/seed-$(basename "$seed")"; done ;;
+    live_client_fuzzer)
+      printf '{"op":"subscribe","subscriptions":[{"id":0,"channelId":1}]}' >"$corpus/seed-subscribe"
+      printf '{"op":"advertise","channels":[{"id":1,"topic":"/fault_command","encoding":"json"}]}' >"$corpus/seed-advertise"
+      printf '\x01\x01\x00\x00\x00{"fault":0,"start":true,"token":"00"}' >"$corpus/seed-command" ;;
     csv_fuzzer)
       printf '0# a profile\nt[s],a_T[m/s^2]\n0,0\n0.01,6\n0.02,-3.5e0\n' >"$corpus/seed-profile"
       printf '1t[s],u_s[V],u_PC[V]\n0,0,5\n1e-3, 2.5 ,4\n' >"$corpus/seed-valves" ;;

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
 # Installs the Debian packages HEHPA-HIL needs to build, test and plot (with --main: only to build,
-# run and plot). Idempotent: it checks each package first and prints nothing when everything is
-# already installed.
+# run and plot), and without --main the npm packages of the live view: uPlot, which the build carries
+# inside hehpa-emu (hil/web), and the tests' clients (tests/live), each from its package-lock.json.
+# Idempotent: it checks each package first and prints nothing when everything is already installed.
 set -euo pipefail
 
 # What the main job (scripts/demo.sh: build, one run, plots) needs; `setup.sh --main` installs only these.
@@ -20,6 +21,7 @@ if [ "${1:-}" != "--main" ]; then
     libgtest-dev libgmock-dev libbenchmark-dev  # the tests and benchmarks
     cyclonedds-dev cyclonedds-tools         # DDS transport (C API, idlc, ddsperf)
     libhdf5-dev libmatio-dev                # --trace-format hdf5|mat (in hehpa-emu-dds)
+    libwebsocketpp-dev libasio-dev nodejs   # --live: its WebSocket server; npm for its panel and test clients
     python3-h5py python3-scipy              # their readers in the tests
     clang-format clang-tidy                   # the formatting and static-analysis checks (scripts/check-*.sh)
     python3-can python3-canmatrix             # the example firmware (examples/firmware) and its test
@@ -37,20 +39,42 @@ for package in "${packages[@]}"; do
     missing+=("$package")
   fi
 done
-[ "${#missing[@]}" -eq 0 ] && exit 0
+# Debian's nodejs comes without npm (NodeSource's carries its own).
+if [ "${1:-}" != "--main" ] && ! command -v npm >/dev/null; then missing+=(npm); fi
 
-sudo=()
-if [ "$(id -u)" -ne 0 ]; then
-  command -v sudo >/dev/null || { echo "setup: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
-  sudo=(sudo)
+if [ "${#missing[@]}" -gt 0 ]; then
+  sudo=()
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "setup: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+    sudo=(sudo)
+  fi
+  echo "setup: installing ${missing[*]}"
+  log=$(mktemp /tmp/hehpa-setup.XXXXXX.log)
+  export DEBIAN_FRONTEND=noninteractive
+  if ! { "${sudo[@]}" apt-get update -qq && "${sudo[@]}" apt-get install -y -qq "${missing[@]}"; } >"$log" 2>&1; then
+    tail -n 30 "$log" >&2
+    echo "setup: apt-get failed; full log in $log" >&2
+    exit 1
+  fi
+  rm -f "$log"
+  echo "setup: done"
 fi
-echo "setup: installing ${missing[*]}"
-log=$(mktemp /tmp/hehpa-setup.XXXXXX.log)
-export DEBIAN_FRONTEND=noninteractive
-if ! { "${sudo[@]}" apt-get update -qq && "${sudo[@]}" apt-get install -y -qq "${missing[@]}"; } >"$log" 2>&1; then
-  tail -n 30 "$log" >&2
-  echo "setup: apt-get failed; full log in $log" >&2
-  exit 1
+
+# The npm packages, each folder's exactly as its package-lock.json pins them; skipped while the
+# lock file is the one last installed.
+if [ "${1:-}" != "--main" ]; then
+  root=$(cd "$(dirname "$0")/.." && pwd)
+  for folder in hil/web tests/live; do
+    stamp="$root/$folder/node_modules/.hehpa-installed-lock.json"
+    cmp -s "$root/$folder/package-lock.json" "$stamp" 2>/dev/null && continue
+    echo "setup: npm ci in $folder"
+    log=$(mktemp /tmp/hehpa-npm.XXXXXX.log)
+    if ! (cd "$root/$folder" && npm ci --no-audit --no-fund) >"$log" 2>&1; then
+      tail -n 30 "$log" >&2
+      echo "setup: npm ci in $folder failed; full log in $log" >&2
+      exit 1
+    fi
+    rm -f "$log"
+    cp "$root/$folder/package-lock.json" "$stamp"
+  done
 fi
-rm -f "$log"
-echo "setup: done"

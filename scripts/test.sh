@@ -38,9 +38,10 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktra
 unset ASAN_OPTIONS UBSAN_OPTIONS
 
 echo "== ThreadSanitizer: the tests that use threads"
-"$root/scripts/build.sh" tsan --target hil_test hil_dds_test
+"$root/scripts/build.sh" tsan --target hil_test hil_dds_test hil_live_test
 export TSAN_OPTIONS="halt_on_error=1 suppressions=$root/tests/tsan-suppressions.txt"
 "$root/build/tsan/tests/hil_test" --gtest_brief=1
+"$root/build/tsan/tests/hil_live_test" --gtest_brief=1
 "$root/scripts/dds-tests.sh" "$root/build/tsan" -R "^Dds(Test|/)"  # hil_dds_test only: its processes are not TSan's
 
 echo "== fuzzers (libFuzzer, ASan + UBSan)"

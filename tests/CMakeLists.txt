@@ -38,6 +38,9 @@ hehpa_add_test(profiles_test LIBRARIES hehpa::hil SOURCES profiles/profiles_test
 hehpa_add_test(hil_test LIBRARIES hehpa::hil SOURCES
   hil/parameter_set_test.cpp hil/bus_fault_gate_test.cpp hil/async_sink_test.cpp hil/protocol_test.cpp hil/link_cases.cpp
   hil/session_test.cpp hil/trace_csv_test.cpp hil/metrics_test.cpp)
+if(HEHPA_LIVE)
+  hehpa_add_test(hil_live_test LIBRARIES hehpa::hil_live SOURCES hil/live_server_test.cpp)
+endif()
 hehpa_add_test(campaign_test LIBRARIES hehpa::campaign SOURCES campaign/campaign_test.cpp)
 hehpa_add_test(apps_test LIBRARIES nlohmann_json::nlohmann_json SOURCES apps/cli_test.cpp apps/golden_test.cpp)
 
@@ -88,6 +91,22 @@ if(HEHPA_HDF5)
                    "${PROJECT_SOURCE_DIR}")
   set_tests_properties(TraceFormatTest.Hdf5AndMatHoldTheCsvBitForBitDecimationKeepsFaultEdgesHdf5SurvivesAKill
                        PROPERTIES TIMEOUT 300)
+endif()
+
+# The live view (--live) through clients no one here wrote: Foxglove's @foxglove/ws-protocol client
+# and Chromium driven by puppeteer-core (npm, tests/live: scripts/setup.sh runs npm ci there). Real
+# time, and the first compares execution percentiles with and without a stalled client: run alone.
+if(HEHPA_LIVE)
+  find_program(HEHPA_NODE node REQUIRED)
+  add_test(NAME LiveTest.FoxgloveClientGetsTheTracesValuesCommandsNeedTheTokenAStalledClientCostsNothing
+           COMMAND "${HEHPA_NODE}" "${CMAKE_CURRENT_SOURCE_DIR}/live/foxglove_client.mjs" "$<TARGET_FILE:hehpa-emu>"
+                   "${PROJECT_SOURCE_DIR}")
+  add_test(NAME LivePanelTest.ChromiumPlotsTheRunLiveAndAFaultButtonNeedsTheToken
+           COMMAND "${HEHPA_NODE}" "${CMAKE_CURRENT_SOURCE_DIR}/live/panel_in_chromium.mjs" "$<TARGET_FILE:hehpa-emu>"
+                   "${PROJECT_SOURCE_DIR}" "${CMAKE_BINARY_DIR}/test-artifacts")
+  set_tests_properties(LiveTest.FoxgloveClientGetsTheTracesValuesCommandsNeedTheTokenAStalledClientCostsNothing
+                       LivePanelTest.ChromiumPlotsTheRunLiveAndAFaultButtonNeedsTheToken
+                       PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 endif()
 
 # README true to every flag: each --help flag documented in its program's section, each flag the README

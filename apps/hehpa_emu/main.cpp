@@ -6,6 +6,9 @@
 #ifdef HEHPA_WITH_DDS
 #include "hehpa/io_bridge/dds_links.h"
 #endif
+#ifdef HEHPA_WITH_LIVE
+#include "hehpa/hil/live_server.h"
+#endif
 #ifdef HEHPA_WITH_HDF5
 #include "hehpa/hil/trace_hdf5.h"
 #include "hehpa/hil/trace_mat.h"
@@ -14,6 +17,9 @@
 int main(int argc, char** argv) {
 #ifdef HEHPA_WITH_DDS
   hehpa::io_bridge::RegisterDdsTransport();
+#endif
+#ifdef HEHPA_WITH_LIVE
+  hehpa::hil::RegisterLiveServer();
 #endif
 #ifdef HEHPA_WITH_HDF5
   hehpa::hil::RegisterHdf5TraceFormat();

@@ -14,6 +14,7 @@
 #include "hehpa/hil/parameter_set.h"
 #include "hehpa/hil/fault_binding.h"
 #include "hehpa/hil/junit.h"
+#include "hehpa/hil/live.h"
 #include "hehpa/hil/metrics.h"
 #include "hehpa/hil/run_summary.h"
 #include "hehpa/hil/trace_csv.h"
@@ -22,9 +23,47 @@ namespace hehpa::apps {
 
 using emulator::FormatNumber;
 
+namespace {
+
+// --live: the server, started before the run (so a client can connect while a bus controller is
+// awaited), and its start line on stderr: the address and the token, whatever -q says.
+std::unique_ptr<hil::LiveView> OpenLive(const RunOptions& options, const hil::SessionConfig& config,
+                                        const std::string& controller) {
+  if (options.live_port < 0) return nullptr;
+  hil::LiveOptions live;
+  live.port = options.live_port;
+  live.bind = options.live_bind;
+  live.rate_hz = options.live_hz;
+  live.step_ns = config.step_ns;
+  live.io_ns = config.io_ns();
+  live.token = hil::NewLiveToken();
+  live.name = "hehpa-emu " + std::string(controller == "bus" ? "run" : "sim") + " (" + controller + ")";
+  if (config.faults != nullptr) {
+    const fault_injection::FaultScenario& scenario = config.faults->scenario();
+    for (std::size_t i = 0; i < scenario.faults.size(); ++i) {
+      live.faults.push_back(
+          {static_cast<int>(i), scenario.faults[i].name, scenario.faults[i].Kind(), scenario.faults[i].bus_trigger});
+    }
+  }
+  std::unique_ptr<hil::LiveView> view = hil::OpenLiveView(live);
+  const bool loopback = live.bind.rfind("127.", 0) == 0 || live.bind == "::1";
+  const std::string host = live.bind == "0.0.0.0" || live.bind == "::" ? "HOST" : live.bind;
+  const std::string address = host + ":" + std::to_string(view->port());
+  std::cerr << "live view: http://" << address << "/?token=" << live.token << " (Foxglove: ws://" << address
+            << "; the token lets a client start and stop faults, without it a client only watches)" << std::endl;
+  if (!loopback) {
+    hil::LogWarning("--live-bind " + live.bind + ": the live view is open to the network on port " +
+                    std::to_string(view->port()) + ", not only to this machine");
+  }
+  return view;
+}
+
+}  // namespace
+
 RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, const hil::SessionConfig& config,
                    const std::string& controller, const profiles::AccelerationProfile& profile,
                    hil::ValveSource& source, bool controller_internal_columns, const fs::path& dir) {
+  std::unique_ptr<hil::LiveView> live = OpenLive(options, config, controller);  // a port in use: nothing written
   fs::create_directories(dir);
   std::unique_ptr<hil::TraceFile> writer;
   if (options.trace == "full") {
@@ -58,8 +97,16 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
                                     static_cast<std::int64_t>(options.trace_every) * (config.io_ns() / config.step_ns));
   }
   if (writer) sinks.push_back(trace_sink);
-  const hil::SessionResult result = hil::RunSession(set, config, profile, source, sinks);
+  hil::SessionConfig live_config = config;
+  live_config.live = live.get();
+  const hil::SessionResult result = hil::RunSession(set, live_config, profile, source, sinks);
   if (async_writer) async_writer->Drain();
+  if (live) {
+    live->Finish(result.solver_failed    ? "solver_failure"
+                 : result.interrupted_by ? "interrupted"
+                 : result.overrun_halted ? "overrun"
+                                         : "stopped");
+  }
   hil::RunDescription description{options.profile,
                                   controller,
                                   config.disturbance,
@@ -74,6 +121,7 @@ RunOutputs RunInto(const RunOptions& options, const hil::ParameterSet& set, cons
   outputs.figures = hil::ComputeRunFigures(metrics);
   outputs.summary = hil::SummarizeRun(description, outputs.figures, result);
   outputs.result = result;
+  if (live) outputs.summary["live"] = live->Statistics();
   if (config.faults != nullptr) {
     outputs.summary["run"]["scenario"] = {{"file", options.scenario_file},
                                           {"seed", config.faults->scenario().seed},

@@ -63,6 +63,9 @@ struct RunOptions {
   std::string on_overrun = "halt";
   int spin_us = 30;
   int cpu = -1;
+  int live_port = -1;  ///< --live PORT (0: any free port); -1: no live view
+  std::string live_bind = "127.0.0.1";
+  double live_hz = 50;
 
   void AddTo(CLI::App& command) {
     parameters.AddTo(command, true);
@@ -113,6 +116,19 @@ struct RunOptions {
                     "real time: pin the plant's thread to this CPU (sched_setaffinity), e.g. one isolated with "
                     "isolcpus; default: not pinned")
         ->transform(cli::WholeIn(0, 1023));
+    command
+        .add_option("--live", live_port,
+                    "serve the run live on this TCP port (0: any free one): the Foxglove WebSocket protocol "
+                    "(foxglove.websocket.v1) and a web panel at http://127.0.0.1:PORT/; the start line on stderr "
+                    "gives the address and the token the panel's fault buttons need")
+        ->transform(cli::WholeIn(0, 65535));
+    command
+        .add_option("--live-bind", live_bind,
+                    "the address --live listens on (default 127.0.0.1, this machine only; 0.0.0.0 opens it to "
+                    "every network the machine is on: anyone there can watch, fault commands still need the token)")
+        ->check(cli::kNonEmpty);
+    command.add_option("--live-hz", live_hz, "--live: samples per second of run time (default 50)")
+        ->check(cli::PositiveUpTo(1000));
   }
 
   /// The trace's file name in the run's folder.

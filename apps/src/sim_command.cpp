@@ -57,6 +57,14 @@ int SimCommand::Run(char** argv) {
     throw emulator::ConfigError("--plots draws from trace.csv: it needs --trace-format csv");
   }
   if (!hil::TraceFormatAvailable(run_.trace_format)) cli::ContinueInDdsTwin(argv);  // the programs with HDF5
+  if (run_.live_port >= 0 && mode_ != "realtime") {
+    throw emulator::ConfigError(
+        "--live shows a run as it goes: it needs --mode realtime (a free run is over before "
+        "a client could connect)");
+  }
+  if (run_.live_port >= 0 && compare_) {
+    throw emulator::ConfigError("--live shows one run: it cannot be combined with --compare");
+  }
   if (compare_ && controller_ == "none") {
     throw emulator::ConfigError("--compare runs ftsmc against smc; it cannot be combined with --controller none");
   }
@@ -73,7 +81,7 @@ int SimCommand::Run(char** argv) {
   const hil::DirectoryLock lock(out_dir, "--out");  // one run per directory: a second is refused
 
   const std::optional<fault_injection::FaultScenario> scenario =
-      run_.LoadFaultScenario(set.scenario.t_end, /*controller_on_bus=*/false);
+      run_.LoadFaultScenario(set.scenario.t_end, /*controller_on_bus=*/run_.live_port >= 0);  // live clients command
   if (scenario && scenario->HasBusFaults()) {
     throw emulator::ConfigError(scenario->origin +
                                 ": bus faults act on a transport: give this scenario to `run` (sim has no bus)");

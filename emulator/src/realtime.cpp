@@ -157,12 +157,14 @@ std::int64_t RealtimePacer::WaitForStep(std::int64_t k) {
   while (woke_ns_ < deadline) woke_ns_ = MonotonicNs();  // the spin (none when spin_ns is 0)
   const std::int64_t late = woke_ns_ - deadline;
   wake_latency_.Add(late);
+  last_late_ns_ = late;
   return late;
 }
 
 bool RealtimePacer::EndStep(std::int64_t k) {
   const std::int64_t done = MonotonicNs();
-  execution_.Add(done - woke_ns_);
+  last_execution_ns_ = done - woke_ns_;
+  execution_.Add(last_execution_ns_);
   const bool overrun = done > start_ns_ + (k + 1) * period_ns_;
   if (overrun) ++overruns_;
   return overrun;

@@ -306,7 +306,8 @@ void CheckScenarioFitsRun(const FaultScenario& scenario, double duration_s, bool
     if (f.bus_trigger && !controller_on_bus) {
       throw emulator::ConfigError(where +
                                   ": 'trigger: bus' waits for a FaultCommand from a controller on the bus, "
-                                  "and this run has none: the fault could never act");
+                                  "or from a live client (sim --mode realtime --live), and this run has "
+                                  "neither: the fault could never act");
     }
     if (!f.bus_trigger && f.start_s >= duration_s) {
       throw emulator::ConfigError(where + ": 'start' = " + emulator::FormatNumber(f.start_s) +

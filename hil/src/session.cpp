@@ -10,6 +10,7 @@
 #include "hehpa/emulator/step_clock.h"
 #include "hehpa/hil/fault_binding.h"
 #include "hehpa/hil/interrupt.h"
+#include "hehpa/hil/live.h"
 
 namespace hehpa::hil {
 
@@ -116,6 +117,8 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
   int overrun_events = 0;
   std::uint64_t overruns = 0;
   bool accuracy_warning = false, corner_crossed = false;  // over the plant steps since the last I/O instant
+  LiveSample live_sample;
+  emulator::ChannelMask last_dropped = 0;
   for (std::int64_t k = 0;; ++k) {
     const bool io_instant = k % io_steps == 0;
     const std::int64_t cycle = k / io_steps;
@@ -144,6 +147,7 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
       accuracy_warning = corner_crossed = false;
       if (faults != nullptr) {
         input.dropped = faults->ApplySensorFaults(k, row.measurement);
+        last_dropped = input.dropped;
         row.faults = input.active_faults = faults->active_mask();
         input.bus_faults_active = faults->bus_faults_active();
         take_fault_events();
@@ -164,6 +168,21 @@ SessionResult SessionLoop::Run(const ParameterSet& parameters, const SessionConf
     }
     for (TraceSink* sink : sinks) sink->Append(row);
     ++result.rows;
+    if (config.live != nullptr && io_instant) {
+      if (config.live->Due(cycle)) {
+        live_sample.row = row;
+        live_sample.cycle = cycle;
+        live_sample.safe_state = decided.de_energised;
+        live_sample.dropped = last_dropped;
+        live_sample.overruns = overruns;
+        live_sample.wake_latency_ns = pacer ? pacer->last_wake_latency_ns() : -1;
+        live_sample.execution_ns = pacer && cycle > 0 ? pacer->last_execution_ns() : -1;
+        live_sample.counters = source.Counters();
+        config.live->Publish(live_sample);
+      }
+      io_bridge::FaultCommand command;
+      while (config.live->TakeFaultCommand(command)) context.ReceivedFaultCommand(command);
+    }
     for (const io_bridge::FaultCommand& command : context.fault_commands_) {
       if (faults != nullptr) {
         faults->Trigger(command.fault, command.start, k + 1);

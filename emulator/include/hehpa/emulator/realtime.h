@@ -64,6 +64,9 @@ class RealtimePacer {
   std::int64_t WaitForStep(std::int64_t k);
   /// Step k's work is done; true when it finished after step k+1's deadline (an overrun).
   bool EndStep(std::int64_t k);
+  /// The last WaitForStep's lateness and the last EndStep's execution time [ns] (0 before them).
+  std::int64_t last_wake_latency_ns() const { return last_late_ns_; }
+  std::int64_t last_execution_ns() const { return last_execution_ns_; }
 
   struct Statistics {
     std::int64_t steps = 0;
@@ -79,6 +82,8 @@ class RealtimePacer {
   std::int64_t start_ns_ = 0;
   std::int64_t woke_ns_ = 0;
   std::int64_t overruns_ = 0;
+  std::int64_t last_late_ns_ = 0;
+  std::int64_t last_execution_ns_ = 0;
   DurationHistogram wake_latency_;
   DurationHistogram execution_;
 };

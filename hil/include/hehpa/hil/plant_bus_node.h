@@ -67,6 +67,7 @@ class PlantBusNode final : public ValveSource {
   void AfterRun(std::int64_t last_step, std::uint64_t overruns, RunContext& context) override;
 
   const io_bridge::RejectionCounts& rejections() const { return link_.rejections(); }
+  SourceCounters Counters() const override { return {true, link_.rejections(), watchdog_trips_}; }
   std::uint64_t watchdog_trips() const { return watchdog_trips_; }
   bool lost_controller() const { return lost_controller_; }
 

@@ -122,6 +122,14 @@ class RunContext {
   std::int64_t io_steps_ = 1;
 };
 
+/// What a source counts of its peer, for the live view: a bus node's rejected frames and watchdog
+/// trips; nothing for an in-process controller.
+struct SourceCounters {
+  bool on_bus = false;
+  io_bridge::RejectionCounts rejections;
+  std::uint64_t watchdog_trips = 0;
+};
+
 /// Chooses the valve inputs at each I/O cycle.
 class ValveSource {
  public:
@@ -131,6 +139,7 @@ class ValveSource {
   virtual StepOutput Step(const StepInput& step, RunContext& context) = 0;
   /// After the last step (`overruns`: the run's missed deadlines).
   virtual void AfterRun(std::int64_t /*last_step*/, std::uint64_t /*overruns*/, RunContext& /*context*/) {}
+  virtual SourceCounters Counters() const { return {}; }
 };
 
 /// The reference controller in-process, sampled every T_s (a whole number of I/O cycles) and held in
@@ -178,6 +187,7 @@ enum class OverrunPolicy {
 };
 
 class ScenarioBinding;
+class LiveTap;
 
 struct SessionConfig {
   std::int64_t step_ns = 100'000;  ///< the plant's integration step
@@ -192,6 +202,9 @@ struct SessionConfig {
   bool valve_electronics = false;
   OverrunPolicy on_overrun = OverrunPolicy::kHalt;
   ScenarioBinding* faults = nullptr;  ///< a fault scenario bound to this run, if any (must outlive it)
+  /// A live view (`--live`), if any (must outlive the run): samples of the cycles it shows, and the
+  /// fault commands its clients send, which reach the binding as a bus FaultCommand would.
+  LiveTap* live = nullptr;
   /// Set to a signal's number by its handler (apps' SIGINT/SIGTERM): the run ends at the next I/O
   /// instant, the source's AfterRun still runs (a bus node sends Status(stopped)), the rows up to it
   /// are kept. Null: not interruptible.
