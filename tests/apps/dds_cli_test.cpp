@@ -51,6 +51,29 @@ TEST(DdsCliTest, LockstepWithHehpaCtrlIsIdenticalToSimWithBusQuantization) {
   EXPECT_EQ(summary["bus"]["dds"]["config"], "built-in loopback configuration");
 }
 
+TEST(DdsCliTest, ALockstepRunServedLiveIsTheSameRunAndPublishesASampleEveryLiveHzPeriod) {
+  TempDir dir;
+  BackgroundProcess plant(
+      HEHPA_EMU_PATH, {"run", "--dds", "--dds-domain", Domain(20), "--mode", "lockstep", "--duration", "0.03", "--live",
+                       "0", "--live-hz", "1000", "--out", dir / "live"});
+  BackgroundProcess controller(HEHPA_CTRL_PATH, {"--dds", "--dds-domain", Domain(20)});
+  const ProcessResult p = plant.Wait(), c = controller.Wait();
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_NE(p.err.find("live view: http://127.0.0.1:"), std::string::npos) << p.err;
+  BackgroundProcess plain(HEHPA_EMU_PATH, {"run", "--dds", "--dds-domain", Domain(20), "--mode", "lockstep",
+                                           "--duration", "0.03", "--out", dir / "plain"});
+  BackgroundProcess controller2(HEHPA_CTRL_PATH, {"--dds", "--dds-domain", Domain(20)});
+  ASSERT_EQ(plain.Wait().exit_code, 0);
+  ASSERT_EQ(controller2.Wait().exit_code, 0);
+  EXPECT_EQ(ReadFile(dir / "live/trace.csv"), ReadFile(dir / "plain/trace.csv"));  // watching changes nothing
+  const auto live = nlohmann::json::parse(ReadFile(dir / "live/summary.json"))["live"];
+  EXPECT_EQ(live["samples"], 31) << live;  // 0.03 s of 100 us cycles, every 10th from cycle 0
+  EXPECT_EQ(live["every_io_cycles"], 10);
+  EXPECT_EQ(live["bind"], "127.0.0.1");
+  EXPECT_EQ(live["dropped_at_handoff"], 0);
+}
+
 TEST(DdsCliTest, LockstepAtA500UsIoCycleIsIdenticalToSimWithBusQuantizationAtIt) {
   TempDir dir;
   const std::vector<std::string> rate = {"--io-us", "500", "--set", "controller.T_s=5e-4"};
