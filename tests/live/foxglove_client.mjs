@@ -58,7 +58,7 @@ function readTrace(file) {
 
 async function watchedRun() {
   const out = path.join(work, "watched");
-  const run = start(["sim", "--mode", "realtime", "--on-overrun", "warn", "--duration", "1.5", "--scenario", scenario,
+  const run = start(["sim", "--mode", "realtime", "--on-overrun", "warn", "--duration", "3", "--scenario", scenario,
                      "--live", "0", "--live-hz", "50", "--out", out, "-q"]);
   const {port, token} = await run.live;
   const client = new FoxgloveClient({ws: new WebSocket(`ws://127.0.0.1:${port}`, [FoxgloveClient.SUPPORTED_SUBPROTOCOL])});
@@ -109,7 +109,7 @@ async function watchedRun() {
   const at = (m) => trace.rows[m.k];  // one row per step, from k = 0
   const compare = (topic, fields) => {
     const list = messages[topic] || [];
-    check(list.length >= 60, `${topic}: ${list.length} messages in 1.5 s at 50 Hz`);
+    check(list.length >= 120, `${topic}: ${list.length} messages in 3 s at 50 Hz`);
     let mismatches = 0;
     for (const {timestamp, m} of list) {
       const row = at(m);

@@ -5,8 +5,8 @@
 // During a real-time sim with --live 0 the page (opened without the token) shows the run running,
 // its four plots (canvases) gain points, and a fault button press is refused; with the token typed
 // in, the press starts the `trigger: bus` fault: the page shows it active, and the trace holds it
-// from the step its event in summary.json names, after the one refused press made no event. At the
-// run's end the page says stopped. Screenshots go to ARTIFACTS_DIR (live-panel-*.png).
+// from the step its event in summary.json names, after the one refused press made no event. A
+// SIGINT ends the run, and the page says interrupted. Screenshots go to ARTIFACTS_DIR (live-panel-*.png).
 import {spawn} from "node:child_process";
 import fs from "node:fs";
 import os from "node:os";
@@ -28,10 +28,17 @@ const browser = await puppeteer.launch({
          "--disable-component-update", "--disable-sync", `--user-data-dir=${path.join(work, "profile")}`],
 });
 const out = path.join(work, "run");
-const child = spawn(emu, ["sim", "--mode", "realtime", "--on-overrun", "warn", "--duration", "4", "--scenario",
+// A run longer than the test needs (a loaded machine, a sanitizer build): SIGINT ends it once the
+// checks are done, as Ctrl-C would.
+const child = spawn(emu, ["sim", "--mode", "realtime", "--on-overrun", "warn", "--duration", "60", "--scenario",
                           path.join(source, "tests/live/live-faults.yaml"), "--live", "0", "--out", out, "-q"],
                     {stdio: ["ignore", "ignore", "pipe"]});
 let stderr = "";
+let interrupted = false;
+const interrupt = () => {  // once: a second SIGINT ends hehpa-emu at once, without its outputs
+  if (!interrupted) child.kill("SIGINT");
+  interrupted = true;
+};
 const done = new Promise((resolve) => child.on("exit", (code) => resolve(code)));
 const live = await new Promise((resolve, reject) => {
   child.stderr.on("data", (chunk) => {
@@ -62,23 +69,25 @@ try {
   await page.click(start);  // no token
   await page.waitForFunction(
       () => [...document.querySelectorAll("#messages .level-2")].some((e) => /refused.*token/.test(e.textContent)),
-      {timeout: 3000});
+      {timeout: 10000});
   await page.type("#token", live.token);
   await page.click(start);
   await page.waitForFunction(
       () => [...document.querySelectorAll("#messages .level-0")].some((e) => /start sent/.test(e.textContent)),
-      {timeout: 3000});
+      {timeout: 10000});
   await page.waitForFunction(() => /push/.test(document.getElementById("faults-active").textContent),
-                             {timeout: 3000});
+                             {timeout: 10000});
   await page.screenshot({path: path.join(artifacts, "live-panel-fault.png")});
-  await page.waitForSelector('#state[data-state="stopped"]', {timeout: 10000});
+  interrupt();
+  await page.waitForSelector('#state[data-state="interrupted"]', {timeout: 10000});
   check(pageErrors.length === 0, `errors in the page: ${pageErrors}`);
 } catch (e) {
   problems.push(String(e.stack || e));
 }
+interrupt();  // if a check above failed before it was sent
 const code = await done;
 await browser.close();
-check(code === 0, `hehpa-emu: exit ${code}: ${stderr}`);
+check(code === 130, `hehpa-emu: exit ${code} (130 expected, SIGINT): ${stderr}`);
 try {
   const summary = JSON.parse(fs.readFileSync(path.join(out, "summary.json"), "utf8"));
   const events = summary.events.filter((e) => e.what === "fault command: start push");
