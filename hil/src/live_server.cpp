@@ -139,9 +139,9 @@ std::vector<Channel> MakeChannels(const LiveOptions& options) {
   Channel& sensors = add("/sensors", "hehpa.Sensors", "what the sensors deliver to the controller");
   for (std::size_t i = 0; i < emulator::kSensorChannelCount; ++i) {
     const emulator::SensorChannel& ch = emulator::kSensorChannels[i];
-    sensors.numbers.push_back(
-        {ch.name, ch.unit, std::string(ch.description) + ", as the controller reads it",
-         [i](const LiveSample& s) { return s.row.measurement.*emulator::kSensorChannels[i].field; }});
+    sensors.numbers.push_back({ch.name, ch.unit, ReadingDescription(ch), [i](const LiveSample& s) {
+                                 return s.row.measurement.*emulator::kSensorChannels[i].field;
+                               }});
   }
   sensors.other_properties["dropped"] = {
       {"type", "array"}, {"items", {{"type", "string"}}}, {"description", "channels that delivered nothing"}};

@@ -22,19 +22,19 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
+// A column named as a sensor channel (the true state it measures) takes the channel table's
+// description: "" here.
 const TraceColumn kStateAndInputColumns[] = {
     {"t", "s", "time since the run's start", [](const TraceRow& r) { return r.t; }},
-    {"x_P", "m", "piston position", [](const TraceRow& r) { return r.x[emulator::kPistonPosition]; }},
-    {"v_P", "m/s", "piston velocity", [](const TraceRow& r) { return r.x[emulator::kPistonVelocity]; }},
-    {"x_SV", "m", "servo spool position", [](const TraceRow& r) { return r.x[emulator::kServoSpoolPosition]; }},
-    {"dx_SV", "m/s", "servo spool velocity", [](const TraceRow& r) { return r.x[emulator::kServoSpoolVelocity]; }},
-    {"p_B", "Pa", "brake chamber pressure", [](const TraceRow& r) { return r.x[emulator::kBrakeChamberPressure]; }},
-    {"p_S", "Pa", "supply pressure", [](const TraceRow& r) { return r.x[emulator::kSupplyPressure]; }},
-    {"x_PC", "m", "pressure-control spool position",
-     [](const TraceRow& r) { return r.x[emulator::kPressureControlSpoolPosition]; }},
-    {"dx_PC", "m/s", "pressure-control spool velocity",
-     [](const TraceRow& r) { return r.x[emulator::kPressureControlSpoolVelocity]; }},
-    {"a_P", "m/s^2", "piston acceleration", [](const TraceRow& r) { return r.outputs.a_P; }},
+    {"x_P", "m", "", [](const TraceRow& r) { return r.x[emulator::kPistonPosition]; }},
+    {"v_P", "m/s", "", [](const TraceRow& r) { return r.x[emulator::kPistonVelocity]; }},
+    {"x_SV", "m", "", [](const TraceRow& r) { return r.x[emulator::kServoSpoolPosition]; }},
+    {"dx_SV", "m/s", "", [](const TraceRow& r) { return r.x[emulator::kServoSpoolVelocity]; }},
+    {"p_B", "Pa", "", [](const TraceRow& r) { return r.x[emulator::kBrakeChamberPressure]; }},
+    {"p_S", "Pa", "", [](const TraceRow& r) { return r.x[emulator::kSupplyPressure]; }},
+    {"x_PC", "m", "", [](const TraceRow& r) { return r.x[emulator::kPressureControlSpoolPosition]; }},
+    {"dx_PC", "m/s", "", [](const TraceRow& r) { return r.x[emulator::kPressureControlSpoolVelocity]; }},
+    {"a_P", "m/s^2", "", [](const TraceRow& r) { return r.outputs.a_P; }},
     {"u_s", "V", "servo valve voltage (the controller's command, as the plant applies it)",
      [](const TraceRow& r) { return r.valves.u_s; }},
     {"u_PC", "V", "pressure-control valve voltage (the controller's command, as the plant applies it)",
@@ -85,13 +85,17 @@ bool InTrace(const emulator::SensorChannel& channel) {
 const std::vector<TraceColumn>& Columns() {
   static const std::vector<TraceColumn> columns = [] {
     std::vector<TraceColumn> out(std::begin(kStateAndInputColumns), std::end(kStateAndInputColumns));
+    for (TraceColumn& c : out) {
+      if (c.description.empty()) {
+        c.description =
+            emulator::kSensorChannels[static_cast<std::size_t>(emulator::SensorChannelIndex(c.name))].description;
+      }
+    }
     const auto readings = Readings(std::make_index_sequence<emulator::kSensorChannelCount>());
     for (std::size_t i = 0; i < emulator::kSensorChannelCount; ++i) {
       const emulator::SensorChannel& channel = emulator::kSensorChannels[i];
       if (InTrace(channel))
-        out.push_back({std::string(channel.name) + "_meas", channel.unit,
-                       std::string(channel.description) + ", as the controller reads it (sensor model and faults)",
-                       readings[i]});
+        out.push_back({std::string(channel.name) + "_meas", channel.unit, ReadingDescription(channel), readings[i]});
     }
     // Bit i: the scenario's fault i acts over this step (--scenario; 0 without).
     out.push_back({"faults", "-", "bit i set: the scenario's fault i acts over this step",
@@ -106,6 +110,10 @@ constexpr std::size_t kFlushBytes = 1 << 16;
 }  // namespace
 
 std::span<const TraceColumn> TraceColumns() { return Columns(); }
+
+std::string ReadingDescription(const emulator::SensorChannel& channel) {
+  return std::string(channel.description) + ", as the controller reads it (sensor model and faults)";
+}
 
 std::vector<const TraceColumn*> TraceColumnsFor(bool controller_internal) {
   std::vector<const TraceColumn*> columns;

@@ -16,7 +16,7 @@ using Endpoint = websocketpp::server<websocketpp::config::asio>;
 using Handle = websocketpp::connection_hdl;
 
 struct Server::Impl {
-  Endpoint endpoint;
+  mutable Endpoint endpoint;  // get_con_from_hdl is not const, and Unsent() only reads
   Handlers handlers;
   std::string subprotocol;
   std::map<ClientId, Handle> clients;
@@ -28,7 +28,7 @@ struct Server::Impl {
     const auto it = clients.find(client);
     if (it == clients.end()) return nullptr;
     std::error_code error;
-    Endpoint::connection_ptr con = const_cast<Endpoint&>(endpoint).get_con_from_hdl(it->second, error);
+    Endpoint::connection_ptr con = endpoint.get_con_from_hdl(it->second, error);
     return error ? nullptr : con;
   }
 };

@@ -13,48 +13,23 @@
 //    time percentiles stay those of the same run without --live (within noise: the median within
 //    2x + 2 us, p99 within 3x + 5 us), and summary.json counts the messages it missed.
 // Exit 0 when every check holds; otherwise each failed check is printed and the exit is 1.
-import {spawn} from "node:child_process";
 import fs from "node:fs";
 import os from "node:os";
 import path from "node:path";
 import foxglove from "@foxglove/ws-protocol";
 import WebSocket from "ws";
 
+import {Checks, readTrace, sleep, startEmu} from "./common.mjs";
+
 const {FoxgloveClient} = foxglove;
 
 const [emu, source] = process.argv.slice(2);
 const scenario = path.join(source, "tests/live/live-faults.yaml");
 const work = fs.mkdtempSync(path.join(os.tmpdir(), "hehpa-live-"));
-const problems = [];
-const check = (ok, what) => { if (!ok) problems.push(what); };
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const checks = new Checks();
+const check = (ok, what) => checks.check(ok, what);
+const start = (args) => startEmu(emu, args);
 const STEP_NS = 100000n;
-
-// Starts hehpa-emu; resolves with {child, port, token} once its live line is out (or without a
-// live view, at once), and `done` with its exit code.
-function start(args) {
-  const child = spawn(emu, args, {stdio: ["ignore", "pipe", "pipe"]});
-  let stderr = "";
-  const done = new Promise((resolve) => child.on("exit", (code) => resolve({code, stderr})));
-  const live = new Promise((resolve, reject) => {
-    child.stderr.on("data", (chunk) => {
-      stderr += chunk;
-      const m = /live view: http:\/\/127\.0\.0\.1:(\d+)\/\?token=([0-9a-f]{32})/.exec(stderr);
-      if (m) resolve({port: Number(m[1]), token: m[2]});
-    });
-    done.then(({code}) => reject(new Error(`hehpa-emu ${args.join(" ")} ended (exit ${code}) before its live line: ${stderr}`)));
-  });
-  live.catch(() => {});  // a run without --live never prints the line
-  child.stdout.resume();
-  return {child, live, done};
-}
-
-function readTrace(file) {
-  const lines = fs.readFileSync(file, "utf8").trim().split("\n");
-  const names = lines[0].split(",").map((h) => h.split("[")[0]);
-  const rows = lines.slice(1).map((l) => l.split(",").map(Number));
-  return {names, rows, column: (name) => names.indexOf(name)};
-}
 
 async function watchedRun() {
   const out = path.join(work, "watched");
@@ -188,12 +163,6 @@ try {
   await watchedRun();
   await stalledClient();
 } catch (e) {
-  problems.push(String(e.stack || e));
+  checks.fail(e);
 }
-fs.rmSync(work, {recursive: true, force: true});
-if (problems.length) {
-  for (const p of problems) console.log("FAIL: " + p);
-  process.exit(1);
-}
-console.log("the Foxglove client lists, subscribes and gets the trace's values; commands need the token; a stalled client costs nothing");
-process.exit(0);
+checks.finish(work, "the Foxglove client lists, subscribes and gets the trace's values; commands need the token; a stalled client costs nothing");

@@ -7,18 +7,18 @@
 // in, the press starts the `trigger: bus` fault: the page shows it active, and the trace holds it
 // from the step its event in summary.json names, after the one refused press made no event. A
 // SIGINT ends the run, and the page says interrupted. Screenshots go to ARTIFACTS_DIR (live-panel-*.png).
-import {spawn} from "node:child_process";
 import fs from "node:fs";
 import os from "node:os";
 import path from "node:path";
 import puppeteer from "puppeteer-core";
 
+import {Checks, readTrace, sleep, startEmu} from "./common.mjs";
+
 const [emu, source, artifacts] = process.argv.slice(2);
 const work = fs.mkdtempSync(path.join(os.tmpdir(), "hehpa-panel-"));
 fs.mkdirSync(artifacts, {recursive: true});
-const problems = [];
-const check = (ok, what) => { if (!ok) problems.push(what); };
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const checks = new Checks();
+const check = (ok, what) => checks.check(ok, what);
 
 const browser = await puppeteer.launch({
   executablePath: "/usr/bin/chromium",
@@ -30,24 +30,15 @@ const browser = await puppeteer.launch({
 const out = path.join(work, "run");
 // A run longer than the test needs (a loaded machine, a sanitizer build): SIGINT ends it once the
 // checks are done, as Ctrl-C would.
-const child = spawn(emu, ["sim", "--mode", "realtime", "--on-overrun", "warn", "--duration", "60", "--scenario",
-                          path.join(source, "tests/live/live-faults.yaml"), "--live", "0", "--out", out, "-q"],
-                    {stdio: ["ignore", "ignore", "pipe"]});
-let stderr = "";
+const {child, live: started, done} = startEmu(emu, ["sim", "--mode", "realtime", "--on-overrun", "warn", "--duration",
+                                                    "60", "--scenario", path.join(source, "tests/live/live-faults.yaml"),
+                                                    "--live", "0", "--out", out, "-q"]);
 let interrupted = false;
 const interrupt = () => {  // once: a second SIGINT ends hehpa-emu at once, without its outputs
   if (!interrupted) child.kill("SIGINT");
   interrupted = true;
 };
-const done = new Promise((resolve) => child.on("exit", (code) => resolve(code)));
-const live = await new Promise((resolve, reject) => {
-  child.stderr.on("data", (chunk) => {
-    stderr += chunk;
-    const m = /live view: http:\/\/127\.0\.0\.1:(\d+)\/\?token=([0-9a-f]{32})/.exec(stderr);
-    if (m) resolve({port: Number(m[1]), token: m[2]});
-  });
-  done.then((code) => reject(new Error(`hehpa-emu ended (exit ${code}) before its live line: ${stderr}`)));
-});
+const live = await started;
 
 try {
   const page = await browser.newPage();
@@ -82,10 +73,10 @@ try {
   await page.waitForSelector('#state[data-state="interrupted"]', {timeout: 10000});
   check(pageErrors.length === 0, `errors in the page: ${pageErrors}`);
 } catch (e) {
-  problems.push(String(e.stack || e));
+  checks.fail(e);
 }
 interrupt();  // if a check above failed before it was sent
-const code = await done;
+const {code, stderr} = await done;
 await browser.close();
 check(code === 130, `hehpa-emu: exit ${code} (130 expected, SIGINT): ${stderr}`);
 try {
@@ -94,18 +85,12 @@ try {
   check(events.length === 1, `${events.length} start events for push (one press was refused): ${JSON.stringify(summary.events)}`);
   check(summary.live.fault_commands === 1 && summary.live.fault_commands_refused === 1,
         `summary.json live: ${JSON.stringify(summary.live)}`);
-  const lines = fs.readFileSync(path.join(out, "trace.csv"), "utf8").trim().split("\n");
-  const faults = lines[0].split(",").findIndex((h) => h.startsWith("faults["));
-  const first = lines.slice(1).findIndex((l) => (Number(l.split(",")[faults]) & 1) === 1);
+  const trace = readTrace(path.join(out, "trace.csv"));
+  const faults = trace.column("faults");
+  const first = trace.rows.findIndex((r) => (r[faults] & 1) === 1);
   check(events.length === 1 && first === events[0].step,
         `the trace shows push from step ${first}, its event is at step ${events.length ? events[0].step : "-"}`);
 } catch (e) {
-  problems.push(String(e.stack || e));
+  checks.fail(e);
 }
-fs.rmSync(work, {recursive: true, force: true});
-if (problems.length) {
-  for (const p of problems) console.log("FAIL: " + p);
-  process.exit(1);
-}
-console.log(`the panel plots the run live, refuses a fault press without the token and starts it with; screenshots in ${artifacts}`);
-process.exit(0);
+checks.finish(work, `the panel plots the run live, refuses a fault press without the token and starts it with; screenshots in ${artifacts}`);

@@ -28,6 +28,9 @@ struct TraceColumn {
 
 /// The columns of every trace, in order (their one definition: hil/src/trace_csv.cpp).
 std::span<const TraceColumn> TraceColumns();
+/// What a channel's reading is: the description of its `<name>_meas` column and of the live view's
+/// /sensors field.
+std::string ReadingDescription(const emulator::SensorChannel& channel);
 
 /// A trace being written: rows as they come, then Close().
 class TraceFile : public TraceSink {
